@@ -1,0 +1,44 @@
+//! Wake-simulator throughput on Horns Rev 1: one evaluation, and one GA generation of 200.
+
+use std::path::Path;
+
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use wakesteer::layout::Layout;
+use wakesteer::{FarmPower, RotorAverage, Variant, WakeModel, WindCondition};
+
+fn bench(c: &mut Criterion) {
+    let (layout, turbine) =
+        Layout::load_with_turbine(Path::new("config/layouts/hornsrev1.yaml")).unwrap();
+    let xy = layout.positions();
+    let n = xy.len();
+    let wind = WindCondition::new(8.0, 270.0, 0.06);
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    for ra in [RotorAverage::Centre, RotorAverage::Gq4x4] {
+        let model = WakeModel::new(turbine.clone(), Variant::Niayifar, ra);
+        let flow = model.prepare(&xy, wind).unwrap();
+        let mut group = c.benchmark_group(format!("hornsrev1_{}", ra.as_str()));
+        group.bench_function("prepare", |b| b.iter(|| model.prepare(&xy, wind).unwrap()));
+        group.throughput(Throughput::Elements(1));
+        group.bench_function("evaluate_1_random_yaw", |b| {
+            let mut scratch = wakesteer::wake::Scratch::default();
+            let (mut w, mut ct, mut p) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            b.iter_batched(
+                || (0..n).map(|_| rng.gen_range(-30.0..30.0)).collect::<Vec<f64>>(),
+                |yaw| flow.evaluate_into(&yaw, &mut scratch, &mut w, &mut ct, &mut p),
+                BatchSize::SmallInput,
+            )
+        });
+        group.throughput(Throughput::Elements(200));
+        let yaw: Vec<f64> = (0..200 * n).map(|_| rng.gen_range(-30.0..30.0)).collect();
+        let mut farm = vec![0.0; 200];
+        group.bench_function("batch_200", |b| {
+            b.iter(|| flow.farm_power_batch(&yaw, &mut farm).unwrap())
+        });
+        group.finish();
+    }
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

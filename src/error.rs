@@ -1,0 +1,65 @@
+//! The library's error type: every bad input is named, with the field and, where known, the item.
+
+use std::path::PathBuf;
+
+/// Errors from wakesteer's library code. Binaries wrap them with `anyhow` context.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// An input value is out of its domain (NaN, out of range, wrong length, ...).
+    #[error("invalid {field}: {reason}")]
+    Invalid { field: String, reason: String },
+
+    /// A file could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+
+    /// A file was read but its contents do not parse.
+    #[error("{}: {reason}", path.display())]
+    Parse { path: PathBuf, reason: String },
+}
+
+impl Error {
+    /// Shorthand for [`Error::Invalid`].
+    pub fn invalid(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        Error::Invalid {
+            field: field.into(),
+            reason: reason.into(),
+        }
+    }
+
+    /// Prefixes the field name with its context, e.g. `yaw[3]` becomes `case "x": yaw[3]`.
+    pub fn within(self, context: impl std::fmt::Display) -> Self {
+        match self {
+            Error::Invalid { field, reason } => Error::Invalid {
+                field: format!("{context}: {field}"),
+                reason,
+            },
+            other => other,
+        }
+    }
+}
+
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Checks that every value is finite, naming the first offender as `name[i]`.
+pub fn ensure_finite(name: &str, values: &[f64]) -> Result<()> {
+    match values.iter().position(|v| !v.is_finite()) {
+        Some(i) => Err(Error::invalid(
+            format!("{name}[{i}]"),
+            format!("{} is not a finite number", values[i]),
+        )),
+        None => Ok(()),
+    }
+}
+
+/// Reads a whole file, mapping the failure to [`Error::Io`] with its path.
+pub fn read_file(path: &std::path::Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_owned(),
+        source,
+    })
+}

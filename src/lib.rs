@@ -1,0 +1,15 @@
+//! wakesteer: a wind-farm wake-steering controller.
+//!
+//! The physics and models ([`turbine`], [`layout`], [`wake`]) know nothing of ROS; the
+//! [`objective`] trait is the seam every optimiser and controller works through.
+
+pub mod cases;
+pub mod error;
+pub mod layout;
+pub mod objective;
+pub mod turbine;
+pub mod wake;
+
+pub use error::{Error, Result};
+pub use objective::{FarmModel, FarmPower, WindCondition};
+pub use wake::{RotorAverage, Variant, WakeModel};

@@ -1,0 +1,108 @@
+//! The one question every model answers: farm power for a batch of yaw configurations.
+//!
+//! A [`FarmModel`] (the wake simulator, later the surrogate) is *prepared* for one farm and
+//! one wind condition, giving a [`FarmPower`] that evaluates many yaw vectors. Optimisers,
+//! the controller and replay take a `&dyn FarmPower` and never know which model is behind it.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// A free-stream wind condition, uniform over the farm.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct WindCondition {
+    /// Hub-height wind speed [m/s], > 0.
+    pub ws: f64,
+    /// Meteorological direction the wind comes from [deg], clockwise from north.
+    pub wd: f64,
+    /// Ambient turbulence intensity [-], in (0, 1).
+    pub ti: f64,
+}
+
+impl WindCondition {
+    pub fn new(ws: f64, wd: f64, ti: f64) -> Self {
+        WindCondition { ws, wd, ti }
+    }
+
+    /// Refuses NaN, infinities, ws <= 0 and TI outside (0, 1).
+    pub fn validate(&self) -> Result<()> {
+        if !(self.ws.is_finite() && self.ws > 0.0) {
+            return Err(Error::invalid("ws", format!("{} must be finite and > 0", self.ws)));
+        }
+        if !self.wd.is_finite() {
+            return Err(Error::invalid("wd", format!("{} is not finite", self.wd)));
+        }
+        if !(self.ti.is_finite() && self.ti > 0.0 && self.ti < 1.0) {
+            return Err(Error::invalid("ti", format!("{} must be in (0, 1)", self.ti)));
+        }
+        Ok(())
+    }
+}
+
+/// A model prepared for one farm and one wind condition: evaluates batches of yaw vectors.
+///
+/// `yaw` holds B configurations of N turbines, row-major (`yaw[b * N + i]`), in degrees with
+/// PyWake's sign (WAKE_MODEL.md §2.3). Implementations must give the same answer for a
+/// configuration whatever else is in the batch and however many threads run.
+pub trait FarmPower: Sync {
+    /// N, the number of turbines in the prepared farm.
+    fn n_turbines(&self) -> usize;
+
+    /// Per-turbine power [W] into `power` (B×N).
+    fn turbine_power_batch(&self, yaw: &[f64], power: &mut [f64]) -> Result<()>;
+
+    /// Farm power [W] of each configuration into `farm` (length B).
+    fn farm_power_batch(&self, yaw: &[f64], farm: &mut [f64]) -> Result<()> {
+        let n = self.n_turbines();
+        let mut power = vec![0.0; yaw.len()];
+        self.turbine_power_batch(yaw, &mut power)?;
+        for (f, row) in farm.iter_mut().zip(power.chunks(n)) {
+            *f = row.iter().sum();
+        }
+        Ok(())
+    }
+
+    /// Farm power of a single configuration.
+    fn farm_power(&self, yaw: &[f64]) -> Result<f64> {
+        let mut farm = [0.0];
+        self.farm_power_batch(yaw, &mut farm)?;
+        Ok(farm[0])
+    }
+}
+
+/// Builds [`FarmPower`] evaluators: the wake simulator or a surrogate.
+pub trait FarmModel: Sync {
+    /// Short name for records and reports, e.g. `wake_model`.
+    fn name(&self) -> &str;
+
+    /// Rotor diameter [m] of the turbines this model describes.
+    fn rotor_diameter(&self) -> f64;
+
+    /// Prepares the evaluator for turbines at `xy` (east, north in metres) and `wind`.
+    fn prepare<'a>(&'a self, xy: &[[f64; 2]], wind: WindCondition)
+        -> Result<Box<dyn FarmPower + 'a>>;
+}
+
+/// Checks a yaw batch's shape and values against N turbines; returns B.
+pub fn check_yaw_batch(yaw: &[f64], n: usize, outputs: usize) -> Result<usize> {
+    if n == 0 || yaw.len() % n != 0 {
+        return Err(Error::invalid(
+            "yaw",
+            format!("{} values is not a whole number of {n}-turbine configurations", yaw.len()),
+        ));
+    }
+    let b = yaw.len() / n;
+    if outputs != b && outputs != yaw.len() {
+        return Err(Error::invalid(
+            "output",
+            format!("room for {outputs} values, but the batch has {b} configurations"),
+        ));
+    }
+    if let Some(i) = yaw.iter().position(|v| !v.is_finite()) {
+        return Err(Error::invalid(
+            format!("yaw[{}] of configuration {}", i % n, i / n),
+            format!("{} is not finite", yaw[i]),
+        ));
+    }
+    Ok(b)
+}
