@@ -25,7 +25,11 @@ fn bench(c: &mut Criterion) {
             let mut scratch = wakesteer::wake::Scratch::default();
             let (mut w, mut ct, mut p) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
             b.iter_batched(
-                || (0..n).map(|_| rng.gen_range(-30.0..30.0)).collect::<Vec<f64>>(),
+                || {
+                    (0..n)
+                        .map(|_| rng.gen_range(-30.0..30.0))
+                        .collect::<Vec<f64>>()
+                },
                 |yaw| flow.evaluate_into(&yaw, &mut scratch, &mut w, &mut ct, &mut p),
                 BatchSize::SmallInput,
             )

@@ -48,7 +48,12 @@ impl CaseFile {
             Value::Object(mut top) => match top.remove("cases") {
                 Some(Value::Array(list)) => list,
                 Some(_) => return Err(Error::invalid("cases", "must be an array")),
-                None => return Err(Error::invalid("cases", "missing: expected a \"cases\" array")),
+                None => {
+                    return Err(Error::invalid(
+                        "cases",
+                        "missing: expected a \"cases\" array",
+                    ))
+                }
             },
             _ => return Err(Error::invalid("JSON", "expected an object with \"cases\"")),
         };
@@ -92,7 +97,9 @@ impl CaseFile {
         });
         // One case per line, like the golden files.
         let mut text = String::from("{");
-        let Value::Object(top) = doc else { unreachable!() };
+        let Value::Object(top) = doc else {
+            unreachable!()
+        };
         for (key, value) in &top {
             if key == "cases" {
                 continue;
@@ -156,7 +163,10 @@ fn parse_case(index: usize, obj: &Map<String, Value>) -> Result<Case> {
     let y = numbers(obj, "y").map_err(ctx)?;
     let yaw = numbers(obj, "yaw").map_err(ctx)?;
     if x.is_empty() {
-        return Err(ctx(Error::invalid("x", "empty layout: the case has no turbines")));
+        return Err(ctx(Error::invalid(
+            "x",
+            "empty layout: the case has no turbines",
+        )));
     }
     for (name, v) in [("y", &y), ("yaw", &yaw)] {
         if v.len() != x.len() {
@@ -205,7 +215,10 @@ fn numbers(obj: &Map<String, Value>, key: &str) -> Result<Vec<f64>> {
         .enumerate()
         .map(|(i, v)| match as_number(v) {
             Some(x) if x.is_finite() => Ok(x),
-            Some(x) => Err(Error::invalid(format!("{key}[{i}]"), format!("{x} is not finite"))),
+            Some(x) => Err(Error::invalid(
+                format!("{key}[{i}]"),
+                format!("{x} is not finite"),
+            )),
             None => Err(Error::invalid(format!("{key}[{i}]"), "must be a number")),
         })
         .collect()
@@ -223,14 +236,18 @@ fn quote_non_finite(text: &str) -> String {
     let mut rest = text;
     while let Some(ch) = rest.chars().next() {
         if in_string {
-            in_string = !(ch == '"' && !escaped);
+            in_string = ch != '"' || escaped;
             escaped = ch == '\\' && !escaped;
         } else if ch == '"' {
             in_string = true;
         } else {
-            let token = [("-Infinity", NEG_INF_MARK), ("Infinity", INF_MARK), ("NaN", NAN_MARK)]
-                .into_iter()
-                .find(|(tok, _)| rest.starts_with(tok));
+            let token = [
+                ("-Infinity", NEG_INF_MARK),
+                ("Infinity", INF_MARK),
+                ("NaN", NAN_MARK),
+            ]
+            .into_iter()
+            .find(|(tok, _)| rest.starts_with(tok));
             if let Some((tok, mark)) = token {
                 out.push_str(&Value::from(mark).to_string());
                 rest = &rest[tok.len()..];
@@ -272,17 +289,18 @@ mod tests {
         let e = err(&GOOD.replace("0.06", "1.5"));
         assert!(e.contains("ti"), "{e}");
         let e = err(&GOOD.replace("\"y\":[0,0]", "\"y\":[0]"));
-        assert!(e.contains("y") && e.contains("has 1 values but x has 2"), "{e}");
+        assert!(
+            e.contains("y") && e.contains("has 1 values but x has 2"),
+            "{e}"
+        );
         let e = err(&GOOD.replace("[0,560]", "[0,0]"));
         assert!(e.contains("same position"), "{e}");
         let e = err(&GOOD.replace("niayifar", "jensen"));
         assert!(e.contains("unknown variant \"jensen\""), "{e}");
-        let e = err(
-            &GOOD
-                .replace("[0,560]", "[]")
-                .replace("[0,0]", "[]")
-                .replace("[10,0]", "[]"),
-        );
+        let e = err(&GOOD
+            .replace("[0,560]", "[]")
+            .replace("[0,0]", "[]")
+            .replace("[10,0]", "[]"));
         assert!(e.contains("empty layout"), "{e}");
         assert!(err("{\"cases\": [").contains("malformed"));
     }
@@ -290,6 +308,9 @@ mod tests {
     #[test]
     fn nan_inside_strings_is_left_alone() {
         let text = GOOD.replace("\"id\":\"a\"", "\"id\":\"NaN \\\" Infinity\"");
-        assert_eq!(CaseFile::parse(&text).unwrap().cases[0].id, "NaN \" Infinity");
+        assert_eq!(
+            CaseFile::parse(&text).unwrap().cases[0].id,
+            "NaN \" Infinity"
+        );
     }
 }

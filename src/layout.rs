@@ -161,7 +161,10 @@ pub fn validate_positions(xy: &[[f64; 2]]) -> Result<()> {
     for (i, p) in xy.iter().enumerate() {
         for (axis, v) in ["x", "y"].iter().zip(p) {
             if !v.is_finite() {
-                return Err(Error::invalid(format!("{axis}[{i}]"), format!("{v} is not finite")));
+                return Err(Error::invalid(
+                    format!("{axis}[{i}]"),
+                    format!("{v} is not finite"),
+                ));
             }
         }
     }
@@ -203,10 +206,21 @@ mod tests {
     fn duplicates_and_coincident_turbines_are_refused() {
         let mut l = Layout::from_positions("t", &[[0.0, 0.0], [400.0, 0.0]]);
         l.turbines[1].id = "T1".into();
-        assert!(l.validate().unwrap_err().to_string().contains("duplicate id"));
+        assert!(l
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("duplicate id"));
         let l = Layout::from_positions("t", &[[0.0, 0.0], [400.0, 0.0], [0.0, 0.0]]);
-        assert!(l.validate().unwrap_err().to_string().contains("same position"));
+        assert!(l
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("same position"));
         assert!(validate_positions(&[]).is_err());
-        assert!(validate_positions(&[[f64::NAN, 0.0]]).unwrap_err().to_string().contains("x[0]"));
+        assert!(validate_positions(&[[f64::NAN, 0.0]])
+            .unwrap_err()
+            .to_string()
+            .contains("x[0]"));
     }
 }

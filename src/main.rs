@@ -13,7 +13,11 @@ use wakesteer::turbine::Turbine;
 use wakesteer::{RotorAverage, Variant, WakeModel, WindCondition};
 
 #[derive(Parser)]
-#[command(name = "wakesteer", version, about = "Wind-farm wake steering: simulate, optimise, control")]
+#[command(
+    name = "wakesteer",
+    version,
+    about = "Wind-farm wake steering: simulate, optimise, control"
+)]
 struct Cli {
     /// Log filter (tracing's env-filter syntax), e.g. `debug` or `wakesteer=trace`.
     #[arg(long, global = true, default_value = "info", env = "WAKESTEER_LOG")]
@@ -80,7 +84,9 @@ fn farm_power(args: FarmPowerArgs) -> Result<()> {
     };
     let text = if cases_path == Path::new("-") {
         let mut s = String::new();
-        std::io::stdin().read_to_string(&mut s).context("reading cases from stdin")?;
+        std::io::stdin()
+            .read_to_string(&mut s)
+            .context("reading cases from stdin")?;
         s
     } else {
         std::fs::read_to_string(cases_path)
@@ -116,8 +122,18 @@ fn farm_power(args: FarmPowerArgs) -> Result<()> {
 fn hornsrev1_example(turbine: Turbine) -> Result<()> {
     let layout: Layout = serde_norway::from_str(include_str!("../config/layouts/hornsrev1.yaml"))?;
     let wind = WindCondition::new(8.0, 270.0, 0.06);
-    println!("Horns Rev 1, {} x {}, ws {} m/s, wd {} deg, TI {}", layout.len(), turbine.name, wind.ws, wind.wd, wind.ti);
-    println!("{:<11} {:<7} {:>14} {:>14} {:>8}", "variant", "rotor", "farm power MW", "free MW", "eff %");
+    println!(
+        "Horns Rev 1, {} x {}, ws {} m/s, wd {} deg, TI {}",
+        layout.len(),
+        turbine.name,
+        wind.ws,
+        wind.wd,
+        wind.ti
+    );
+    println!(
+        "{:<11} {:<7} {:>14} {:>14} {:>8}",
+        "variant", "rotor", "farm power MW", "free MW", "eff %"
+    );
     for variant in [Variant::Niayifar, Variant::Bastankhah] {
         for ra in [RotorAverage::Gq4x4, RotorAverage::Centre] {
             let model = WakeModel::new(turbine.clone(), variant, ra);

@@ -27,13 +27,19 @@ impl WindCondition {
     /// Refuses NaN, infinities, ws <= 0 and TI outside (0, 1).
     pub fn validate(&self) -> Result<()> {
         if !(self.ws.is_finite() && self.ws > 0.0) {
-            return Err(Error::invalid("ws", format!("{} must be finite and > 0", self.ws)));
+            return Err(Error::invalid(
+                "ws",
+                format!("{} must be finite and > 0", self.ws),
+            ));
         }
         if !self.wd.is_finite() {
             return Err(Error::invalid("wd", format!("{} is not finite", self.wd)));
         }
         if !(self.ti.is_finite() && self.ti > 0.0 && self.ti < 1.0) {
-            return Err(Error::invalid("ti", format!("{} must be in (0, 1)", self.ti)));
+            return Err(Error::invalid(
+                "ti",
+                format!("{} must be in (0, 1)", self.ti),
+            ));
         }
         Ok(())
     }
@@ -79,16 +85,22 @@ pub trait FarmModel: Sync {
     fn rotor_diameter(&self) -> f64;
 
     /// Prepares the evaluator for turbines at `xy` (east, north in metres) and `wind`.
-    fn prepare<'a>(&'a self, xy: &[[f64; 2]], wind: WindCondition)
-        -> Result<Box<dyn FarmPower + 'a>>;
+    fn prepare<'a>(
+        &'a self,
+        xy: &[[f64; 2]],
+        wind: WindCondition,
+    ) -> Result<Box<dyn FarmPower + 'a>>;
 }
 
 /// Checks a yaw batch's shape and values against N turbines; returns B.
 pub fn check_yaw_batch(yaw: &[f64], n: usize, outputs: usize) -> Result<usize> {
-    if n == 0 || yaw.len() % n != 0 {
+    if n == 0 || !yaw.len().is_multiple_of(n) {
         return Err(Error::invalid(
             "yaw",
-            format!("{} values is not a whole number of {n}-turbine configurations", yaw.len()),
+            format!(
+                "{} values is not a whole number of {n}-turbine configurations",
+                yaw.len()
+            ),
         ));
     }
     let b = yaw.len() / n;

@@ -58,7 +58,10 @@ impl Turbine {
     /// Checks the tables: same lengths, finite, speeds strictly increasing, no negatives.
     pub fn validate(&self) -> Result<()> {
         if !(self.diameter.is_finite() && self.diameter > 0.0) {
-            return Err(Error::invalid("diameter", format!("{} must be > 0", self.diameter)));
+            return Err(Error::invalid(
+                "diameter",
+                format!("{} must be > 0", self.diameter),
+            ));
         }
         if !self.hub_height.is_finite() {
             return Err(Error::invalid("hub_height", "must be finite"));
@@ -77,7 +80,10 @@ impl Turbine {
         for (name, table) in [("ws", &self.ws), ("power", &self.power), ("ct", &self.ct)] {
             ensure_finite(name, table)?;
             if let Some(i) = table.iter().position(|v| *v < 0.0) {
-                return Err(Error::invalid(format!("{name}[{i}]"), "must not be negative"));
+                return Err(Error::invalid(
+                    format!("{name}[{i}]"),
+                    "must not be negative",
+                ));
             }
         }
         if let Some(i) = self.ws.windows(2).position(|w| w[1] <= w[0]) {

@@ -176,16 +176,26 @@ struct Pair {
     deflection: [f64; 8],
 }
 
-/// What a processed turbine contributes as a source.
-#[derive(Debug, Clone, Copy, Default)]
-struct Source {
-    ct: f64,
+/// What the processed turbines contribute as sources, one lane per configuration.
+#[derive(Debug, Clone, Copy)]
+struct Sources<const L: usize> {
+    ct: [f64; L],
     /// ε·D [m], the wake width at dw = 0.
-    eps_d: f64,
-    /// Initial skew angle α0 [rad] (§5).
-    alpha0: f64,
-    /// sign(yaw): the deflection goes to -hcw for positive yaw.
-    sign: f64,
+    eps_d: [f64; L],
+    /// sign(yaw)·α0 [rad], the signed initial skew angle (§5).
+    signed_alpha0: [f64; L],
+    alpha0_sq: [f64; L],
+}
+
+impl<const L: usize> Default for Sources<L> {
+    fn default() -> Self {
+        Sources {
+            ct: [0.0; L],
+            eps_d: [0.0; L],
+            signed_alpha0: [0.0; L],
+            alpha0_sq: [0.0; L],
+        }
+    }
 }
 
 /// A [`WakeModel`] prepared for one farm and one wind condition.
@@ -199,6 +209,8 @@ pub struct FarmFlow<'m> {
     /// Pairs grouped by destination: those of order position b are `pairs[starts[b]..starts[b+1]]`.
     starts: Vec<usize>,
     pairs: Vec<Pair>,
+    /// Whether no yaw can push this turbine's skew angle past the tan series' range.
+    series_valid: bool,
 }
 
 impl WakeModel {
@@ -240,13 +252,12 @@ impl WakeModel {
                 let dw = downwind[dst] - downwind[src];
                 let hcw = crosswind[dst] - crosswind[src];
                 // Sorted order gives dw ≥ 0, inside PyWake's dw > -1e-10 mask (§8).
-                let deflection = deflection_integrals(dw, d);
-                if !bounds.negligible(dw, hcw, deflection[0]) {
+                if !bounds.negligible(dw, hcw, deflection_g0(dw, d)) {
                     pairs.push(Pair {
                         src: a,
                         dw,
                         hcw,
-                        deflection,
+                        deflection: deflection_integrals(dw, d),
                     });
                 }
             }
@@ -259,6 +270,7 @@ impl WakeModel {
             order,
             starts,
             pairs,
+            series_valid: bounds.alpha_max <= SERIES_MAX_ALPHA,
         })
     }
 }
@@ -286,7 +298,9 @@ struct PairBounds {
     k: f64,
     /// Largest ε·D any operating point gives.
     eps_d_max: f64,
-    /// tan of the largest possible skew angle: the deflection rate never exceeds it.
+    /// The largest skew angle α0 any yaw and operating point gives [rad].
+    alpha_max: f64,
+    /// tan of it: the deflection rate never exceeds it.
     tan_alpha_max: f64,
     /// Farthest a rotor-average node sits from the hub [m].
     node_reach: f64,
@@ -305,6 +319,7 @@ impl PairBounds {
         PairBounds {
             k,
             eps_d_max: epsilon(ct_max) * turbine.diameter,
+            alpha_max,
             tan_alpha_max: alpha_max.min(PI / 2.0 - 1e-9).tan(),
             node_reach: reach * turbine.diameter / 2.0,
         }
@@ -332,23 +347,38 @@ fn madsen_a(x: f64) -> f64 {
 }
 
 /// The Jiménez trapezoid weights on the fractions s_n: δ = dw · Σ_n w_n · rate(dw·s_n).
-fn trapezoid_weights() -> [f64; 20] {
+const TRAPEZOID_W: [f64; 20] = {
     let mut w = [0.0; 20];
-    for n in 0..19 {
+    let mut n = 0;
+    while n < 19 {
         let h = 0.5 * (JIMENEZ_S[n + 1] - JIMENEZ_S[n]);
         w[n] += h;
         w[n + 1] += h;
+        n += 1;
     }
     w
+};
+
+/// g = 1/(1 + β·max(x, 0)/D)², the decay of the skew angle at downwind distance x.
+fn decay(x: f64, d: f64) -> f64 {
+    let r = 1.0 + JIMENEZ_BETA * x.max(0.0) / d;
+    1.0 / (r * r)
 }
 
-/// c_k · Σ_n w_n g_n^(2k+1) with g_n = 1/(1 + β·dw·s_n/D)².
+/// Σ_n w_n g_n: since tan(α0·g) ≤ g·tan(α0), it bounds the deflection of any yaw.
+fn deflection_g0(dw: f64, d: f64) -> f64 {
+    JIMENEZ_S
+        .iter()
+        .zip(TRAPEZOID_W)
+        .map(|(s, w)| w * decay(dw * s, d))
+        .sum()
+}
+
+/// c_k · Σ_n w_n g_n^(2k+1), k = 0..7, for the pair's downwind distance.
 fn deflection_integrals(dw: f64, d: f64) -> [f64; 8] {
-    let w = trapezoid_weights();
     let mut sums = [0.0; 8];
-    for (s, wn) in JIMENEZ_S.iter().zip(w) {
-        let r = 1.0 + JIMENEZ_BETA * (dw * s).max(0.0) / d;
-        let g = 1.0 / (r * r);
+    for (s, wn) in JIMENEZ_S.iter().zip(TRAPEZOID_W) {
+        let g = decay(dw * s, d);
         let g2 = g * g;
         let mut gp = g;
         for sum in &mut sums {
@@ -362,32 +392,107 @@ fn deflection_integrals(dw: f64, d: f64) -> [f64; 8] {
     sums
 }
 
-/// The deflection δ [m] of a source with skew angle α0 at downwind distance dw (§5).
-fn deflection(pair: &Pair, alpha0: f64, d: f64) -> f64 {
-    if alpha0 <= SERIES_MAX_ALPHA {
-        let a2 = alpha0 * alpha0;
-        let series = pair.deflection.iter().rev().fold(0.0, |acc, c| acc * a2 + c);
-        pair.dw * alpha0 * series
+/// The deflection δ [m] by the series, dw·α0·Σ_k (c_k G_k)·α0^(2k), signed like the yaw.
+#[inline(always)]
+fn deflection_series(pair: &Pair, signed_alpha0: f64, alpha0_sq: f64) -> f64 {
+    let series = pair
+        .deflection
+        .iter()
+        .rev()
+        .fold(0.0, |acc, c| acc * alpha0_sq + c);
+    pair.dw * signed_alpha0 * series
+}
+
+/// The deflection δ [m] by PyWake's trapezoid of tan, for skew angles beyond the series' range.
+fn deflection_trapezoid(dw: f64, signed_alpha0: f64, d: f64) -> f64 {
+    let alpha0 = signed_alpha0.abs();
+    let rate = |x: f64| (alpha0 * decay(x, d)).tan();
+    let delta: f64 = JIMENEZ_S
+        .windows(2)
+        .map(|s| {
+            let (x0, x1) = (dw * s[0], dw * s[1]);
+            0.5 * (rate(x0) + rate(x1)) * (x1 - x0)
+        })
+        .sum();
+    if signed_alpha0 < 0.0 {
+        -delta
     } else {
-        // Outside the series' range: PyWake's trapezoid as written.
-        let rate = |x: f64| {
-            let r = 1.0 + JIMENEZ_BETA * x.max(0.0) / d;
-            (alpha0 / (r * r)).tan()
-        };
-        JIMENEZ_S
-            .windows(2)
-            .map(|s| {
-                let (x0, x1) = (pair.dw * s[0], pair.dw * s[1]);
-                0.5 * (rate(x0) + rate(x1)) * (x1 - x0)
-            })
-            .sum()
+        delta
     }
 }
+
+/// e^x for x ≤ 0, written so that LLVM vectorises it across lanes (libm's `exp` is scalar):
+/// Cody-Waite reduction by ln 2, a degree-13 Taylor polynomial on |r| ≤ ln2/2 (truncation
+/// below 5e-18), and 2^k assembled in the exponent bits. Below -708 it gives e^-708 ≈ 3e-308.
+#[inline(always)]
+fn exp_nonpositive(x: f64) -> f64 {
+    const LN2_HI: f64 = 6.931_471_803_691_238e-1; // low 32 bits zero: k·LN2_HI is exact
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+    const SHIFTER: f64 = 6_755_399_441_055_744.0; // 1.5·2^52: adding it rounds to an integer
+    const TAYLOR: [f64; 14] = [
+        1.0,
+        1.0,
+        1.0 / 2.0,
+        1.0 / 6.0,
+        1.0 / 24.0,
+        1.0 / 120.0,
+        1.0 / 720.0,
+        1.0 / 5_040.0,
+        1.0 / 40_320.0,
+        1.0 / 362_880.0,
+        1.0 / 3_628_800.0,
+        1.0 / 39_916_800.0,
+        1.0 / 479_001_600.0,
+        1.0 / 6_227_020_800.0,
+    ];
+    let x = x.max(-708.0);
+    let t = x * std::f64::consts::LOG2_E + SHIFTER;
+    let k = t - SHIFTER;
+    let r = (x - k * LN2_HI) - k * LN2_LO;
+    let p = TAYLOR.iter().rev().fold(0.0, |acc, c| acc * r + c);
+    // The low bits of t hold k in two's complement; k + 1023 is the biased exponent of 2^k.
+    let k_bits = t.to_bits().wrapping_sub(SHIFTER.to_bits());
+    p * f64::from_bits(k_bits.wrapping_add(1023) << 52)
+}
+
+/// Configurations evaluated together, one per SIMD lane, by the batched path.
+const LANES: usize = 8;
 
 /// Reusable per-evaluation state, so that evaluating allocates nothing.
 #[derive(Debug, Clone, Default)]
 pub struct Scratch {
-    sources: Vec<Source>,
+    single: Vec<Sources<1>>,
+    lanes: Vec<Sources<LANES>>,
+    /// A full group of LANES rows (yaw, ws_eff, ct, power) for a batch's last, partial group.
+    padded: Vec<f64>,
+}
+
+/// Per-thread buffers for one group of LANES configurations.
+#[derive(Default)]
+struct Workspace {
+    scratch: Scratch,
+    ws_eff: Vec<f64>,
+    ct: Vec<f64>,
+    power: Vec<f64>,
+    farm: Vec<f64>,
+}
+
+impl Workspace {
+    fn run(&mut self, flow: &FarmFlow<'_>, yaw: &[f64]) {
+        let rows = yaw.len() / flow.n_turbines();
+        for buf in [&mut self.ws_eff, &mut self.ct, &mut self.power] {
+            buf.resize(yaw.len(), 0.0);
+        }
+        self.farm.resize(rows, 0.0);
+        flow.evaluate_group(
+            yaw,
+            &mut self.scratch,
+            &mut self.ws_eff,
+            &mut self.ct,
+            &mut self.power,
+            &mut self.farm,
+        );
+    }
 }
 
 impl FarmFlow<'_> {
@@ -400,40 +505,105 @@ impl FarmFlow<'_> {
         self.pairs.len()
     }
 
-    /// The deficit [m/s] of `src` at the destination of `pair`, averaged over the rotor.
-    fn deficit(&self, pair: &Pair, src: &Source) -> f64 {
-        let d = self.model.turbine.diameter;
-        let sigma = self.k * pair.dw + src.eps_d;
-        let sigma2 = sigma * sigma;
-        let x = src.ct * d * d / (8.0 * sigma2);
-        let amplitude = self.ws * (2.0 * madsen_a(x)).min(1.0);
-        let shift = if src.sign != 0.0 && pair.dw > 0.0 {
-            src.sign * deflection(pair, src.alpha0, d)
-        } else {
-            0.0
-        };
-        // Positive yaw pushes the wake centre to -hcw, i.e. the destination sits at hcw + δ.
-        let hcw = pair.hcw + shift;
-        let inv_two_sigma2 = 1.0 / (2.0 * sigma2);
-        match self.model.rotor_average {
-            RotorAverage::Centre => amplitude * (-hcw * hcw * inv_two_sigma2).exp(),
-            RotorAverage::Gq4x4 => {
-                let r = d / 2.0;
-                let avg: f64 = GQ4X4
-                    .iter()
-                    .map(|&(nx, ny, w)| {
-                        let h = hcw + r * nx;
-                        let v = r * ny;
-                        w * (-(h * h + v * v) * inv_two_sigma2).exp()
-                    })
-                    .sum();
-                amplitude * avg
+    /// The downstream sweep (§8) for L configurations at once: `yaw` and the outputs are
+    /// L×N row-major. Each lane runs the same IEEE operations in the same order, so a
+    /// configuration's result does not depend on its lane, its batch or the CPU's SIMD width.
+    // Lane loops index several per-lane arrays in lock step; that is what vectorises.
+    #[allow(clippy::needless_range_loop)]
+    #[inline(always)]
+    fn sweep<const L: usize, const GQ: bool, const SERIES: bool>(
+        &self,
+        yaw: &[f64],
+        sources: &mut Vec<Sources<L>>,
+        ws_eff: &mut [f64],
+        ct: &mut [f64],
+        power: &mut [f64],
+    ) -> [f64; L] {
+        let turbine = &self.model.turbine;
+        let n = self.order.len();
+        let d = turbine.diameter;
+        let radius = d / 2.0;
+        sources.resize(n, Sources::default());
+        let mut farm = [0.0; L];
+        for (b, &t) in self.order.iter().enumerate() {
+            let mut sum_sq = [0.0; L];
+            for pair in &self.pairs[self.starts[b]..self.starts[b + 1]] {
+                let src = &sources[pair.src];
+                if GQ {
+                    // §7: average each source's deficit over the rotor nodes, nodes outermost
+                    // so that the exponentials vectorise across lanes.
+                    let (mut amplitude, mut h, mut e) = ([0.0; L], [0.0; L], [0.0; L]);
+                    for l in 0..L {
+                        (amplitude[l], h[l], e[l]) = self.deficit_terms::<SERIES, L>(pair, src, l);
+                    }
+                    let mut shape = [0.0; L];
+                    for &(nx, ny, w) in &GQ4X4 {
+                        let vp2 = (radius * ny) * (radius * ny);
+                        for l in 0..L {
+                            let hp = h[l] + radius * nx;
+                            shape[l] += w * exp_nonpositive(e[l] * (hp * hp + vp2));
+                        }
+                    }
+                    for l in 0..L {
+                        let du = amplitude[l] * shape[l];
+                        sum_sq[l] += du * du; // §6 squared sum
+                    }
+                } else {
+                    for l in 0..L {
+                        let (amplitude, h, e) = self.deficit_terms::<SERIES, L>(pair, src, l);
+                        let du = amplitude * exp_nonpositive(e * h * h);
+                        sum_sq[l] += du * du; // §6 squared sum
+                    }
+                }
             }
+            let mut as_source = Sources::<L>::default();
+            for l in 0..L {
+                let u = self.ws - sum_sq[l].sqrt();
+                let gamma = yaw[l * n + t] * PI / 180.0;
+                let (sin_g, cos_g) = gamma.sin_cos();
+                let co = cos_g.abs(); // = cos(asin|sin γ|), §3.2
+                let op = turbine.operating_point(u, co);
+                let alpha0 = co * co * sin_g.abs() * op.ct / 2.0;
+                as_source.ct[l] = op.ct;
+                as_source.eps_d[l] = epsilon(op.ct) * d;
+                as_source.signed_alpha0[l] = if gamma < 0.0 { -alpha0 } else { alpha0 };
+                as_source.alpha0_sq[l] = alpha0 * alpha0;
+                ws_eff[l * n + t] = u;
+                ct[l * n + t] = op.ct;
+                power[l * n + t] = op.power;
+                farm[l] += op.power;
+            }
+            sources[b] = as_source;
         }
+        farm
+    }
+
+    /// For lane `l`: the deficit amplitude [m/s], the deflected cross-wind distance [m] and
+    /// the Gaussian's exponent factor -1/(2σ²), so that the deficit at cross-wind offset h
+    /// is amplitude·exp(factor·h²).
+    #[inline(always)]
+    fn deficit_terms<const SERIES: bool, const L: usize>(
+        &self,
+        pair: &Pair,
+        src: &Sources<L>,
+        l: usize,
+    ) -> (f64, f64, f64) {
+        let d = self.model.turbine.diameter;
+        // §4: Gaussian deficit with Madsen's ct→a, capped at U∞ (ct = 0 gives 0).
+        let sigma = self.k * pair.dw + src.eps_d[l];
+        let inv_s2 = 1.0 / (sigma * sigma);
+        let amplitude = self.ws * (2.0 * madsen_a(src.ct[l] * (d * d / 8.0) * inv_s2)).min(1.0);
+        // §5: positive yaw moves the wake to -hcw, i.e. the rotor sits at hcw + δ.
+        let shift = if SERIES {
+            deflection_series(pair, src.signed_alpha0[l], src.alpha0_sq[l])
+        } else {
+            deflection_trapezoid(pair.dw, src.signed_alpha0[l], d)
+        };
+        (amplitude, pair.hcw + shift, -0.5 * inv_s2)
     }
 
     /// Evaluates one configuration into the output rows; returns the farm power [W].
-    /// `yaw` is checked by the caller.
+    /// `yaw` must be finite (the batch entry points check it).
     pub fn evaluate_into(
         &self,
         yaw: &[f64],
@@ -442,36 +612,108 @@ impl FarmFlow<'_> {
         ct: &mut [f64],
         power: &mut [f64],
     ) -> f64 {
-        let turbine = &self.model.turbine;
-        let n = self.order.len();
-        scratch.sources.resize(n, Source::default());
-        let mut farm = 0.0;
-        for (b, &t) in self.order.iter().enumerate() {
-            let mut sum_sq = 0.0;
-            for pair in &self.pairs[self.starts[b]..self.starts[b + 1]] {
-                let src = &scratch.sources[pair.src];
-                if src.ct > 0.0 {
-                    let du = self.deficit(pair, src);
-                    sum_sq += du * du;
-                }
+        let s = &mut scratch.single;
+        let farm = match (self.model.rotor_average, self.series_valid) {
+            (RotorAverage::Centre, true) => self.sweep::<1, false, true>(yaw, s, ws_eff, ct, power),
+            (RotorAverage::Centre, false) => {
+                self.sweep::<1, false, false>(yaw, s, ws_eff, ct, power)
             }
-            let u = self.ws - sum_sq.sqrt();
-            let gamma = yaw[t] * PI / 180.0;
-            let (sin_g, cos_g) = gamma.sin_cos();
-            let co = cos_g.abs(); // = cos(asin|sin γ|), §3.2
-            let op = turbine.operating_point(u, co);
-            scratch.sources[b] = Source {
-                ct: op.ct,
-                eps_d: epsilon(op.ct) * turbine.diameter,
-                alpha0: co * co * sin_g.abs() * op.ct / 2.0,
-                sign: if gamma == 0.0 { 0.0 } else { gamma.signum() },
-            };
-            ws_eff[t] = u;
-            ct[t] = op.ct;
-            power[t] = op.power;
-            farm += op.power;
+            (RotorAverage::Gq4x4, true) => self.sweep::<1, true, true>(yaw, s, ws_eff, ct, power),
+            (RotorAverage::Gq4x4, false) => self.sweep::<1, true, false>(yaw, s, ws_eff, ct, power),
+        };
+        farm[0]
+    }
+
+    /// Evaluates up to LANES configurations (`yaw` is rows×N) into rows×N outputs.
+    fn evaluate_group(
+        &self,
+        yaw: &[f64],
+        scratch: &mut Scratch,
+        ws_eff: &mut [f64],
+        ct: &mut [f64],
+        power: &mut [f64],
+        farm: &mut [f64],
+    ) {
+        let n = self.n_turbines();
+        let rows = yaw.len() / n;
+        if !self.series_valid || rows == 1 {
+            // A lone configuration, or a turbine whose skew angle can leave the series'
+            // range (rare): one at a time.
+            for (r, f) in farm.iter_mut().enumerate() {
+                let span = r * n..(r + 1) * n;
+                *f = self.evaluate_into(
+                    &yaw[span.clone()],
+                    scratch,
+                    &mut ws_eff[span.clone()],
+                    &mut ct[span.clone()],
+                    &mut power[span],
+                );
+            }
+            return;
         }
-        farm
+        if rows == LANES {
+            farm.copy_from_slice(&self.sweep_lanes(yaw, &mut scratch.lanes, ws_eff, ct, power));
+            return;
+        }
+        // A partial group: pad with copies of its last row.
+        let full = LANES * n;
+        let mut padded = std::mem::take(&mut scratch.padded);
+        padded.resize(4 * full, 0.0);
+        let (y, rest) = padded.split_at_mut(full);
+        let (w, rest) = rest.split_at_mut(full);
+        let (c, p) = rest.split_at_mut(full);
+        y[..yaw.len()].copy_from_slice(yaw);
+        for r in rows..LANES {
+            y.copy_within((rows - 1) * n..rows * n, r * n);
+        }
+        let f = self.sweep_lanes(y, &mut scratch.lanes, w, c, p);
+        ws_eff.copy_from_slice(&w[..yaw.len()]);
+        ct.copy_from_slice(&c[..yaw.len()]);
+        power.copy_from_slice(&p[..yaw.len()]);
+        farm.copy_from_slice(&f[..rows]);
+        scratch.padded = padded;
+    }
+
+    /// The LANES-wide sweep, compiled for the widest SIMD this CPU has.
+    fn sweep_lanes(
+        &self,
+        yaw: &[f64],
+        sources: &mut Vec<Sources<LANES>>,
+        ws_eff: &mut [f64],
+        ct: &mut [f64],
+        power: &mut [f64],
+    ) -> [f64; LANES] {
+        let gq = self.model.rotor_average == RotorAverage::Gq4x4;
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("avx512dq")
+            {
+                // SAFETY: the CPU has the features the function is compiled for.
+                return unsafe {
+                    if gq {
+                        simd::avx512::<true>(self, yaw, sources, ws_eff, ct, power)
+                    } else {
+                        simd::avx512::<false>(self, yaw, sources, ws_eff, ct, power)
+                    }
+                };
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: as above.
+                return unsafe {
+                    if gq {
+                        simd::avx2::<true>(self, yaw, sources, ws_eff, ct, power)
+                    } else {
+                        simd::avx2::<false>(self, yaw, sources, ws_eff, ct, power)
+                    }
+                };
+            }
+        }
+        if gq {
+            self.sweep::<LANES, true, true>(yaw, sources, ws_eff, ct, power)
+        } else {
+            self.sweep::<LANES, false, true>(yaw, sources, ws_eff, ct, power)
+        }
     }
 
     /// Evaluates B configurations (`yaw` is B×N row-major, degrees), in parallel.
@@ -485,13 +727,14 @@ impl FarmFlow<'_> {
             power: vec![0.0; b * n],
             farm_power: vec![0.0; b],
         };
-        yaw.par_chunks(n)
-            .zip(out.ws_eff.par_chunks_mut(n))
-            .zip(out.ct.par_chunks_mut(n))
-            .zip(out.power.par_chunks_mut(n))
-            .zip(out.farm_power.par_iter_mut())
+        let group = LANES * n;
+        yaw.par_chunks(group)
+            .zip(out.ws_eff.par_chunks_mut(group))
+            .zip(out.ct.par_chunks_mut(group))
+            .zip(out.power.par_chunks_mut(group))
+            .zip(out.farm_power.par_chunks_mut(LANES))
             .for_each_init(Scratch::default, |scratch, ((((y, w), c), p), f)| {
-                *f = self.evaluate_into(y, scratch, w, c, p);
+                self.evaluate_group(y, scratch, w, c, p, f);
             });
         Ok(out)
     }
@@ -502,19 +745,34 @@ impl FarmFlow<'_> {
     }
 }
 
-/// Per-thread buffers for the evaluations whose ws_eff and ct rows are not kept.
-#[derive(Default)]
-struct Workspace {
-    scratch: Scratch,
-    ws_eff: Vec<f64>,
-    ct: Vec<f64>,
-}
+/// The lane sweep compiled with wider SIMD; the arithmetic is unchanged (Rust never fuses
+/// a·b + c on its own), so results are bit-identical to the portable build.
+#[cfg(target_arch = "x86_64")]
+mod simd {
+    use super::{FarmFlow, Sources, LANES};
 
-impl Workspace {
-    fn run(&mut self, flow: &FarmFlow<'_>, yaw: &[f64], power: &mut [f64]) -> f64 {
-        self.ws_eff.resize(yaw.len(), 0.0);
-        self.ct.resize(yaw.len(), 0.0);
-        flow.evaluate_into(yaw, &mut self.scratch, &mut self.ws_eff, &mut self.ct, power)
+    #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2")]
+    pub(super) unsafe fn avx512<const GQ: bool>(
+        flow: &FarmFlow<'_>,
+        yaw: &[f64],
+        sources: &mut Vec<Sources<LANES>>,
+        ws_eff: &mut [f64],
+        ct: &mut [f64],
+        power: &mut [f64],
+    ) -> [f64; LANES] {
+        flow.sweep::<LANES, GQ, true>(yaw, sources, ws_eff, ct, power)
+    }
+
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn avx2<const GQ: bool>(
+        flow: &FarmFlow<'_>,
+        yaw: &[f64],
+        sources: &mut Vec<Sources<LANES>>,
+        ws_eff: &mut [f64],
+        ct: &mut [f64],
+        power: &mut [f64],
+    ) -> [f64; LANES] {
+        flow.sweep::<LANES, GQ, true>(yaw, sources, ws_eff, ct, power)
     }
 }
 
@@ -530,10 +788,11 @@ impl FarmPower for FarmFlow<'_> {
             return Err(Error::invalid("output", "turbine power needs B×N values"));
         }
         power
-            .par_chunks_mut(n)
-            .zip(yaw.par_chunks(n))
+            .par_chunks_mut(LANES * n)
+            .zip(yaw.par_chunks(LANES * n))
             .for_each_init(Workspace::default, |ws, (p, y)| {
-                ws.run(self, y, p);
+                ws.run(self, y);
+                p.copy_from_slice(&ws.power);
             });
         Ok(())
     }
@@ -542,14 +801,17 @@ impl FarmPower for FarmFlow<'_> {
         let n = self.n_turbines();
         let b = check_yaw_batch(yaw, n, farm.len())?;
         if farm.len() != b {
-            return Err(Error::invalid("output", "farm power needs one value per configuration"));
+            return Err(Error::invalid(
+                "output",
+                "farm power needs one value per configuration",
+            ));
         }
-        farm.par_iter_mut()
-            .zip(yaw.par_chunks(n))
-            .for_each_init(
-                || (Workspace::default(), vec![0.0; n]),
-                |(ws, power), (f, y)| *f = ws.run(self, y, power),
-            );
+        farm.par_chunks_mut(LANES)
+            .zip(yaw.par_chunks(LANES * n))
+            .for_each_init(Workspace::default, |ws, (f, y)| {
+                ws.run(self, y);
+                f.copy_from_slice(&ws.farm);
+            });
         Ok(())
     }
 }
@@ -575,8 +837,16 @@ mod tests {
             (Variant::Niayifar, 6.94535666, 450_273.486),
         ] {
             let m = model(variant);
-            let r = m.prepare(&row(7.0), wind).unwrap().evaluate(&[0.0, 0.0]).unwrap();
-            assert!((r.ws_eff[1] - ws_down).abs() < 1e-7, "{variant:?} {}", r.ws_eff[1]);
+            let r = m
+                .prepare(&row(7.0), wind)
+                .unwrap()
+                .evaluate(&[0.0, 0.0])
+                .unwrap();
+            assert!(
+                (r.ws_eff[1] - ws_down).abs() < 1e-7,
+                "{variant:?} {}",
+                r.ws_eff[1]
+            );
             assert!((r.power[1] - p_down).abs() < 1e-2);
         }
         let r = model(Variant::Niayifar)
@@ -593,48 +863,86 @@ mod tests {
         // Destination 0.5 D north of the wake axis: +20° pushes the wake south, away from it.
         let xy = [[0.0, 0.0], [400.0, 40.0]];
         let m = model(Variant::Bastankhah);
-        let flow = m.prepare(&xy, WindCondition::new(10.0, 270.0, 0.06)).unwrap();
+        let flow = m
+            .prepare(&xy, WindCondition::new(10.0, 270.0, 0.06))
+            .unwrap();
         let away = flow.evaluate(&[20.0, 0.0]).unwrap().ws_eff[1];
         let onto = flow.evaluate(&[-20.0, 0.0]).unwrap().ws_eff[1];
         assert!((away - 9.65821481).abs() < 1e-7, "{away}");
         assert!((onto - 6.85125423).abs() < 1e-7, "{onto}");
     }
 
-    #[test]
-    fn series_deflection_equals_the_trapezoid() {
-        // The rearranged integral against PyWake's trapezoid of tan, at the series' edge.
-        let d = 80.0;
-        for dw in [80.0, 400.0, 1200.0, 4000.0] {
-            let pair = Pair {
-                src: 0,
-                dw,
-                hcw: 0.0,
-                deflection: deflection_integrals(dw, d),
-            };
-            for alpha0 in [0.01, 0.1, 0.157, SERIES_MAX_ALPHA] {
-                let series = deflection(&pair, alpha0, d);
-                let exact = trapezoid(dw, alpha0, d);
-                assert!((series - exact).abs() <= 1e-13 * exact, "{dw} {alpha0}");
-            }
-        }
-        // §10: δ for yaw 25°, ct 0.662139 at 7 D is 37.9596 m.
-        let g = 25f64 * PI / 180.0;
-        let alpha0 = g.cos().powi(2) * g.sin() * 0.662139436 / 2.0;
-        let pair = Pair {
+    fn pair(dw: f64) -> Pair {
+        Pair {
             src: 0,
-            dw: 560.0,
+            dw,
             hcw: 0.0,
-            deflection: deflection_integrals(560.0, d),
-        };
-        assert!((deflection(&pair, alpha0, d) - 37.9596).abs() < 1e-4);
+            deflection: deflection_integrals(dw, 80.0),
+        }
     }
 
-    fn trapezoid(dw: f64, alpha0: f64, d: f64) -> f64 {
-        let rate = |x: f64| (alpha0 / (1.0 + JIMENEZ_BETA * x / d).powi(2)).tan();
-        JIMENEZ_S
-            .windows(2)
-            .map(|s| 0.5 * (rate(dw * s[0]) + rate(dw * s[1])) * (dw * s[1] - dw * s[0]))
-            .sum()
+    #[test]
+    fn series_deflection_equals_the_trapezoid() {
+        // The rearranged integral against PyWake's trapezoid of tan, up to the series' edge.
+        for dw in [0.0, 80.0, 400.0, 1200.0, 4000.0, 20000.0] {
+            for alpha0 in [-0.157, 0.001, 0.01, 0.1, 0.157, SERIES_MAX_ALPHA] {
+                let series = deflection_series(&pair(dw), alpha0, alpha0 * alpha0);
+                let exact = deflection_trapezoid(dw, alpha0, 80.0);
+                assert!(
+                    (series - exact).abs() <= 1e-14 * exact.abs() + 1e-300,
+                    "{dw} {alpha0}"
+                );
+            }
+        }
+        // §10: δ for yaw 25°, ct 0.662139 at 1 and 7 D is 8.3894 and 37.9596 m.
+        let g = 25f64 * PI / 180.0;
+        let alpha0 = g.cos().powi(2) * g.sin() * 0.662139436 / 2.0;
+        let at = |dw: f64| deflection_series(&pair(dw), alpha0, alpha0 * alpha0);
+        assert!((at(80.0) - 8.3894).abs() < 1e-4);
+        assert!((at(560.0) - 37.9596).abs() < 1e-4);
+    }
+
+    #[test]
+    fn lane_exp_matches_libm() {
+        let mut worst: f64 = 0.0;
+        let mut x = -707.9;
+        while x <= 0.0 {
+            let (ours, libm) = (exp_nonpositive(x), x.exp());
+            worst = worst.max(((ours - libm) / libm).abs());
+            x += 0.0137;
+        }
+        assert!(worst < 4e-16, "worst relative error {worst:e}");
+        assert_eq!(exp_nonpositive(0.0), 1.0);
+        assert!(exp_nonpositive(-1e6) < 1e-300);
+    }
+
+    #[test]
+    fn batched_lanes_are_bit_identical_to_single_evaluations() {
+        let xy: Vec<[f64; 2]> = (0..23)
+            .map(|i| [(i % 5) as f64 * 500.0, (i / 5) as f64 * 430.0 + i as f64])
+            .collect();
+        let yaw: Vec<f64> = (0..23 * 19)
+            .map(|i| ((i * 37) % 61) as f64 - 30.0)
+            .collect();
+        for ra in [RotorAverage::Centre, RotorAverage::Gq4x4] {
+            let m = WakeModel::new(Turbine::v80(), Variant::Niayifar, ra);
+            let flow = m
+                .prepare(&xy, WindCondition::new(9.0, 283.0, 0.08))
+                .unwrap();
+            let batch = flow.evaluate_batch(&yaw).unwrap();
+            for (b, row) in yaw.chunks(23).enumerate() {
+                let one = flow.evaluate(row).unwrap();
+                assert_eq!(
+                    one.power,
+                    batch.power[b * 23..(b + 1) * 23],
+                    "{ra:?} row {b}"
+                );
+                assert_eq!(one.farm_power[0].to_bits(), batch.farm_power[b].to_bits());
+            }
+            let mut farm = vec![0.0; 19];
+            flow.farm_power_batch(&yaw, &mut farm).unwrap();
+            assert_eq!(farm, batch.farm_power);
+        }
     }
 
     #[test]
@@ -643,9 +951,19 @@ mod tests {
         // the result must still match the full pair sum.
         let m = model(Variant::Niayifar);
         let xy: Vec<[f64; 2]> = (0..20).map(|i| [0.0, i as f64 * 2000.0]).collect();
-        let flow = m.prepare(&xy, WindCondition::new(10.0, 270.0, 0.06)).unwrap();
-        assert_eq!(flow.n_pairs(), 0, "side-by-side turbines 25 D apart never interact");
+        let flow = m
+            .prepare(&xy, WindCondition::new(10.0, 270.0, 0.06))
+            .unwrap();
+        assert_eq!(
+            flow.n_pairs(),
+            0,
+            "side-by-side turbines 25 D apart never interact"
+        );
         let flow = m.prepare(&xy, WindCondition::new(10.0, 0.0, 0.06)).unwrap();
-        assert_eq!(flow.n_pairs(), 190, "in a line along the wind every pair is kept");
+        assert_eq!(
+            flow.n_pairs(),
+            190,
+            "in a line along the wind every pair is kept"
+        );
     }
 }

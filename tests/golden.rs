@@ -9,7 +9,10 @@ use wakesteer::cases::CaseFile;
 use wakesteer::turbine::Turbine;
 use wakesteer::WakeModel;
 
-const FILES: [&str; 2] = ["tests/golden/pywake_cases.json", "tests/golden/pywake_cases_rotoravg.json"];
+const FILES: [&str; 2] = [
+    "tests/golden/pywake_cases.json",
+    "tests/golden/pywake_cases_rotoravg.json",
+];
 
 /// 1e-7 relative, or 1e-3 absolute where PyWake's value is zero (WAKE_MODEL.md §0).
 fn close(ours: f64, pywake: f64) -> bool {
@@ -48,11 +51,33 @@ fn library_matches_every_pywake_case() {
         let mut worst: f64 = 0.0;
         for (case, raw) in parsed.cases.iter().zip(raw["cases"].as_array().unwrap()) {
             let model = WakeModel::new(turbine.clone(), case.variant, case.rotor_average);
-            let r = model.prepare(&case.xy, case.wind).unwrap().evaluate(&case.yaw).unwrap();
-            compare(&case.id, "ws_eff", &r.ws_eff, &expected(raw, "ws_eff"), &mut worst);
-            compare(&case.id, "power", &r.power, &expected(raw, "power"), &mut worst);
+            let r = model
+                .prepare(&case.xy, case.wind)
+                .unwrap()
+                .evaluate(&case.yaw)
+                .unwrap();
+            compare(
+                &case.id,
+                "ws_eff",
+                &r.ws_eff,
+                &expected(raw, "ws_eff"),
+                &mut worst,
+            );
+            compare(
+                &case.id,
+                "power",
+                &r.power,
+                &expected(raw, "power"),
+                &mut worst,
+            );
             compare(&case.id, "ct", &r.ct, &expected(raw, "ct"), &mut worst);
-            compare(&case.id, "farm_power", &r.farm_power, &expected(raw, "farm_power"), &mut worst);
+            compare(
+                &case.id,
+                "farm_power",
+                &r.farm_power,
+                &expected(raw, "farm_power"),
+                &mut worst,
+            );
         }
         eprintln!("{file}: worst relative difference {worst:.2e}");
     }
@@ -65,17 +90,30 @@ fn cli_contract_reproduces_the_golden_file() {
             .args(["farm-power", "--cases", file])
             .output()
             .unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let ours: Value = serde_json::from_slice(&out.stdout).unwrap();
         let golden: Value = serde_json::from_str(&std::fs::read_to_string(file).unwrap()).unwrap();
-        let (ours, golden) = (ours["cases"].as_array().unwrap(), golden["cases"].as_array().unwrap());
+        let (ours, golden) = (
+            ours["cases"].as_array().unwrap(),
+            golden["cases"].as_array().unwrap(),
+        );
         assert_eq!(ours.len(), golden.len());
         let mut worst = 0.0;
         for (o, g) in ours.iter().zip(golden) {
             assert_eq!(o["id"], g["id"]);
             assert_eq!(o["group"], g["group"], "unused keys survive the round trip");
             for key in ["ws_eff", "power", "ct", "farm_power"] {
-                compare(g["id"].as_str().unwrap(), key, &expected(o, key), &expected(g, key), &mut worst);
+                compare(
+                    g["id"].as_str().unwrap(),
+                    key,
+                    &expected(o, key),
+                    &expected(g, key),
+                    &mut worst,
+                );
             }
         }
     }
@@ -94,7 +132,8 @@ fn cli_reads_stdin_and_writes_output_file() {
         .status()
         .unwrap();
     assert!(status.success());
-    let written: Value = serde_json::from_str(&std::fs::read_to_string(&out_path).unwrap()).unwrap();
+    let written: Value =
+        serde_json::from_str(&std::fs::read_to_string(&out_path).unwrap()).unwrap();
     assert_eq!(written["n_cases"], 150);
     std::fs::remove_dir_all(dir).unwrap();
 }
@@ -122,7 +161,11 @@ fn cli_refuses_bad_cases_with_a_named_error() {
         assert!(!out.status.success(), "{} was accepted", path.display());
         assert!(out.stdout.is_empty(), "{} wrote output", path.display());
         for fragment in expect.lines().filter(|l| !l.is_empty()) {
-            assert!(stderr.contains(fragment), "{}: {stderr:?} lacks {fragment:?}", path.display());
+            assert!(
+                stderr.contains(fragment),
+                "{}: {stderr:?} lacks {fragment:?}",
+                path.display()
+            );
         }
         n += 1;
     }
