@@ -7,6 +7,7 @@ pub mod cases;
 pub mod error;
 pub mod layout;
 pub mod objective;
+pub mod optimise;
 pub mod turbine;
 pub mod wake;
 

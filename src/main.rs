@@ -9,8 +9,12 @@ use rayon::prelude::*;
 
 use wakesteer::cases::{CaseFile, CaseOutput};
 use wakesteer::layout::Layout;
+use wakesteer::optimise::{
+    optimise_farm, AnytimeSettings, Budget, GaSettings, GeometricSettings, Optimiser,
+    SerialRefineSettings,
+};
 use wakesteer::turbine::Turbine;
-use wakesteer::{RotorAverage, Variant, WakeModel, WindCondition};
+use wakesteer::{FarmModel, RotorAverage, Variant, WakeModel, WindCondition};
 
 #[derive(Parser)]
 #[command(
@@ -31,6 +35,8 @@ enum Command {
     /// Farm power for flow cases in PyWake's golden-case JSON schema, or for a built-in
     /// Horns Rev 1 example when no cases are given.
     FarmPower(FarmPowerArgs),
+    /// Optimise yaw for one wind condition and print the result.
+    Optimise(OptimiseArgs),
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -54,6 +60,76 @@ struct FarmPowerArgs {
     backend: Backend,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum OptimiserKind {
+    /// The paper's genetic algorithm.
+    Ga,
+    /// FLORIS-style Serial-Refine.
+    SerialRefine,
+    /// Geometric yaw: no power model.
+    Geometric,
+    /// Seeded Serial-Refine rounds until the budget ends (the controller's default).
+    Anytime,
+}
+
+#[derive(Args)]
+struct OptimiseArgs {
+    /// Layout file (YAML or CSV).
+    #[arg(long, default_value = "config/layouts/hornsrev1.yaml")]
+    layout: PathBuf,
+    /// Free-stream wind speed [m/s].
+    #[arg(long)]
+    ws: f64,
+    /// Wind direction, where the wind comes from [deg].
+    #[arg(long)]
+    wd: f64,
+    /// Ambient turbulence intensity [-].
+    #[arg(long)]
+    ti: f64,
+    #[arg(long, value_enum, default_value = "niayifar")]
+    variant: Variant,
+    #[arg(long, value_enum, default_value = "gq4x4")]
+    rotor_average: RotorAverage,
+    #[arg(long, value_enum, default_value = "wake")]
+    backend: Backend,
+    #[arg(long, value_enum, default_value = "ga")]
+    optimiser: OptimiserKind,
+    /// GA population.
+    #[arg(long, default_value_t = 200)]
+    population: usize,
+    /// GA generations.
+    #[arg(long, default_value_t = 500)]
+    generations: usize,
+    /// GA crossover probability.
+    #[arg(long, default_value_t = 0.7)]
+    crossover: f64,
+    /// GA mutation probability.
+    #[arg(long, default_value_t = 0.1)]
+    mutation: f64,
+    /// Serial-Refine points per pass.
+    #[arg(long, value_delimiter = ',', default_value = "5,4")]
+    passes: Vec<usize>,
+    /// Stop after this many seconds (returns the best so far).
+    #[arg(long)]
+    budget_seconds: Option<f64>,
+    /// Stop after this many farm-power evaluations.
+    #[arg(long)]
+    budget_evaluations: Option<u64>,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Yaw bounds [deg].
+    #[arg(long, default_value_t = -30.0, allow_hyphen_values = true)]
+    yaw_min: f64,
+    #[arg(long, default_value_t = 30.0, allow_hyphen_values = true)]
+    yaw_max: f64,
+    /// Turbine ids to treat as unavailable (removed from the farm, commanded 0).
+    #[arg(long, value_delimiter = ',')]
+    unavailable: Vec<String>,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
 fn main() {
     let cli = Cli::parse();
     tracing_subscriber::fmt()
@@ -62,6 +138,7 @@ fn main() {
         .init();
     let result = match cli.command {
         Command::FarmPower(args) => farm_power(args),
+        Command::Optimise(args) => optimise(args),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");
@@ -153,5 +230,107 @@ fn hornsrev1_example(turbine: Turbine) -> Result<()> {
             );
         }
     }
+    Ok(())
+}
+
+fn optimise(args: OptimiseArgs) -> Result<()> {
+    let (layout, turbine) = Layout::load_with_turbine(&args.layout)?;
+    let wind = WindCondition::new(args.ws, args.wd, args.ti);
+    wind.validate().context("wind condition")?;
+    let ids = layout.ids();
+    let mut available = vec![true; layout.len()];
+    for id in &args.unavailable {
+        let i = ids
+            .iter()
+            .position(|t| t == id)
+            .with_context(|| format!("--unavailable: unknown turbine id {id:?}"))?;
+        available[i] = false;
+    }
+    let optimiser = match args.optimiser {
+        OptimiserKind::Ga => Optimiser::Ga(GaSettings {
+            population: args.population,
+            generations: args.generations,
+            crossover: args.crossover,
+            mutation: args.mutation,
+            seed: args.seed,
+            ..GaSettings::default()
+        }),
+        OptimiserKind::SerialRefine => Optimiser::SerialRefine(SerialRefineSettings {
+            passes: args.passes.clone(),
+        }),
+        OptimiserKind::Geometric => Optimiser::Geometric(GeometricSettings::default()),
+        OptimiserKind::Anytime => Optimiser::Anytime(AnytimeSettings::default()),
+    };
+    let budget = Budget {
+        evaluations: args.budget_evaluations,
+        seconds: args.budget_seconds,
+    };
+    let Backend::Wake = args.backend;
+    let model = WakeModel::new(turbine, args.variant, args.rotor_average);
+    let xy = layout.positions();
+    let result = optimise_farm(
+        &model,
+        &xy,
+        &available,
+        wind,
+        (args.yaw_min, args.yaw_max),
+        &optimiser,
+        budget,
+        None,
+    )?;
+    let o = &result.outcome;
+    if args.json {
+        let report = serde_json::json!({
+            "turbine_ids": ids,
+            "yaw": result.yaw,
+            "available": available,
+            "farm_power": o.farm_power,
+            "baseline_farm_power": o.baseline_farm_power,
+            "gain": o.gain(),
+            "evaluations": o.evaluations,
+            "seconds": o.seconds,
+            "history": o.history,
+            "optimiser": optimiser.name(),
+            "backend": model.name(),
+            "variant": args.variant.as_str(),
+            "rotor_average": args.rotor_average.as_str(),
+            "wind": wind,
+        });
+        println!("{}", serde_json::to_string(&report)?);
+        return Ok(());
+    }
+    println!(
+        "{}: {} turbines ({} available), ws {} m/s, wd {} deg, TI {}; {} / {} / {}",
+        layout.name,
+        layout.len(),
+        available.iter().filter(|a| **a).count(),
+        wind.ws,
+        wind.wd,
+        wind.ti,
+        model.name(),
+        args.variant.as_str(),
+        args.rotor_average.as_str()
+    );
+    println!("{:<8} {:>9}", "turbine", "yaw deg");
+    for ((id, y), a) in ids.iter().zip(&result.yaw).zip(&available) {
+        if *y != 0.0 || !a {
+            println!(
+                "{:<8} {:>9.2}{}",
+                id,
+                y,
+                if *a { "" } else { "  (unavailable)" }
+            );
+        }
+    }
+    println!("(turbines not listed stay at 0)");
+    println!(
+        "{}: farm power {:.4} MW, baseline {:.4} MW, gain {:+.3} %, {} evaluations in {:.2} s",
+        optimiser.name(),
+        o.farm_power / 1e6,
+        o.baseline_farm_power / 1e6,
+        100.0 * o.gain(),
+        o.evaluations,
+        o.seconds
+    );
     Ok(())
 }

@@ -1,0 +1,69 @@
+//! The controller's optimiser: seed, then Serial-Refine sweeps until the budget runs out.
+//!
+//! It starts from the best of zero yaw, the warm start (the previous decision) and geometric
+//! yaw. Each round is a Serial-Refine schedule whose first pass has an odd number of points,
+//! so that zero and small offsets are always tried (plain Serial-Refine with 5 points over
+//! ±30° never tries below ±15°). Rounds repeat while they gain; then the search window
+//! halves. Any stop returns the best configuration so far.
+
+use serde::{Deserialize, Serialize};
+
+use super::{geometric_yaw, serial_refine, GeometricSettings, Search};
+use crate::error::{Error, Result};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AnytimeSettings {
+    /// Serial-Refine passes of each round; the first must be odd.
+    pub passes: Vec<usize>,
+    /// A round counts as gaining when it improves farm power by more than this fraction.
+    pub min_gain: f64,
+    /// The window half-width [deg] below which the search stops.
+    pub min_window: f64,
+}
+
+impl Default for AnytimeSettings {
+    fn default() -> Self {
+        AnytimeSettings {
+            passes: vec![9, 4, 4],
+            min_gain: 1e-6,
+            min_window: 0.5,
+        }
+    }
+}
+
+pub(super) fn run(
+    search: &mut Search<'_>,
+    s: &AnytimeSettings,
+    warm_start: Option<&[f64]>,
+) -> Result<()> {
+    serial_refine::SerialRefineSettings {
+        passes: s.passes.clone(),
+    }
+    .validate()?;
+    if s.passes[0] % 2 == 0 {
+        return Err(Error::invalid(
+            "passes[0]",
+            "must be odd, so that zero is tried",
+        ));
+    }
+    let geometric = geometric_yaw(search.problem(), &GeometricSettings::default());
+    let mut seeds = geometric;
+    if let Some(w) = warm_start {
+        seeds.extend_from_slice(w);
+    }
+    search.evaluate(&seeds, 0)?;
+    let (lo, hi) = search.bounds();
+    let mut window = (hi - lo) / 2.0;
+    while !search.exhausted() && window >= s.min_window {
+        let (start, before) = {
+            let (y, p) = search.best();
+            (y.to_vec(), p)
+        };
+        let (_, after) = serial_refine::refine(search, &s.passes, start, window)?;
+        if after <= before * (1.0 + s.min_gain) {
+            window /= 2.0;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,63 @@
+"""`wakesteer farm-power` against PyWake 2.6.20 run live, on random farms the golden files
+do not contain: both variants, both rotor averages, UTM-sized offsets, random yaw."""
+import json
+import os
+import subprocess
+
+import numpy as np
+import pytest
+from py_wake.deficit_models import BastankhahGaussianDeficit, NiayifarGaussianDeficit
+from py_wake.deflection_models import JimenezWakeDeflection
+from py_wake.examples.data.hornsrev1 import V80
+from py_wake.rotor_avg_models import GQGridRotorAvg
+from py_wake.site import UniformSite
+from py_wake.superposition_models import SquaredSum
+from py_wake.wind_farm_models import PropagateDownwind
+
+BIN = os.environ.get("WAKESTEER_BIN", "target/debug/wakesteer")
+
+
+def pywake(variant, rotor_average):
+    kw = {"rotorAvgModel": GQGridRotorAvg(4, 4)} if rotor_average == "gq4x4" else {}
+    deficit = (NiayifarGaussianDeficit(use_effective_ti=False, **kw) if variant == "niayifar"
+               else BastankhahGaussianDeficit(**kw))
+    return PropagateDownwind(UniformSite(p_wd=[1], ti=0.1), V80(), wake_deficitModel=deficit,
+                             superpositionModel=SquaredSum(), deflectionModel=JimenezWakeDeflection())
+
+
+def random_cases(seed, count):
+    rng = np.random.default_rng(seed)
+    cases = []
+    while len(cases) < count:
+        n = int(rng.integers(2, 30))
+        xy = rng.uniform(0, 4000, size=(n, 2))
+        d = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))
+        if np.min(d + np.eye(n) * 1e9) < 160:
+            continue
+        if rng.random() < 0.3:
+            xy += [4.2e5, 6.1e6]
+        k = len(cases)
+        cases.append({
+            "id": f"live{k}", "variant": ["bastankhah", "niayifar"][k % 2],
+            "rotor_average": ["centre", "gq4x4"][(k // 2) % 2],
+            "ws": float(rng.uniform(4, 16)), "wd": float(rng.uniform(0, 360)),
+            "ti": float(rng.uniform(0.04, 0.2)), "x": xy[:, 0].tolist(), "y": xy[:, 1].tolist(),
+            "yaw": rng.uniform(-30, 30, n).tolist(),
+        })
+    return cases
+
+
+@pytest.mark.parametrize("seed", [11, 12])
+def test_farm_power_matches_pywake_live(seed):
+    cases = random_cases(seed, 12)
+    out = subprocess.run([BIN, "farm-power", "--cases", "-"], input=json.dumps({"cases": cases}),
+                         capture_output=True, text=True, check=True)
+    ours = json.loads(out.stdout)["cases"]
+    for case, mine in zip(cases, ours):
+        sim = pywake(case["variant"], case["rotor_average"])(
+            case["x"], case["y"], wd=case["wd"], ws=case["ws"], TI=case["ti"], yaw=case["yaw"], tilt=0)
+        power = sim.Power.values.ravel()
+        ws_eff = sim.WS_eff.values.ravel()
+        np.testing.assert_allclose(mine["power"], power, rtol=1e-7, atol=1e-3, err_msg=case["id"])
+        np.testing.assert_allclose(mine["ws_eff"], ws_eff, rtol=1e-7, err_msg=case["id"])
+        assert abs(mine["farm_power"] - power.sum()) <= 1e-7 * power.sum()
