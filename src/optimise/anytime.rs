@@ -41,7 +41,7 @@ pub(super) fn run(
         passes: s.passes.clone(),
     }
     .validate()?;
-    if s.passes[0] % 2 == 0 {
+    if s.passes[0].is_multiple_of(2) {
         return Err(Error::invalid(
             "passes[0]",
             "must be odd, so that zero is tried",

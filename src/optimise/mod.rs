@@ -208,7 +208,7 @@ impl<'p> Search<'p> {
             ));
         }
         if let Some(s) = budget.seconds {
-            if !(s >= 0.0) {
+            if s.is_nan() || s < 0.0 {
                 return Err(Error::invalid("budget seconds", format!("{s} must be ≥ 0")));
             }
         }
