@@ -8,6 +8,7 @@ pub mod error;
 pub mod layout;
 pub mod objective;
 pub mod optimise;
+pub mod plot;
 pub mod turbine;
 pub mod wake;
 

@@ -128,6 +128,9 @@ struct OptimiseArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
+    /// Draw the farm with its yawed rotors and the convergence curve to this PNG.
+    #[arg(long)]
+    plot: Option<PathBuf>,
 }
 
 fn main() {
@@ -279,6 +282,30 @@ fn optimise(args: OptimiseArgs) -> Result<()> {
         None,
     )?;
     let o = &result.outcome;
+    if let Some(path) = &args.plot {
+        let shown: Vec<f64> = result
+            .yaw
+            .iter()
+            .zip(&available)
+            .map(|(y, a)| if *a { *y } else { f64::NAN })
+            .collect();
+        let title = format!(
+            "{}: {} at {} m/s, gain {:+.2} %",
+            layout.name,
+            optimiser.name(),
+            wind.ws,
+            100.0 * o.gain()
+        );
+        wakesteer::plot::FarmFigure {
+            title: &title,
+            xy: &xy,
+            yaw: &shown,
+            wd: wind.wd,
+            rotor_diameter: model.rotor_diameter(),
+            history: &o.history,
+        }
+        .save(path)?;
+    }
     if args.json {
         let report = serde_json::json!({
             "turbine_ids": ids,

@@ -259,3 +259,124 @@ proptest! {
         }
     }
 }
+
+fn wakesteer(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_wakesteer"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn cli_json_contract_and_plot() {
+    let png = std::env::temp_dir().join(format!("wakesteer-opt-{}.png", std::process::id()));
+    let out = wakesteer(&[
+        "optimise",
+        "--layout",
+        "config/layouts/grid45.yaml",
+        "--ws",
+        "8",
+        "--wd",
+        "255",
+        "--ti",
+        "0.06",
+        "--optimiser",
+        "ga",
+        "--population",
+        "10",
+        "--generations",
+        "3",
+        "--unavailable",
+        "G05",
+        "--json",
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["turbine_ids"].as_array().unwrap().len(), 45);
+    assert_eq!(v["turbine_ids"][4], "G05");
+    let yaw: Vec<f64> = v["yaw"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|y| y.as_f64().unwrap())
+        .collect();
+    assert_eq!(yaw.len(), 45);
+    assert_eq!(yaw[4], 0.0, "unavailable turbine commanded 0");
+    assert!(yaw.iter().all(|y| (-30.0..=30.0).contains(y)));
+    let (p, p0) = (
+        v["farm_power"].as_f64().unwrap(),
+        v["baseline_farm_power"].as_f64().unwrap(),
+    );
+    assert!((v["gain"].as_f64().unwrap() - (p / p0 - 1.0)).abs() < 1e-15);
+    assert_eq!(
+        v["evaluations"],
+        10 + 3 * 8 + 1,
+        "initial generation, 3 × (P − elites), baseline"
+    );
+    assert_eq!(v["history"].as_array().unwrap().len(), 4);
+    assert!(v["seconds"].as_f64().unwrap() >= 0.0);
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    std::fs::remove_file(png).unwrap();
+}
+
+#[test]
+fn cli_names_bad_optimise_inputs() {
+    let base = [
+        "optimise",
+        "--layout",
+        "config/layouts/grid45.yaml",
+        "--wd",
+        "270",
+        "--ti",
+        "0.06",
+    ];
+    for (extra, fragment) in [
+        (
+            &["--ws", "8", "--unavailable", "X99"][..],
+            "unknown turbine id \"X99\"",
+        ),
+        (&["--ws", "-1"][..], "ws"),
+        (&["--ws", "NaN"][..], "ws"),
+        (
+            &["--ws", "8", "--yaw-min", "10", "--yaw-max", "-10"][..],
+            "bounds",
+        ),
+        (
+            &[
+                "--ws",
+                "8",
+                "--optimiser",
+                "serial-refine",
+                "--passes",
+                "5,3",
+            ][..],
+            "must be even",
+        ),
+        (&["--ws", "8", "--population", "1"][..], "population"),
+    ] {
+        let args: Vec<&str> = base.iter().chain(extra).copied().collect();
+        let out = wakesteer(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{extra:?} accepted");
+        assert!(err.contains(fragment), "{extra:?}: {err}");
+    }
+    let out = wakesteer(&[
+        "optimise",
+        "--layout",
+        "no/such.yaml",
+        "--ws",
+        "8",
+        "--wd",
+        "270",
+        "--ti",
+        "0.06",
+    ]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no/such.yaml"));
+}

@@ -1,0 +1,162 @@
+//! PNG figures: farms with yawed rotors, convergence curves. Rendered with plotters' bitmap
+//! backend and an embedded DejaVu Sans (no system font or library needed).
+
+use std::path::Path;
+use std::sync::Once;
+
+use plotters::prelude::*;
+use plotters::style::{register_font, FontStyle};
+
+use crate::error::{Error, Result};
+
+const FONT: &[u8] = include_bytes!("DejaVuSans.ttf");
+
+fn ensure_font() {
+    static REGISTER: Once = Once::new();
+    REGISTER.call_once(|| {
+        // The embedded file is a valid TrueType font; failure here is a build defect.
+        register_font("sans-serif", FontStyle::Normal, FONT)
+            .unwrap_or_else(|_| panic!("embedded DejaVu Sans is invalid"));
+    });
+}
+
+fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Parse {
+        path: path.to_owned(),
+        reason: format!("drawing failed: {e}"),
+    }
+}
+
+/// A farm seen from above with each rotor drawn as a bar across its axis, coloured by yaw,
+/// and the wind direction; beside it the best farm power per step of the optimiser.
+pub struct FarmFigure<'a> {
+    pub title: &'a str,
+    pub xy: &'a [[f64; 2]],
+    /// Yaw per turbine [deg], PyWake's sign; NaN marks an unavailable turbine.
+    pub yaw: &'a [f64],
+    pub wd: f64,
+    pub rotor_diameter: f64,
+    /// Best farm power per generation or pass [W]; empty draws no curve.
+    pub history: &'a [f64],
+}
+
+impl FarmFigure<'_> {
+    pub fn save(&self, path: &Path) -> Result<()> {
+        ensure_font();
+        let width = if self.history.is_empty() { 900 } else { 1500 };
+        let root = BitMapBackend::new(path, (width, 800)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
+        let (farm_area, curve_area) = if self.history.is_empty() {
+            (root.clone(), None)
+        } else {
+            let (a, b) = root.split_horizontally(900);
+            (a, Some(b))
+        };
+        self.draw_farm(&farm_area).map_err(|e| plot_err(path, e))?;
+        if let Some(area) = curve_area {
+            self.draw_history(&area).map_err(|e| plot_err(path, e))?;
+        }
+        root.present().map_err(|e| plot_err(path, e))?;
+        Ok(())
+    }
+
+    fn draw_farm<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        let d = self.rotor_diameter;
+        // Centre the farm so UTM coordinates plot in kilometres from the farm centre.
+        let n = self.xy.len().max(1) as f64;
+        let cx = self.xy.iter().map(|p| p[0]).sum::<f64>() / n;
+        let cy = self.xy.iter().map(|p| p[1]).sum::<f64>() / n;
+        let pts: Vec<(f64, f64)> = self
+            .xy
+            .iter()
+            .map(|p| ((p[0] - cx) / 1e3, (p[1] - cy) / 1e3))
+            .collect();
+        let half = pts
+            .iter()
+            .map(|p| p.0.abs().max(p.1.abs()))
+            .fold(0.0, f64::max)
+            + 3.0 * d / 1e3;
+        let mut chart = ChartBuilder::on(area)
+            .caption(self.title, ("sans-serif", 22))
+            .margin(15)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(-half..half, -half..half)?;
+        chart
+            .configure_mesh()
+            .x_desc("east [km]")
+            .y_desc("north [km]")
+            .label_style(("sans-serif", 14))
+            .draw()?;
+        let max_yaw = self
+            .yaw
+            .iter()
+            .filter(|y| y.is_finite())
+            .fold(1.0f64, |m, y| m.max(y.abs()));
+        // Rotor bars are drawn 2.5× their true size so that they show on a large farm.
+        let bar = 2.5 * d / 2.0 / 1e3;
+        for (p, &yaw) in pts.iter().zip(self.yaw) {
+            if !yaw.is_finite() {
+                chart.draw_series(std::iter::once(Cross::new(*p, 6, RED.stroke_width(2))))?;
+                continue;
+            }
+            // The rotor faces ψ = (90° − wd) + yaw (ENU, counter-clockwise from east); the
+            // disc lies across it.
+            let psi = (90.0 - self.wd + yaw).to_radians();
+            let (ax, ay) = (-psi.sin() * bar, psi.cos() * bar);
+            let t = (yaw / max_yaw + 1.0) / 2.0;
+            let colour = RGBColor((255.0 * t) as u8, 60, (255.0 * (1.0 - t)) as u8);
+            chart.draw_series(LineSeries::new(
+                [(p.0 - ax, p.1 - ay), (p.0 + ax, p.1 + ay)],
+                colour.stroke_width(3),
+            ))?;
+        }
+        // The wind arrow on the upwind side, pointing downstream, (−sin wd, −cos wd).
+        let wd = self.wd.to_radians();
+        let (ux, uy) = (-wd.sin(), -wd.cos());
+        let tail = (-0.8 * half * ux, -0.8 * half * uy);
+        let head = (tail.0 + 0.25 * half * ux, tail.1 + 0.25 * half * uy);
+        chart.draw_series(LineSeries::new([tail, head], BLACK.stroke_width(3)))?;
+        chart.draw_series(std::iter::once(Circle::new(head, 5, BLACK.filled())))?;
+        chart.draw_series(std::iter::once(Text::new(
+            format!(
+                "wind from {:.0}°; bars: rotors (blue −{m:.0}°, red +{m:.0}°)",
+                self.wd,
+                m = max_yaw
+            ),
+            (-half * 0.95, half * 0.92),
+            ("sans-serif", 16),
+        )))?;
+        Ok(())
+    }
+
+    fn draw_history<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        let mw: Vec<f64> = self.history.iter().map(|p| p / 1e6).collect();
+        let lo = mw.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = mw.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let pad = ((hi - lo) * 0.05).max(1e-3);
+        let mut chart = ChartBuilder::on(area)
+            .caption("best individual per step", ("sans-serif", 22))
+            .margin(15)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0usize..mw.len().max(2) - 1, (lo - pad)..(hi + pad))?;
+        chart
+            .configure_mesh()
+            .x_desc("generation / pass")
+            .y_desc("farm power [MW]")
+            .label_style(("sans-serif", 14))
+            .draw()?;
+        chart.draw_series(LineSeries::new(
+            mw.iter().copied().enumerate(),
+            BLUE.stroke_width(2),
+        ))?;
+        Ok(())
+    }
+}
