@@ -8,6 +8,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use rayon::prelude::*;
 
 use wakesteer::cases::{CaseFile, CaseOutput};
+use wakesteer::layout::playgen::{self, Limits, Style, TurbineCount};
 use wakesteer::layout::Layout;
 use wakesteer::optimise::{
     optimise_farm, AnytimeSettings, Budget, GaSettings, GeometricSettings, Optimiser,
@@ -37,6 +38,33 @@ enum Command {
     FarmPower(FarmPowerArgs),
     /// Optimise yaw for one wind condition and print the result.
     Optimise(OptimiseArgs),
+    /// Generate a random farm layout in one of PLayGen's styles.
+    Layout(LayoutArgs),
+}
+
+#[derive(Args)]
+struct LayoutArgs {
+    /// Layout style; drawn at random when absent.
+    #[arg(long, value_enum)]
+    style: Option<Style>,
+    /// Number of turbines; drawn from --min-turbines..=--max-turbines when absent.
+    #[arg(long)]
+    turbines: Option<usize>,
+    #[arg(long, default_value_t = 2)]
+    min_turbines: usize,
+    #[arg(long, default_value_t = 100)]
+    max_turbines: usize,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Turbine type whose rotor diameter scales the spacings; the V80 when absent.
+    #[arg(long)]
+    turbine: Option<PathBuf>,
+    /// Output layout file (YAML, the config/layouts format).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Also draw the layout to this PNG.
+    #[arg(long)]
+    plot: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -142,6 +170,7 @@ fn main() {
     let result = match cli.command {
         Command::FarmPower(args) => farm_power(args),
         Command::Optimise(args) => optimise(args),
+        Command::Layout(args) => layout(args),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");
@@ -300,7 +329,7 @@ fn optimise(args: OptimiseArgs) -> Result<()> {
             title: &title,
             xy: &xy,
             yaw: &shown,
-            wd: wind.wd,
+            wd: Some(wind.wd),
             rotor_diameter: model.rotor_diameter(),
             history: &o.history,
         }
@@ -359,5 +388,55 @@ fn optimise(args: OptimiseArgs) -> Result<()> {
         o.evaluations,
         o.seconds
     );
+    Ok(())
+}
+
+fn layout(args: LayoutArgs) -> Result<()> {
+    use rand::{Rng, SeedableRng};
+    let turbine = load_turbine(&args.turbine)?;
+    if args.min_turbines < 2 || args.min_turbines > args.max_turbines {
+        bail!(
+            "--min-turbines {} / --max-turbines {}: need 2 <= min <= max",
+            args.min_turbines,
+            args.max_turbines
+        );
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed);
+    let style = match args.style {
+        Some(s) => s,
+        None => Style::ALL[rng.gen_range(0..Style::ALL.len())],
+    };
+    let count = match args.turbines {
+        Some(n) if n >= 2 => TurbineCount::Exactly(n),
+        Some(n) => bail!("--turbines {n}: a farm needs at least 2 turbines"),
+        None => TurbineCount::Uniform(args.min_turbines, args.max_turbines),
+    };
+    let xy = playgen::generate(&mut rng, style, count, turbine.diameter, &Limits::default())?;
+    let mut out = Layout::from_positions(&format!("{} seed {}", style.as_str(), args.seed), &xy);
+    out.turbine = args.turbine.clone();
+    std::fs::write(&args.output, out.to_yaml())
+        .with_context(|| format!("writing {}", args.output.display()))?;
+    let stats = playgen::LayoutStats::of(&xy, turbine.diameter);
+    println!(
+        "{}: {} turbines, nearest-neighbour spacing {:.2}..{:.2} D (median {:.2}), extent {:.1} D -> {}",
+        style.as_str(),
+        xy.len(),
+        stats.min_spacing,
+        stats.max_spacing,
+        stats.median_spacing,
+        stats.extent,
+        args.output.display()
+    );
+    if let Some(path) = &args.plot {
+        wakesteer::plot::FarmFigure {
+            title: &out.name,
+            xy: &xy,
+            yaw: &vec![0.0; xy.len()],
+            wd: None,
+            rotor_diameter: turbine.diameter,
+            history: &[],
+        }
+        .save(path)?;
+    }
     Ok(())
 }

@@ -34,7 +34,8 @@ pub struct FarmFigure<'a> {
     pub xy: &'a [[f64; 2]],
     /// Yaw per turbine [deg], PyWake's sign; NaN marks an unavailable turbine.
     pub yaw: &'a [f64],
-    pub wd: f64,
+    /// Wind direction [deg]; `None` draws the turbines as dots, with no wind.
+    pub wd: Option<f64>,
     pub rotor_diameter: f64,
     /// Best farm power per generation or pass [W]; empty draws no curve.
     pub history: &'a [f64],
@@ -98,6 +99,10 @@ impl FarmFigure<'_> {
             .fold(1.0f64, |m, y| m.max(y.abs()));
         // Rotor bars are drawn 2.5× their true size so that they show on a large farm.
         let bar = 2.5 * d / 2.0 / 1e3;
+        let Some(wind_from) = self.wd else {
+            chart.draw_series(pts.iter().map(|p| Circle::new(*p, 4, BLUE.filled())))?;
+            return Ok(());
+        };
         for (p, &yaw) in pts.iter().zip(self.yaw) {
             if !yaw.is_finite() {
                 chart.draw_series(std::iter::once(Cross::new(*p, 6, RED.stroke_width(2))))?;
@@ -105,7 +110,7 @@ impl FarmFigure<'_> {
             }
             // The rotor faces ψ = (90° − wd) + yaw (ENU, counter-clockwise from east); the
             // disc lies across it.
-            let psi = (90.0 - self.wd + yaw).to_radians();
+            let psi = (90.0 - wind_from + yaw).to_radians();
             let (ax, ay) = (-psi.sin() * bar, psi.cos() * bar);
             let t = (yaw / max_yaw + 1.0) / 2.0;
             let colour = RGBColor((255.0 * t) as u8, 60, (255.0 * (1.0 - t)) as u8);
@@ -115,7 +120,7 @@ impl FarmFigure<'_> {
             ))?;
         }
         // The wind arrow on the upwind side, pointing downstream, (−sin wd, −cos wd).
-        let wd = self.wd.to_radians();
+        let wd = wind_from.to_radians();
         let (ux, uy) = (-wd.sin(), -wd.cos());
         let tail = (-0.8 * half * ux, -0.8 * half * uy);
         let head = (tail.0 + 0.25 * half * ux, tail.1 + 0.25 * half * uy);
@@ -124,7 +129,7 @@ impl FarmFigure<'_> {
         chart.draw_series(std::iter::once(Text::new(
             format!(
                 "wind from {:.0}°; bars: rotors (blue −{m:.0}°, red +{m:.0}°)",
-                self.wd,
+                wind_from,
                 m = max_yaw
             ),
             (-half * 0.95, half * 0.92),

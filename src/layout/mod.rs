@@ -8,6 +8,8 @@ use serde::{Deserialize, Serialize};
 use crate::error::{read_file, Error, Result};
 use crate::turbine::Turbine;
 
+pub mod playgen;
+
 /// One turbine position in a layout. x is east and y north, in metres.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
