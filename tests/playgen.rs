@@ -53,7 +53,10 @@ fn measure(style: Style, farms: usize, seed: u64) -> Measured {
 }
 
 /// PLAYGEN.md: N median, median-NN p5/p50/p95, min-NN p5/p50, median extent (all in D).
-const TABLE: [(Style, usize, f64, [f64; 3], [f64; 2], f64); 4] = [
+/// (style, farms, N median, median-NN p5/p50/p95, min-NN p5/p50, median extent).
+type Row = (Style, usize, f64, [f64; 3], [f64; 2], f64);
+
+const TABLE: [Row; 4] = [
     (
         Style::Cluster,
         300,
