@@ -40,6 +40,68 @@ enum Command {
     Optimise(OptimiseArgs),
     /// Generate a random farm layout in one of PLayGen's styles.
     Layout(LayoutArgs),
+    /// Generate a training dataset (or one shard of it).
+    Datagen(DatagenArgs),
+    /// Check or combine datasets.
+    #[command(subcommand)]
+    Dataset(DatasetCommand),
+}
+
+#[derive(Args)]
+struct DatagenArgs {
+    #[arg(long, value_enum)]
+    kind: DataKind,
+    /// Number of scenarios (one layout and wind condition each).
+    #[arg(long)]
+    scenarios: u64,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    #[arg(long, value_enum, default_value = "niayifar")]
+    variant: Variant,
+    #[arg(long, value_enum, default_value = "gq4x4")]
+    rotor_average: RotorAverage,
+    #[arg(long, default_value_t = 2)]
+    min_turbines: usize,
+    #[arg(long, default_value_t = 100)]
+    max_turbines: usize,
+    /// Standard: yaw vectors per scenario (1). Enhanced: GA configurations sampled (100).
+    #[arg(long)]
+    samples_per_scenario: Option<usize>,
+    /// Enhanced: GA population and generations (100, 50).
+    #[arg(long)]
+    population: Option<usize>,
+    #[arg(long)]
+    generations: Option<usize>,
+    /// Scenarios per part file (5000 standard, 50 enhanced).
+    #[arg(long)]
+    scenarios_per_file: Option<u64>,
+    /// Write only part files I, I+N, ... (`I/N`), for a cluster's job array.
+    #[arg(long, default_value = "0/1")]
+    shard: wakesteer::dataset::Shard,
+    /// Worker threads (default: all cores). The output does not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    #[arg(short, long)]
+    output: PathBuf,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum DataKind {
+    Standard,
+    Enhanced,
+}
+
+#[derive(Subcommand)]
+enum DatasetCommand {
+    /// Check checksums, shapes, counts and splits of a dataset directory.
+    Verify { dir: PathBuf },
+    /// Combine shard directories into one dataset.
+    Merge {
+        #[arg(short, long)]
+        output: PathBuf,
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+    },
 }
 
 #[derive(Args)]
@@ -171,6 +233,11 @@ fn main() {
         Command::FarmPower(args) => farm_power(args),
         Command::Optimise(args) => optimise(args),
         Command::Layout(args) => layout(args),
+        Command::Datagen(args) => datagen(args),
+        Command::Dataset(DatasetCommand::Verify { dir }) => dataset_verify(&dir),
+        Command::Dataset(DatasetCommand::Merge { output, inputs }) => {
+            dataset_merge(&inputs, &output)
+        }
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");
@@ -438,5 +505,116 @@ fn layout(args: LayoutArgs) -> Result<()> {
         }
         .save(path)?;
     }
+    Ok(())
+}
+
+fn datagen(args: DatagenArgs) -> Result<()> {
+    use wakesteer::dataset::{self, Kind, Spec};
+    let kind = match args.kind {
+        DataKind::Standard => Kind::Standard,
+        DataKind::Enhanced => Kind::Enhanced,
+    };
+    let mut spec = Spec::new(kind, args.scenarios, args.seed);
+    spec.variant = args.variant;
+    spec.rotor_average = args.rotor_average;
+    spec.min_turbines = args.min_turbines;
+    spec.max_turbines = args.max_turbines;
+    if let Some(k) = args.samples_per_scenario {
+        spec.samples_per_scenario = k;
+    }
+    if let Some(p) = args.population {
+        spec.ga.population = p;
+    }
+    if let Some(g) = args.generations {
+        spec.ga.generations = g;
+    }
+    if let Some(f) = args.scenarios_per_file {
+        spec.scenarios_per_file = f;
+    }
+    let files = spec.n_files();
+    let mine = (args.shard.index..files)
+        .step_by(args.shard.count as usize)
+        .count() as u64;
+    let todo: u64 = (args.shard.index..files)
+        .step_by(args.shard.count as usize)
+        .map(|f| (spec.scenarios_per_file).min(spec.scenarios - f * spec.scenarios_per_file))
+        .sum();
+    let bar = indicatif::ProgressBar::new(todo).with_style(
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] {pos}/{len} scenarios ({per_sec}, eta {eta})",
+        )?
+        .progress_chars("=> "),
+    );
+    let run = || dataset::generate(&spec, args.shard, &args.output, &|n| bar.set_position(n));
+    let report = match args.threads {
+        Some(t) => rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build()?
+            .install(run),
+        None => run(),
+    }?;
+    bar.finish_and_clear();
+    println!(
+        "{} dataset: {} scenarios, {} samples in {} of {} files -> {} ({:.1} s, {:.1} scenarios/s)",
+        args.kind_name(),
+        report.scenarios,
+        report.manifest.totals.samples,
+        mine,
+        files,
+        args.output.display(),
+        report.seconds,
+        report.scenarios as f64 / report.seconds.max(1e-9)
+    );
+    Ok(())
+}
+
+impl DatagenArgs {
+    fn kind_name(&self) -> &'static str {
+        match self.kind {
+            DataKind::Standard => "standard",
+            DataKind::Enhanced => "enhanced",
+        }
+    }
+}
+
+fn dataset_verify(dir: &Path) -> Result<()> {
+    let m =
+        wakesteer::dataset::verify(dir).with_context(|| format!("verifying {}", dir.display()))?;
+    let splits: Vec<String> = m
+        .totals
+        .split_samples
+        .iter()
+        .map(|(k, v)| format!("{k} {v}"))
+        .collect();
+    println!(
+        "{}: OK, {} files, {} scenarios, {} samples ({}), {}",
+        dir.display(),
+        m.files.len(),
+        m.totals.scenarios,
+        m.totals.samples,
+        splits.join(", "),
+        if m.complete {
+            "complete"
+        } else {
+            "partial (a shard)"
+        }
+    );
+    Ok(())
+}
+
+fn dataset_merge(inputs: &[PathBuf], output: &Path) -> Result<()> {
+    let m = wakesteer::dataset::merge(inputs, output)?;
+    println!(
+        "merged {} files ({} scenarios, {} samples) into {}{}",
+        m.files.len(),
+        m.totals.scenarios,
+        m.totals.samples,
+        output.display(),
+        if m.complete {
+            ""
+        } else {
+            "; some parts are still missing"
+        }
+    );
     Ok(())
 }

@@ -58,6 +58,7 @@ fn run(
         wd: wind.wd,
         rotor_diameter: 80.0,
         bounds,
+        free: None,
     };
     opt.run(&problem, budget, None, false).unwrap()
 }
@@ -218,6 +219,7 @@ fn ga_records_every_evaluated_individual() {
         wd: wind.wd,
         rotor_diameter: 80.0,
         bounds: (-30.0, 30.0),
+        free: None,
     };
     let o = small_ga(2)
         .run(&problem, Budget::default(), None, true)

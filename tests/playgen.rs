@@ -133,13 +133,20 @@ fn accepted_layouts_keep_the_limits_and_the_count() {
     let limits = Limits::default();
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     for style in Style::ALL {
-        for k in 0..60 {
-            let n = 2 + (k * 37) % 99;
+        for k in 0..66 {
+            // Every tiny farm, then counts spread over the rest of 2..=100.
+            let n = if k < 6 { 2 + k } else { 2 + (k * 37) % 99 };
             let xy = match generate(&mut rng, style, TurbineCount::Exactly(n), 80.0, &limits) {
                 Ok(xy) => xy,
-                // Long single strings cannot fit 150 D: the error must say so, not loop.
+                // A single string of more than ~62 turbines cannot fit 150 D even at the
+                // smallest spacing, and multiple strings near 100 rarely do: the error must
+                // say so, not loop. Everything else must succeed.
                 Err(e) => {
-                    assert_eq!(style, Style::SingleString, "{}: {n}: {e}", style.as_str());
+                    let infeasible = match style {
+                        Style::SingleString | Style::MultipleString => n > 60,
+                        _ => false,
+                    };
+                    assert!(infeasible, "{}: {n}: {e}", style.as_str());
                     assert!(e.to_string().contains("met the limits"), "{e}");
                     continue;
                 }

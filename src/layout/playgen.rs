@@ -318,9 +318,14 @@ fn string(
         .collect()
 }
 
-/// Every string starts with 2 turbines; the rest go to random strings below the cap.
+/// Every string starts with 2 turbines; the rest go to random strings below the cap of
+/// 0.75·n (a lone string, possible for tiny farms, takes them all).
 fn distribute(rng: &mut ChaCha8Rng, n: usize, strings: usize) -> Vec<usize> {
-    let cap = ((0.75 * n as f64) as usize).max(2);
+    let cap = if strings == 1 {
+        n
+    } else {
+        ((0.75 * n as f64) as usize).max(2)
+    };
     let mut counts = vec![2; strings];
     let mut total = 2 * strings;
     while total < n {

@@ -34,6 +34,9 @@ pub struct Problem<'a> {
     pub rotor_diameter: f64,
     /// Yaw bounds [deg], lo ≤ hi.
     pub bounds: (f64, f64),
+    /// Which turbines may move; `None` frees exactly those whose wake reaches another
+    /// turbine ([`wake_reaches`]). The data generator frees all, as the paper's GA did.
+    pub free: Option<&'a [bool]>,
 }
 
 /// When to stop: whichever limit comes first. `None` means no limit of that kind.
@@ -214,7 +217,17 @@ impl<'p> Search<'p> {
         }
         // Turbines held still sit at the allowed yaw closest to zero.
         let rest_yaw = 0f64.clamp(lo, hi);
-        let free = wake_reaches(problem.xy, problem.wd, problem.rotor_diameter)
+        let mask = match problem.free {
+            Some(m) if m.len() != n => {
+                return Err(Error::invalid(
+                    "free",
+                    format!("{} flags for {n} turbines", m.len()),
+                ))
+            }
+            Some(m) => m.to_vec(),
+            None => wake_reaches(problem.xy, problem.wd, problem.rotor_diameter),
+        };
+        let free = mask
             .iter()
             .enumerate()
             .filter(|(_, r)| **r)
@@ -423,6 +436,7 @@ pub fn optimise_farm(
         wd: wind.wd,
         rotor_diameter: model.rotor_diameter(),
         bounds,
+        free: None,
     };
     let outcome = optimiser.run(&problem, budget, sub_seed.as_deref(), false)?;
     let mut yaw = vec![0.0; xy.len()];

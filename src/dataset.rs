@@ -1,0 +1,692 @@
+//! Training datasets: random farms simulated with the wake model, written as safetensors
+//! shards with a manifest, reproducible byte for byte and split across a cluster.
+//!
+//! A dataset is a directory of `part-NNNNN.safetensors` files plus `manifest.json`. Part b
+//! holds scenarios [b·F, (b+1)·F) for F = `scenarios_per_file`; a run with `--shard I/N`
+//! writes the parts b ≡ I (mod N), so merging the shards' directories gives exactly the
+//! files of an unsharded run. Each scenario draws from its own ChaCha8 stream (the seed,
+//! stream = scenario id), so results depend neither on sharding nor on thread count.
+//!
+//! Layout of a part (ragged farms stored flat, with offsets):
+//!
+//! | tensor | dtype | shape | meaning |
+//! |---|---|---|---|
+//! | `offsets` | I64 | [S+1] | sample s owns turbines `offsets[s]..offsets[s+1]` |
+//! | `x`, `y` | F64 | [T] | positions [m], east and north, centred on the farm |
+//! | `yaw` | F64 | [T] | yaw [deg], PyWake's sign |
+//! | `power`, `ws_eff` | F64 | [T] | per-turbine power [W] and effective wind speed [m/s] |
+//! | `ws`, `wd`, `ti` | F64 | [S] | wind speed [m/s], direction [deg], turbulence intensity |
+//! | `farm_power` | F64 | [S] | Σ power [W] |
+//! | `scenario` | I64 | [S] | scenario id (one layout and wind per scenario) |
+//! | `style` | U8 | [S] | 0 cluster, 1 single string, 2 multiple string, 3 parallel string |
+//! | `split` | U8 | [S] | 0 train, 1 validation, 2 test |
+//!
+//! The safetensors metadata key `wakesteer` holds a JSON object with the format version,
+//! the variant and rotor average. Splits are by scenario, exactly 80/10/10 of the scenario
+//! ids in a seeded permutation, so no layout is in two splits.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use rand::seq::{index, SliceRandom};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use safetensors::tensor::{Dtype, SafeTensors, TensorView};
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+use crate::error::{Error, Result};
+use crate::layout::playgen::{self, Limits, Style, TurbineCount};
+use crate::objective::WindCondition;
+use crate::optimise::{Budget, GaSettings, Optimiser, Problem};
+use crate::turbine::Turbine;
+use crate::wake::{RotorAverage, Variant, WakeModel};
+
+pub const FORMAT: &str = "wakesteer-dataset";
+pub const FORMAT_VERSION: u32 = 1;
+pub const SPLITS: [&str; 3] = ["train", "validation", "test"];
+
+/// Standard: random yaws. Enhanced: configurations sampled from GA runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Kind {
+    Standard,
+    Enhanced,
+}
+
+/// Everything that determines a dataset's contents (and nothing that does not: shard,
+/// thread count and output directory are not part of it).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Spec {
+    pub kind: Kind,
+    pub scenarios: u64,
+    pub seed: u64,
+    pub variant: Variant,
+    pub rotor_average: RotorAverage,
+    pub min_turbines: usize,
+    pub max_turbines: usize,
+    /// Standard: yaw vectors per scenario. Enhanced: configurations sampled from the GA.
+    pub samples_per_scenario: usize,
+    /// The enhanced kind's GA (paper: population 100, 50 generations, 0.7, 0.5).
+    pub ga: GaSettings,
+    pub scenarios_per_file: u64,
+    pub turbine: Turbine,
+}
+
+impl Spec {
+    /// The paper's settings for `kind`, with the project's default model.
+    pub fn new(kind: Kind, scenarios: u64, seed: u64) -> Self {
+        Spec {
+            kind,
+            scenarios,
+            seed,
+            variant: Variant::Niayifar,
+            rotor_average: RotorAverage::Gq4x4,
+            min_turbines: 2,
+            max_turbines: 100,
+            samples_per_scenario: match kind {
+                Kind::Standard => 1,
+                Kind::Enhanced => 100,
+            },
+            ga: GaSettings {
+                population: 100,
+                generations: 50,
+                crossover: 0.7,
+                mutation: 0.5,
+                ..GaSettings::default()
+            },
+            scenarios_per_file: match kind {
+                Kind::Standard => 5000,
+                Kind::Enhanced => 50,
+            },
+            turbine: Turbine::v80(),
+        }
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        if self.scenarios == 0 {
+            return Err(Error::invalid("scenarios", "must be at least 1"));
+        }
+        if self.min_turbines < 2 || self.min_turbines > self.max_turbines {
+            return Err(Error::invalid(
+                "turbines",
+                "need 2 <= min_turbines <= max_turbines",
+            ));
+        }
+        if self.samples_per_scenario == 0 || self.scenarios_per_file == 0 {
+            return Err(Error::invalid(
+                "samples_per_scenario",
+                "counts must be at least 1",
+            ));
+        }
+        self.ga.validate()?;
+        self.turbine.validate()
+    }
+
+    pub fn n_files(&self) -> u64 {
+        self.scenarios.div_ceil(self.scenarios_per_file)
+    }
+
+    fn file_scenarios(&self, file: u64) -> std::ops::Range<u64> {
+        file * self.scenarios_per_file..((file + 1) * self.scenarios_per_file).min(self.scenarios)
+    }
+}
+
+/// Which part of the files a run writes: `index` of `count`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub index: u64,
+    pub count: u64,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        let (i, n) = s.split_once('/').ok_or("expected I/N, e.g. 0/4")?;
+        let index: u64 = i
+            .trim()
+            .parse()
+            .map_err(|_| format!("bad shard index {i:?}"))?;
+        let count: u64 = n
+            .trim()
+            .parse()
+            .map_err(|_| format!("bad shard count {n:?}"))?;
+        if count == 0 || index >= count {
+            return Err(format!("shard {index}/{count}: need 0 <= I < N"));
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+/// Split of every scenario id: 80/10/10 of a seeded permutation.
+pub fn splits(spec: &Spec) -> Vec<u8> {
+    let n = spec.scenarios as usize;
+    let mut perm: Vec<usize> = (0..n).collect();
+    perm.shuffle(&mut ChaCha8Rng::seed_from_u64(
+        spec.seed ^ 0x5917_5917_5917_5917,
+    ));
+    let (train, val) = (n * 8 / 10, n * 9 / 10);
+    let mut split = vec![0u8; n];
+    for (pos, &id) in perm.iter().enumerate() {
+        split[id] = if pos < train {
+            0
+        } else if pos < val {
+            1
+        } else {
+            2
+        };
+    }
+    split
+}
+
+/// One simulated configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample {
+    pub scenario: u64,
+    pub style: Style,
+    pub wind: WindCondition,
+    pub xy: Vec<[f64; 2]>,
+    pub yaw: Vec<f64>,
+    pub power: Vec<f64>,
+    pub ws_eff: Vec<f64>,
+    pub farm_power: f64,
+}
+
+/// Simulates one scenario: a random style, farm and wind, then its yaw configurations.
+pub fn scenario(spec: &Spec, model: &WakeModel, id: u64) -> Result<Vec<Sample>> {
+    let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
+    rng.set_stream(id);
+    let style = Style::ALL[rng.gen_range(0..Style::ALL.len())];
+    let count = TurbineCount::Uniform(spec.min_turbines, spec.max_turbines);
+    let xy = playgen::generate(
+        &mut rng,
+        style,
+        count,
+        spec.turbine.diameter,
+        &Limits::default(),
+    )
+    .map_err(|e| e.within(format!("scenario {id}")))?;
+    let wind = WindCondition::new(
+        rng.gen_range(8.0..15.0),
+        rng.gen_range(0.0..360.0),
+        rng.gen_range(0.05..0.15),
+    );
+    let n = xy.len();
+    let flow = model.prepare(&xy, wind)?;
+    let yaw: Vec<f64> = match spec.kind {
+        Kind::Standard => (0..spec.samples_per_scenario * n)
+            .map(|_| rng.gen_range(-30.0..30.0))
+            .collect(),
+        Kind::Enhanced => {
+            let all = vec![true; n];
+            let problem = Problem {
+                objective: &flow,
+                xy: &xy,
+                wd: wind.wd,
+                rotor_diameter: spec.turbine.diameter,
+                bounds: (-30.0, 30.0),
+                free: Some(&all),
+            };
+            let ga = Optimiser::Ga(GaSettings {
+                seed: rng.gen(),
+                ..spec.ga.clone()
+            });
+            let run = ga.run(&problem, Budget::default(), None, true)?;
+            // The first record is the zero-yaw baseline, not a GA individual.
+            let pool = &run.evaluated[1..];
+            let k = spec.samples_per_scenario.min(pool.len());
+            let mut picks = index::sample(&mut rng, pool.len(), k).into_vec();
+            picks.sort_unstable();
+            picks
+                .iter()
+                .flat_map(|&i| pool[i].yaw.iter().copied())
+                .collect()
+        }
+    };
+    let r = flow.evaluate_batch(&yaw)?;
+    Ok((0..yaw.len() / n)
+        .map(|s| {
+            let span = s * n..(s + 1) * n;
+            Sample {
+                scenario: id,
+                style,
+                wind,
+                xy: xy.clone(),
+                yaw: yaw[span.clone()].to_vec(),
+                power: r.power[span.clone()].to_vec(),
+                ws_eff: r.ws_eff[span].to_vec(),
+                farm_power: r.farm_power[s],
+            }
+        })
+        .collect())
+}
+
+/// One part file as listed in the manifest.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FileEntry {
+    pub name: String,
+    pub first_scenario: u64,
+    pub scenarios: u64,
+    pub samples: u64,
+    pub turbine_rows: u64,
+    /// Samples per split (train, validation, test).
+    pub split_samples: [u64; 3],
+    pub sha256: String,
+}
+
+/// `manifest.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    pub format: String,
+    pub format_version: u32,
+    pub spec: Spec,
+    pub git_revision: String,
+    /// Whether every part of the spec is present.
+    pub complete: bool,
+    pub totals: Totals,
+    pub files: Vec<FileEntry>,
+}
+
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Totals {
+    pub scenarios: u64,
+    pub samples: u64,
+    pub turbine_rows: u64,
+    pub split_samples: BTreeMap<String, u64>,
+}
+
+impl Manifest {
+    fn new(spec: Spec, mut files: Vec<FileEntry>) -> Self {
+        files.sort_by_key(|f| f.first_scenario);
+        let mut totals = Totals::default();
+        for f in &files {
+            totals.scenarios += f.scenarios;
+            totals.samples += f.samples;
+            totals.turbine_rows += f.turbine_rows;
+            for (name, n) in SPLITS.iter().zip(f.split_samples) {
+                *totals.split_samples.entry((*name).into()).or_default() += n;
+            }
+        }
+        Manifest {
+            format: FORMAT.into(),
+            format_version: FORMAT_VERSION,
+            complete: files.len() as u64 == spec.n_files(),
+            spec,
+            git_revision: env!("WAKESTEER_GIT_REV").into(),
+            totals,
+            files,
+        }
+    }
+
+    pub fn load(dir: &Path) -> Result<Self> {
+        let path = dir.join("manifest.json");
+        let text = crate::error::read_file(&path)?;
+        let m: Manifest = serde_json::from_str(&text).map_err(|e| Error::Parse {
+            path: path.clone(),
+            reason: e.to_string(),
+        })?;
+        if m.format != FORMAT || m.format_version != FORMAT_VERSION {
+            return Err(Error::Parse {
+                path,
+                reason: format!(
+                    "format {} version {}; this build reads {FORMAT} version {FORMAT_VERSION}",
+                    m.format, m.format_version
+                ),
+            });
+        }
+        Ok(m)
+    }
+
+    fn save(&self, dir: &Path) -> Result<()> {
+        let text = serde_json::to_string_pretty(self).expect("manifest serialises") + "\n";
+        write(&dir.join("manifest.json"), text.as_bytes())
+    }
+}
+
+fn write(path: &Path, bytes: &[u8]) -> Result<()> {
+    std::fs::write(path, bytes).map_err(|source| Error::Io {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+fn part_name(file: u64) -> String {
+    format!("part-{file:05}.safetensors")
+}
+
+fn sha256(bytes: &[u8]) -> String {
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// Serialises samples into one part file's bytes, and its manifest entry.
+fn encode(
+    spec: &Spec,
+    file: u64,
+    samples: &[Sample],
+    split: &[u8],
+) -> Result<(Vec<u8>, FileEntry)> {
+    fn bytes_f64(v: impl Iterator<Item = f64>) -> Vec<u8> {
+        v.flat_map(f64::to_le_bytes).collect()
+    }
+    fn bytes_i64(v: impl Iterator<Item = i64>) -> Vec<u8> {
+        v.flat_map(i64::to_le_bytes).collect()
+    }
+    let rows: usize = samples.iter().map(|s| s.xy.len()).sum();
+    let mut offsets = vec![0i64];
+    for s in samples {
+        offsets.push(offsets.last().expect("non-empty") + s.xy.len() as i64);
+    }
+    let per_turbine = |f: &dyn Fn(&Sample) -> Vec<f64>| bytes_f64(samples.iter().flat_map(f));
+    let per_sample = |f: &dyn Fn(&Sample) -> f64| bytes_f64(samples.iter().map(f));
+    let sample_split: Vec<u8> = samples.iter().map(|s| split[s.scenario as usize]).collect();
+    let tensors: Vec<(&str, Dtype, Vec<u8>, usize)> = vec![
+        (
+            "offsets",
+            Dtype::I64,
+            bytes_i64(offsets.iter().copied()),
+            samples.len() + 1,
+        ),
+        (
+            "x",
+            Dtype::F64,
+            per_turbine(&|s| s.xy.iter().map(|p| p[0]).collect()),
+            rows,
+        ),
+        (
+            "y",
+            Dtype::F64,
+            per_turbine(&|s| s.xy.iter().map(|p| p[1]).collect()),
+            rows,
+        ),
+        ("yaw", Dtype::F64, per_turbine(&|s| s.yaw.clone()), rows),
+        ("power", Dtype::F64, per_turbine(&|s| s.power.clone()), rows),
+        (
+            "ws_eff",
+            Dtype::F64,
+            per_turbine(&|s| s.ws_eff.clone()),
+            rows,
+        ),
+        ("ws", Dtype::F64, per_sample(&|s| s.wind.ws), samples.len()),
+        ("wd", Dtype::F64, per_sample(&|s| s.wind.wd), samples.len()),
+        ("ti", Dtype::F64, per_sample(&|s| s.wind.ti), samples.len()),
+        (
+            "farm_power",
+            Dtype::F64,
+            per_sample(&|s| s.farm_power),
+            samples.len(),
+        ),
+        (
+            "scenario",
+            Dtype::I64,
+            bytes_i64(samples.iter().map(|s| s.scenario as i64)),
+            samples.len(),
+        ),
+        (
+            "style",
+            Dtype::U8,
+            samples.iter().map(|s| s.style.code()).collect(),
+            samples.len(),
+        ),
+        ("split", Dtype::U8, sample_split.clone(), samples.len()),
+    ];
+    let views = tensors
+        .iter()
+        .map(|(name, dtype, data, len)| {
+            TensorView::new(*dtype, vec![*len], data)
+                .map(|v| (*name, v))
+                .map_err(|e| Error::invalid(*name, format!("{e:?}")))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    // One metadata key only: safetensors keeps metadata in a HashMap, whose order would
+    // otherwise make the header (and the checksum) vary between runs.
+    let meta = serde_json::json!({
+        "format": FORMAT, "format_version": FORMAT_VERSION, "variant": spec.variant,
+        "rotor_average": spec.rotor_average, "kind": spec.kind,
+        "styles": Style::ALL.iter().map(|s| s.as_str()).collect::<Vec<_>>(), "splits": SPLITS,
+    });
+    let metadata = Some(
+        [("wakesteer".to_string(), meta.to_string())]
+            .into_iter()
+            .collect(),
+    );
+    let bytes = safetensors::serialize(views, &metadata)
+        .map_err(|e| Error::invalid("safetensors", format!("{e:?}")))?;
+    let mut split_samples = [0u64; 3];
+    for s in sample_split {
+        split_samples[s as usize] += 1;
+    }
+    let range = spec.file_scenarios(file);
+    let entry = FileEntry {
+        name: part_name(file),
+        first_scenario: range.start,
+        scenarios: range.end - range.start,
+        samples: samples.len() as u64,
+        turbine_rows: rows as u64,
+        split_samples,
+        sha256: sha256(&bytes),
+    };
+    Ok((bytes, entry))
+}
+
+/// What a generation run reports.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunReport {
+    pub manifest: Manifest,
+    pub seconds: f64,
+    pub scenarios: u64,
+}
+
+/// Generates this shard's part files into `dir` and writes the manifest. `progress` is
+/// called with the number of scenarios finished so far.
+pub fn generate(
+    spec: &Spec,
+    shard: Shard,
+    dir: &Path,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<RunReport> {
+    spec.validate()?;
+    std::fs::create_dir_all(dir).map_err(|source| Error::Io {
+        path: dir.to_owned(),
+        source,
+    })?;
+    let model = WakeModel::new(spec.turbine.clone(), spec.variant, spec.rotor_average);
+    let split = splits(spec);
+    let start = Instant::now();
+    let done = std::sync::atomic::AtomicU64::new(0);
+    let mut entries = Vec::new();
+    let mut scenarios = 0;
+    for file in (shard.index..spec.n_files()).step_by(shard.count as usize) {
+        let range = spec.file_scenarios(file);
+        let samples: Vec<Sample> = range
+            .clone()
+            .into_par_iter()
+            .map(|id| {
+                let s = scenario(spec, &model, id);
+                progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
+                s
+            })
+            .collect::<Result<Vec<_>>>()?
+            .into_iter()
+            .flatten()
+            .collect();
+        let (bytes, entry) = encode(spec, file, &samples, &split)?;
+        write(&dir.join(&entry.name), &bytes)?;
+        scenarios += range.end - range.start;
+        entries.push(entry);
+    }
+    let manifest = Manifest::new(spec.clone(), entries);
+    manifest.save(dir)?;
+    Ok(RunReport {
+        manifest,
+        seconds: start.elapsed().as_secs_f64(),
+        scenarios,
+    })
+}
+
+/// Combines shard directories into `out`: copies their parts (checking checksums) and
+/// writes the manifest an unsharded run would have written.
+pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Manifest> {
+    let mut spec: Option<Spec> = None;
+    let mut entries: BTreeMap<String, FileEntry> = BTreeMap::new();
+    std::fs::create_dir_all(out).map_err(|source| Error::Io {
+        path: out.to_owned(),
+        source,
+    })?;
+    for dir in inputs {
+        let m = Manifest::load(dir)?;
+        match &spec {
+            None => spec = Some(m.spec.clone()),
+            Some(s) if *s != m.spec => {
+                return Err(Error::invalid(
+                    format!("{}", dir.display()),
+                    "was generated with different arguments than the other inputs",
+                ))
+            }
+            Some(_) => {}
+        }
+        for entry in m.files {
+            let bytes = read_part(dir, &entry)?;
+            if let Some(prev) = entries.get(&entry.name) {
+                if prev.sha256 != entry.sha256 {
+                    return Err(Error::invalid(
+                        &entry.name,
+                        "appears twice with different contents",
+                    ));
+                }
+                continue;
+            }
+            write(&out.join(&entry.name), &bytes)?;
+            entries.insert(entry.name.clone(), entry);
+        }
+    }
+    let spec = spec.ok_or_else(|| Error::invalid("inputs", "no dataset directory given"))?;
+    let manifest = Manifest::new(spec, entries.into_values().collect());
+    manifest.save(out)?;
+    Ok(manifest)
+}
+
+fn read_part(dir: &Path, entry: &FileEntry) -> Result<Vec<u8>> {
+    let path = dir.join(&entry.name);
+    let bytes = std::fs::read(&path).map_err(|source| Error::Io {
+        path: path.clone(),
+        source,
+    })?;
+    if sha256(&bytes) != entry.sha256 {
+        return Err(Error::Parse {
+            path,
+            reason: "checksum does not match the manifest (corrupt or replaced file)".into(),
+        });
+    }
+    Ok(bytes)
+}
+
+/// A tensor of a part, checked for dtype and length.
+fn tensor<'a>(
+    st: &'a SafeTensors<'a>,
+    path: &Path,
+    name: &str,
+    dtype: Dtype,
+    len: usize,
+) -> Result<&'a [u8]> {
+    let bad = |reason: String| Error::Parse {
+        path: path.to_owned(),
+        reason: format!("tensor {name}: {reason}"),
+    };
+    let t = st.tensor(name).map_err(|_| bad("missing".into()))?;
+    if t.dtype() != dtype || t.shape() != [len] {
+        return Err(bad(format!(
+            "{:?} {:?}, expected {dtype:?} [{len}]",
+            t.dtype(),
+            t.shape()
+        )));
+    }
+    // Data views from a file are not aligned for casting: copy through from_le_bytes.
+    Ok(t.data())
+}
+
+fn as_i64(bytes: &[u8]) -> Vec<i64> {
+    bytes
+        .chunks_exact(8)
+        .map(|c| i64::from_le_bytes(c.try_into().expect("8 bytes")))
+        .collect()
+}
+
+/// Checks a dataset: checksums, shapes and counts against the manifest, every scenario in
+/// its file's range, and the split of every sample. Returns the manifest.
+pub fn verify(dir: &Path) -> Result<Manifest> {
+    let m = Manifest::load(dir)?;
+    m.spec.validate()?;
+    let split = splits(&m.spec);
+    let rebuilt = Manifest::new(m.spec.clone(), m.files.clone());
+    if rebuilt.totals != m.totals || rebuilt.complete != m.complete {
+        return Err(Error::invalid(
+            "manifest",
+            "totals do not add up over its files",
+        ));
+    }
+    for entry in &m.files {
+        let path = dir.join(&entry.name);
+        let bytes = read_part(dir, entry)?;
+        let st = SafeTensors::deserialize(&bytes).map_err(|e| Error::Parse {
+            path: path.clone(),
+            reason: format!("not a safetensors file: {e:?}"),
+        })?;
+        let (s, t) = (entry.samples as usize, entry.turbine_rows as usize);
+        let offsets = as_i64(tensor(&st, &path, "offsets", Dtype::I64, s + 1)?);
+        if offsets[0] != 0 || offsets[s] as usize != t || offsets.windows(2).any(|w| w[1] <= w[0]) {
+            return Err(Error::Parse {
+                path,
+                reason: "offsets are not increasing from 0 to the turbine rows".into(),
+            });
+        }
+        for name in ["x", "y", "yaw", "power", "ws_eff"] {
+            tensor(&st, &path, name, Dtype::F64, t)?;
+        }
+        for name in ["ws", "wd", "ti", "farm_power"] {
+            tensor(&st, &path, name, Dtype::F64, s)?;
+        }
+        let ids = as_i64(tensor(&st, &path, "scenario", Dtype::I64, s)?);
+        let splits_here = tensor(&st, &path, "split", Dtype::U8, s)?;
+        tensor(&st, &path, "style", Dtype::U8, s)?;
+        let range = m
+            .spec
+            .file_scenarios(entry.first_scenario / m.spec.scenarios_per_file);
+        let mut seen = std::collections::BTreeSet::new();
+        for (id, sp) in ids.iter().zip(splits_here) {
+            let id = *id as u64;
+            if !range.contains(&id) {
+                return Err(Error::Parse {
+                    path,
+                    reason: format!("scenario {id} outside the file's range {range:?}"),
+                });
+            }
+            if split[id as usize] != *sp {
+                return Err(Error::Parse {
+                    path,
+                    reason: format!(
+                        "scenario {id} is in split {sp}, expected {}",
+                        split[id as usize]
+                    ),
+                });
+            }
+            seen.insert(id);
+        }
+        if seen.len() as u64 != entry.scenarios {
+            return Err(Error::Parse {
+                path,
+                reason: format!(
+                    "{} scenarios present, the manifest says {}",
+                    seen.len(),
+                    entry.scenarios
+                ),
+            });
+        }
+    }
+    Ok(m)
+}

@@ -1,0 +1,196 @@
+//! Datasets: byte-identical regardless of threads and sharding, verified, and physically right.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use wakesteer::dataset::{self, Kind, Shard, Spec};
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("wakesteer-ds-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn small(kind: Kind) -> Spec {
+    let mut spec = Spec::new(kind, 10, 42);
+    spec.max_turbines = 12;
+    spec.samples_per_scenario = if kind == Kind::Enhanced { 6 } else { 2 };
+    spec.ga.population = 8;
+    spec.ga.generations = 3;
+    spec.scenarios_per_file = 3;
+    spec
+}
+
+fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut out: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let p = e.unwrap().path();
+            (
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read(&p).unwrap(),
+            )
+        })
+        .collect();
+    out.sort();
+    out
+}
+
+fn generate(spec: &Spec, shard: Shard, dir: &Path, threads: usize) {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| dataset::generate(spec, shard, dir, &|_| {}).unwrap());
+}
+
+#[test]
+fn same_arguments_same_bytes_whatever_the_threads_and_shards() {
+    for kind in [Kind::Standard, Kind::Enhanced] {
+        let spec = small(kind);
+        let (one, two) = (tmp("t1"), tmp("t2"));
+        generate(&spec, Shard { index: 0, count: 1 }, &one, 1);
+        generate(&spec, Shard { index: 0, count: 1 }, &two, 2);
+        assert_eq!(
+            files(&one),
+            files(&two),
+            "{kind:?}: thread count changed the output"
+        );
+        let shards: Vec<PathBuf> = (0..3)
+            .map(|i| {
+                let d = tmp(&format!("s{i}"));
+                generate(&spec, Shard { index: i, count: 3 }, &d, 2);
+                d
+            })
+            .collect();
+        let merged = tmp("merged");
+        let m = dataset::merge(&shards, &merged).unwrap();
+        assert!(m.complete);
+        assert_eq!(
+            files(&merged),
+            files(&one),
+            "{kind:?}: merged shards differ from the unsharded run"
+        );
+        for d in shards.iter().chain([&one, &two, &merged]) {
+            std::fs::remove_dir_all(d).unwrap();
+        }
+    }
+}
+
+#[test]
+fn splits_are_by_scenario_and_exact() {
+    let mut spec = small(Kind::Standard);
+    spec.scenarios = 1000;
+    let split = dataset::splits(&spec);
+    let count = |s: u8| split.iter().filter(|v| **v == s).count();
+    assert_eq!((count(0), count(1), count(2)), (800, 100, 100));
+    assert_eq!(split, dataset::splits(&spec), "deterministic");
+    spec.seed += 1;
+    assert_ne!(split, dataset::splits(&spec));
+}
+
+#[test]
+fn samples_are_what_the_wake_model_computes() {
+    let spec = small(Kind::Enhanced);
+    let model = wakesteer::WakeModel::new(spec.turbine.clone(), spec.variant, spec.rotor_average);
+    for id in [0, 7] {
+        let samples = dataset::scenario(&spec, &model, id).unwrap();
+        assert_eq!(samples.len(), 6);
+        for s in &samples {
+            assert!(s.yaw.iter().all(|y| (-30.0..=30.0).contains(y)));
+            assert!((8.0..15.0).contains(&s.wind.ws) && (0.05..0.15).contains(&s.wind.ti));
+            let r = model
+                .prepare(&s.xy, s.wind)
+                .unwrap()
+                .evaluate(&s.yaw)
+                .unwrap();
+            assert_eq!(r.power, s.power);
+            assert_eq!(r.ws_eff, s.ws_eff);
+            assert_eq!(r.farm_power[0], s.farm_power);
+        }
+        assert!(
+            samples.windows(2).any(|w| w[0].yaw != w[1].yaw),
+            "distinct GA individuals"
+        );
+    }
+}
+
+fn wakesteer(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_wakesteer"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn verify_catches_corruption_and_missing_parts() {
+    let dir = tmp("verify");
+    let d = dir.to_str().unwrap();
+    let out = wakesteer(&[
+        "datagen",
+        "--kind",
+        "standard",
+        "--scenarios",
+        "9",
+        "--seed",
+        "4",
+        "--max-turbines",
+        "10",
+        "--scenarios-per-file",
+        "3",
+        "-o",
+        d,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("scenarios/s"));
+    let ok = wakesteer(&["dataset", "verify", d]);
+    assert!(ok.status.success());
+    assert!(String::from_utf8_lossy(&ok.stdout).contains("9 scenarios"));
+
+    let part = dir.join("part-00001.safetensors");
+    let original = std::fs::read(&part).unwrap();
+    let mut bad = original.clone();
+    let last = bad.len() - 1;
+    bad[last] ^= 1;
+    std::fs::write(&part, &bad).unwrap();
+    let e = wakesteer(&["dataset", "verify", d]);
+    assert!(!e.status.success());
+    assert!(String::from_utf8_lossy(&e.stderr).contains("part-00001.safetensors: checksum"));
+
+    std::fs::remove_file(&part).unwrap();
+    let e = wakesteer(&["dataset", "verify", d]);
+    assert!(String::from_utf8_lossy(&e.stderr).contains("part-00001.safetensors"));
+
+    std::fs::write(&part, &original).unwrap();
+    let manifest = dir.join("manifest.json");
+    let text = std::fs::read_to_string(&manifest).unwrap();
+    std::fs::write(
+        &manifest,
+        text.replace("\"format_version\": 1", "\"format_version\": 99"),
+    )
+    .unwrap();
+    let e = wakesteer(&["dataset", "verify", d]);
+    assert!(String::from_utf8_lossy(&e.stderr).contains("version 99"));
+    std::fs::write(&manifest, &text[..text.len() / 2]).unwrap();
+    let e = wakesteer(&["dataset", "verify", d]);
+    assert!(String::from_utf8_lossy(&e.stderr).contains("manifest.json"));
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn merge_refuses_shards_of_different_datasets() {
+    let (a, b, out) = (tmp("ma"), tmp("mb"), tmp("mo"));
+    let mut spec = small(Kind::Standard);
+    dataset::generate(&spec, Shard { index: 0, count: 2 }, &a, &|_| {}).unwrap();
+    spec.seed += 1;
+    dataset::generate(&spec, Shard { index: 1, count: 2 }, &b, &|_| {}).unwrap();
+    let e = dataset::merge(&[a.clone(), b.clone()], &out).unwrap_err();
+    assert!(e.to_string().contains("different arguments"), "{e}");
+    for d in [a, b, out] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
