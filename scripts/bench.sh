@@ -8,3 +8,4 @@ cargo build --release --bins
 cargo bench --bench wake -- --warm-up-time 1 --measurement-time 5
 "$python" scripts/bench_wake.py
 "$python" scripts/bench_optimise.py
+bash scripts/bench_datagen.sh

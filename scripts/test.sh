@@ -7,3 +7,4 @@ python="$(scripts/python_env.sh test)"
 cargo build --bins
 cargo test
 WAKESTEER_BIN="$PWD/target/debug/wakesteer" "$python" -m pytest -q tests/python
+bash tests/slurm/run.sh
