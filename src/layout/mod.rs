@@ -205,6 +205,32 @@ mod tests {
     }
 
     #[test]
+    fn csv_layouts_load_and_bad_ones_are_named() {
+        let dir = std::env::temp_dir().join(format!("wakesteer-csv-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let good = dir.join("farm.csv");
+        std::fs::write(&good, "id,x,y\nA1, 0.0, 0.0\nA2,560,0\n").unwrap();
+        let (layout, turbine) = Layout::load_with_turbine(&good).unwrap();
+        assert_eq!(layout.ids(), ["A1", "A2"]);
+        assert_eq!(layout.positions(), vec![[0.0, 0.0], [560.0, 0.0]]);
+        assert_eq!(layout.name, "farm");
+        assert_eq!(turbine.diameter, 80.0);
+        for (text, fragment) in [
+            ("id,x,y\nA1,0,zero\n", "farm.csv"),
+            ("id,x,y\nA1,0,0\nA1,500,0\n", "duplicate id"),
+            ("id,x\nA1,0\n", "farm.csv"),
+            ("id,x,y\n", "no turbines"),
+        ] {
+            std::fs::write(&good, text).unwrap();
+            let e = Layout::load(&good).unwrap_err().to_string();
+            assert!(e.contains(fragment), "{text:?}: {e}");
+        }
+        let e = Layout::load(&dir.join("farm.txt")).unwrap_err().to_string();
+        assert!(e.contains("farm.txt"), "{e}");
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
     fn duplicates_and_coincident_turbines_are_refused() {
         let mut l = Layout::from_positions("t", &[[0.0, 0.0], [400.0, 0.0]]);
         l.turbines[1].id = "T1".into();
