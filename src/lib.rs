@@ -7,6 +7,7 @@ pub mod cases;
 pub mod dataset;
 pub mod error;
 pub mod layout;
+pub mod msgs;
 pub mod objective;
 pub mod optimise;
 pub mod plot;
