@@ -1,0 +1,565 @@
+//! The control core: (inputs, clock) → decisions and setpoints, deterministic and free of DDS.
+//!
+//! The ROS layer feeds it messages with their receive times and asks for a decision every
+//! control period and for setpoints every setpoint period; tests drive it directly. It
+//! follows the operational practice of ROS2_INTERFACE.md:
+//! - wind is filtered over a window (circular mean of direction, means of speed and TI);
+//! - it re-optimises only when the filtered wind moves past thresholds or the set of
+//!   available turbines changes, otherwise it holds;
+//! - offsets ramp in with wind speed, are held near sign flips (hysteresis), change by a
+//!   bounded step per decision and always stay within the yaw bounds;
+//! - unavailable turbines are removed from the optimised farm and commanded 0;
+//! - stale or invalid wind data, stale turbine states, and optimiser or model failures fall
+//!   back to zero offsets, with the reason in `Decision.fallback`.
+
+use std::collections::{HashMap, VecDeque};
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::msgs::{self, Header, Time};
+use crate::objective::{FarmModel, WindCondition};
+use crate::optimise::{optimise_farm, AnytimeSettings, Budget, Optimiser};
+
+/// Wind-speed ramp of the offsets: none at or below `start`, full from `full` to `fade`,
+/// none again from `stop` (above rated there is nothing to gain). Linear in between.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpeedRamp {
+    pub start: f64,
+    pub full: f64,
+    pub fade: f64,
+    pub stop: f64,
+}
+
+impl Default for SpeedRamp {
+    fn default() -> Self {
+        SpeedRamp {
+            start: 3.0,
+            full: 5.0,
+            fade: 10.0,
+            stop: 13.0,
+        }
+    }
+}
+
+impl SpeedRamp {
+    /// The fraction of the optimised offsets applied at wind speed `ws`.
+    pub fn factor(&self, ws: f64) -> f64 {
+        if !(ws > self.start && ws < self.stop) {
+            0.0
+        } else if ws < self.full {
+            (ws - self.start) / (self.full - self.start)
+        } else if ws <= self.fade {
+            1.0
+        } else {
+            (self.stop - ws) / (self.stop - self.fade)
+        }
+    }
+}
+
+/// The control core's settings; `config/controller.yaml` documents each key.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ControlConfig {
+    /// Yaw offset bounds [deg].
+    pub yaw_min: f64,
+    pub yaw_max: f64,
+    /// Largest change of a turbine's offset per decision [deg].
+    pub max_step: f64,
+    /// Width of the wind-direction zone around a sign flip inside which the previous
+    /// offset is held [deg].
+    pub hysteresis: f64,
+    pub ramp: SpeedRamp,
+    /// Length of the wind filter window [s].
+    pub filter_seconds: f64,
+    /// Re-optimise when the filtered wind moves by more than these since the last optimisation.
+    pub reoptimise_direction: f64,
+    pub reoptimise_speed: f64,
+    pub reoptimise_ti: f64,
+    /// Wind and turbine-state data older than this falls back to zero offsets [s].
+    pub wind_timeout: f64,
+    pub turbine_timeout: f64,
+    pub optimiser: Optimiser,
+    /// Evaluation budget per optimisation. Evaluations, not seconds, so that decisions are
+    /// reproducible; `budget_seconds` adds a wall-clock cap for slow objectives.
+    pub budget_evaluations: u64,
+    pub budget_seconds: Option<f64>,
+}
+
+impl Default for ControlConfig {
+    fn default() -> Self {
+        ControlConfig {
+            yaw_min: -25.0,
+            yaw_max: 25.0,
+            max_step: 10.0,
+            hysteresis: 4.0,
+            ramp: SpeedRamp::default(),
+            filter_seconds: 60.0,
+            reoptimise_direction: 2.0,
+            reoptimise_speed: 0.5,
+            reoptimise_ti: 0.01,
+            wind_timeout: 30.0,
+            turbine_timeout: 30.0,
+            optimiser: Optimiser::Anytime(AnytimeSettings::default()),
+            budget_evaluations: 20_000,
+            budget_seconds: None,
+        }
+    }
+}
+
+impl ControlConfig {
+    pub fn validate(&self) -> Result<(), String> {
+        let finite = [
+            ("yaw_min", self.yaw_min),
+            ("yaw_max", self.yaw_max),
+            ("max_step", self.max_step),
+            ("hysteresis", self.hysteresis),
+            ("filter_seconds", self.filter_seconds),
+            ("wind_timeout", self.wind_timeout),
+            ("turbine_timeout", self.turbine_timeout),
+        ];
+        if let Some((name, v)) = finite.iter().find(|(_, v)| !v.is_finite()) {
+            return Err(format!("{name}: {v} is not finite"));
+        }
+        if !(self.yaw_min <= 0.0 && 0.0 <= self.yaw_max) {
+            return Err(format!(
+                "yaw bounds [{}, {}] must contain 0",
+                self.yaw_min, self.yaw_max
+            ));
+        }
+        if self.max_step <= 0.0 || self.filter_seconds < 0.0 || self.hysteresis < 0.0 {
+            return Err("max_step must be > 0; filter_seconds and hysteresis ≥ 0".into());
+        }
+        let r = &self.ramp;
+        if !(r.start < r.full && r.full <= r.fade && r.fade < r.stop) {
+            return Err("ramp: need start < full <= fade < stop".into());
+        }
+        Ok(())
+    }
+}
+
+/// Why an input message was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct Rejected(pub String);
+
+/// The state kept from the last optimisation, to decide whether to re-optimise.
+#[derive(Debug, Clone, PartialEq)]
+struct Optimised {
+    wind: WindCondition,
+    available: Vec<bool>,
+    /// The optimiser's offsets before ramp, hysteresis and step limits.
+    raw: Vec<f64>,
+}
+
+/// What the controller tells the plant, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Output {
+    pub decision: msgs::Decision,
+    pub setpoints: msgs::YawSetpoints,
+}
+
+/// Counters of what the controller refused or fell back on.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Counters {
+    pub invalid_wind: u64,
+    pub invalid_turbines: u64,
+    pub fallbacks: u64,
+}
+
+/// The control core for one farm.
+pub struct Controller<'m> {
+    config: ControlConfig,
+    ids: Vec<String>,
+    index: HashMap<String, usize>,
+    xy: Vec<[f64; 2]>,
+    model: &'m dyn FarmModel,
+    /// (receive time [ns], wind), oldest first, within the filter window.
+    wind: VecDeque<(i64, WindCondition)>,
+    /// The newest wind message was invalid: the reason, until a valid one arrives.
+    wind_invalid: Option<String>,
+    turbines: Option<(i64, Vec<bool>)>,
+    turbines_invalid: Option<String>,
+    optimised: Option<Optimised>,
+    /// Offsets now commanded, and the filtered direction they were decided for.
+    commanded: Vec<f64>,
+    commanded_wd: f64,
+    /// Per turbine, the filtered direction at which a sign flip was first proposed.
+    flip_at: Vec<Option<f64>>,
+    sequence: u64,
+    pub counters: Counters,
+}
+
+const NS: f64 = 1e9;
+
+impl<'m> Controller<'m> {
+    pub fn new(
+        config: ControlConfig,
+        ids: Vec<String>,
+        xy: Vec<[f64; 2]>,
+        model: &'m dyn FarmModel,
+    ) -> Result<Self, String> {
+        config.validate()?;
+        if ids.len() != xy.len() || ids.is_empty() {
+            return Err(format!("{} ids for {} positions", ids.len(), xy.len()));
+        }
+        let index: HashMap<String, usize> = ids
+            .iter()
+            .cloned()
+            .enumerate()
+            .map(|(i, id)| (id, i))
+            .collect();
+        if index.len() != ids.len() {
+            return Err("turbine ids are not unique".into());
+        }
+        let n = ids.len();
+        Ok(Controller {
+            config,
+            ids,
+            index,
+            xy,
+            model,
+            wind: VecDeque::new(),
+            wind_invalid: None,
+            turbines: None,
+            turbines_invalid: None,
+            optimised: None,
+            commanded: vec![0.0; n],
+            commanded_wd: 0.0,
+            flip_at: vec![None; n],
+            sequence: 0,
+            counters: Counters::default(),
+        })
+    }
+
+    pub fn turbine_ids(&self) -> &[String] {
+        &self.ids
+    }
+
+    /// Takes a wind message received at `now` [ns]. An invalid one is refused and counted,
+    /// and makes decisions fall back until a valid one arrives.
+    pub fn on_wind(&mut self, now: i64, msg: &msgs::WindCondition) -> Result<(), Rejected> {
+        let wind = WindCondition::new(msg.speed, msg.direction, msg.turbulence_intensity);
+        let problem = wind.validate().err().map(|e| e.to_string()).or_else(|| {
+            (!(0.0..360.0).contains(&msg.direction))
+                .then(|| format!("direction {} outside [0, 360)", msg.direction))
+        });
+        if let Some(reason) = problem {
+            self.counters.invalid_wind += 1;
+            let reason = format!("invalid wind message: {reason}");
+            self.wind_invalid = Some(reason.clone());
+            return Err(Rejected(reason));
+        }
+        self.wind_invalid = None;
+        self.wind.push_back((now, wind));
+        Ok(())
+    }
+
+    /// Takes a turbine-states message received at `now` [ns]. Unknown or repeated ids and
+    /// non-finite measurements refuse the whole message; turbines it does not mention count
+    /// as unavailable.
+    pub fn on_turbines(&mut self, now: i64, msg: &msgs::TurbineStates) -> Result<(), Rejected> {
+        let mut available = vec![false; self.ids.len()];
+        let mut seen = vec![false; self.ids.len()];
+        let mut problem = None;
+        for t in &msg.turbines {
+            match self.index.get(&t.turbine_id) {
+                None => problem = Some(format!("unknown turbine id {:?}", t.turbine_id)),
+                Some(&i) if seen[i] => {
+                    problem = Some(format!("turbine {:?} listed twice", t.turbine_id))
+                }
+                Some(&i) => {
+                    seen[i] = true;
+                    available[i] = t.available;
+                    if !t.yaw_offset.is_finite() || !t.power.is_finite() {
+                        problem = Some(format!(
+                            "turbine {:?}: non-finite yaw_offset or power",
+                            t.turbine_id
+                        ));
+                    }
+                }
+            }
+            if problem.is_some() {
+                break;
+            }
+        }
+        if let Some(reason) = problem {
+            self.counters.invalid_turbines += 1;
+            let reason = format!("invalid turbine states: {reason}");
+            self.turbines_invalid = Some(reason.clone());
+            return Err(Rejected(reason));
+        }
+        self.turbines_invalid = None;
+        self.turbines = Some((now, available));
+        Ok(())
+    }
+
+    /// The filtered wind at `now`: circular mean of direction and means of speed and TI over
+    /// the filter window, or why there is none.
+    fn filtered_wind(&mut self, now: i64) -> Result<WindCondition, String> {
+        let window = (self.config.filter_seconds * NS) as i64;
+        // Keep the newest message even when older than the window: staleness decides.
+        while self.wind.len() > 1 && self.wind.front().is_some_and(|(t, _)| now - t > window) {
+            self.wind.pop_front();
+        }
+        let Some(&(last, _)) = self.wind.back() else {
+            return Err("no wind data yet".into());
+        };
+        let age = (now - last) as f64 / NS;
+        if age > self.config.wind_timeout {
+            return Err(format!("stale wind data: last message {age:.1} s ago"));
+        }
+        if let Some(reason) = &self.wind_invalid {
+            return Err(reason.clone());
+        }
+        let n = self.wind.len() as f64;
+        let (mut s, mut c, mut ws, mut ti) = (0.0, 0.0, 0.0, 0.0);
+        for (_, w) in &self.wind {
+            let (sin, cos) = w.wd.to_radians().sin_cos();
+            s += sin;
+            c += cos;
+            ws += w.ws;
+            ti += w.ti;
+        }
+        let wd = s.atan2(c).to_degrees().rem_euclid(360.0);
+        Ok(WindCondition::new(
+            ws / n,
+            if wd >= 360.0 { 0.0 } else { wd },
+            ti / n,
+        ))
+    }
+
+    fn availability(&self, now: i64) -> Result<Vec<bool>, String> {
+        if let Some(reason) = &self.turbines_invalid {
+            return Err(reason.clone());
+        }
+        let Some((t, available)) = &self.turbines else {
+            return Err("no turbine states yet".into());
+        };
+        let age = (now - t) as f64 / NS;
+        if age > self.config.turbine_timeout {
+            return Err(format!("stale turbine states: last message {age:.1} s ago"));
+        }
+        if !available.iter().any(|a| *a) {
+            return Err("no turbine is available".into());
+        }
+        Ok(available.clone())
+    }
+
+    fn needs_optimising(&self, wind: &WindCondition, available: &[bool]) -> bool {
+        let Some(prev) = &self.optimised else {
+            return true;
+        };
+        let c = &self.config;
+        prev.available != available
+            || angle_diff(prev.wind.wd, wind.wd).abs() > c.reoptimise_direction
+            || (prev.wind.ws - wind.ws).abs() > c.reoptimise_speed
+            || (prev.wind.ti - wind.ti).abs() > c.reoptimise_ti
+    }
+
+    /// Makes one decision at `now` [ns]: a Decision record and the setpoints to publish.
+    pub fn decide(&mut self, now: i64) -> Output {
+        let started = Instant::now();
+        self.sequence += 1;
+        let inputs = self
+            .filtered_wind(now)
+            .and_then(|w| Ok((w, self.availability(now)?)));
+        let (wind, available, result) = match inputs {
+            Err(reason) => (None, vec![false; self.ids.len()], Err(reason)),
+            Ok((wind, available)) => {
+                let r = self.steer(&wind, &available);
+                (Some(wind), available, r)
+            }
+        };
+        let n = self.ids.len();
+        let (yaw, predicted, evaluations, fallback) = match result {
+            Ok(s) => (s.yaw, Some(s.predicted), s.evaluations, String::new()),
+            Err(reason) => {
+                self.counters.fallbacks += 1;
+                self.optimised = None;
+                (vec![0.0; n], None, 0, reason)
+            }
+        };
+        // The last guard: whatever happened above, nothing outside the bounds leaves here.
+        let yaw: Vec<f64> = yaw
+            .iter()
+            .map(|y| {
+                if y.is_finite() {
+                    y.clamp(self.config.yaw_min, self.config.yaw_max)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        self.commanded = yaw.clone();
+        let wd = wind.map_or(self.commanded_wd, |w| w.wd);
+        self.commanded_wd = wd;
+        let stamp = Time::from_nanos(now);
+        let header = Header {
+            stamp,
+            frame_id: String::new(),
+        };
+        let (predicted_power, predicted_farm_power, baseline_farm_power) =
+            predicted.unwrap_or((vec![0.0; n], 0.0, 0.0));
+        let decision = msgs::Decision {
+            header: header.clone(),
+            sequence: self.sequence,
+            wind: msgs::WindCondition {
+                header: header.clone(),
+                speed: wind.map_or(0.0, |w| w.ws),
+                direction: wd,
+                turbulence_intensity: wind.map_or(0.0, |w| w.ti),
+            },
+            objective: self.model.name().to_owned(),
+            optimiser: self.config.optimiser.name().to_owned(),
+            turbine_ids: self.ids.clone(),
+            available,
+            yaw_offset: yaw,
+            predicted_power,
+            predicted_farm_power,
+            baseline_farm_power,
+            evaluations: evaluations.min(u32::MAX as u64) as u32,
+            compute_seconds: started.elapsed().as_secs_f64(),
+            fallback,
+        };
+        Output {
+            setpoints: self.setpoints(now),
+            decision,
+        }
+    }
+
+    /// The setpoints currently commanded, stamped `now` (published every setpoint period).
+    pub fn setpoints(&self, now: i64) -> msgs::YawSetpoints {
+        let wd = self.commanded_wd;
+        msgs::YawSetpoints {
+            header: Header {
+                stamp: Time::from_nanos(now),
+                frame_id: String::new(),
+            },
+            wind_direction: wd,
+            turbine_ids: self.ids.clone(),
+            yaw_offset: self.commanded.clone(),
+            nacelle_heading: self
+                .commanded
+                .iter()
+                .map(|y| (wd - y).rem_euclid(360.0))
+                .collect(),
+        }
+    }
+
+    /// Optimises (or holds), then applies ramp, hysteresis and step limits.
+    fn steer(&mut self, wind: &WindCondition, available: &[bool]) -> Result<Steered, String> {
+        let c = self.config.clone();
+        let n = self.ids.len();
+        let mut evaluations = 0;
+        if self.needs_optimising(wind, available) {
+            let raw = if c.ramp.factor(wind.ws) == 0.0 {
+                vec![0.0; n]
+            } else {
+                let warm: Vec<f64> = self
+                    .optimised
+                    .as_ref()
+                    .map_or(vec![0.0; n], |o| o.raw.clone());
+                let budget = Budget {
+                    evaluations: Some(c.budget_evaluations),
+                    seconds: c.budget_seconds,
+                };
+                let r = optimise_farm(
+                    self.model,
+                    &self.xy,
+                    available,
+                    *wind,
+                    (c.yaw_min, c.yaw_max),
+                    &c.optimiser,
+                    budget,
+                    Some(&warm),
+                )
+                .map_err(|e| format!("optimiser failed: {e}"))?;
+                evaluations = r.outcome.evaluations;
+                r.yaw
+            };
+            self.optimised = Some(Optimised {
+                wind: *wind,
+                available: available.to_vec(),
+                raw,
+            });
+        }
+        let raw = self.optimised.as_ref().expect("set above").raw.clone();
+        let factor = c.ramp.factor(wind.ws);
+        let mut yaw = vec![0.0; n];
+        for i in (0..n).filter(|&i| available[i]) {
+            let prev = self.commanded[i];
+            let mut target = raw[i] * factor;
+            // Hysteresis: a sign flip waits until the wind has moved half the zone's width
+            // past the direction where the flip was first proposed.
+            if prev * target < 0.0 {
+                let at = *self.flip_at[i].get_or_insert(wind.wd);
+                if angle_diff(at, wind.wd).abs() < c.hysteresis / 2.0 {
+                    target = prev;
+                } else {
+                    self.flip_at[i] = None;
+                }
+            } else {
+                self.flip_at[i] = None;
+            }
+            yaw[i] =
+                (prev + (target - prev).clamp(-c.max_step, c.max_step)).clamp(c.yaw_min, c.yaw_max);
+        }
+        let predicted = self.predict(wind, available, &yaw)?;
+        Ok(Steered {
+            yaw,
+            predicted,
+            evaluations: evaluations + 2,
+        })
+    }
+
+    /// Per-turbine power at `yaw` and the zero-yaw farm power, by the objective model, over
+    /// the available turbines (the others produce nothing).
+    fn predict(
+        &self,
+        wind: &WindCondition,
+        available: &[bool],
+        yaw: &[f64],
+    ) -> Result<(Vec<f64>, f64, f64), String> {
+        let kept: Vec<usize> = (0..self.ids.len()).filter(|&i| available[i]).collect();
+        let xy: Vec<[f64; 2]> = kept.iter().map(|&i| self.xy[i]).collect();
+        let objective = self
+            .model
+            .prepare(&xy, *wind)
+            .map_err(|e| format!("model failed: {e}"))?;
+        let mut batch: Vec<f64> = kept.iter().map(|&i| yaw[i]).collect();
+        batch.extend(std::iter::repeat_n(0.0, kept.len()));
+        let mut power = vec![0.0; batch.len()];
+        objective
+            .turbine_power_batch(&batch, &mut power)
+            .map_err(|e| format!("model failed: {e}"))?;
+        let mut per_turbine = vec![0.0; self.ids.len()];
+        for (k, &i) in kept.iter().enumerate() {
+            per_turbine[i] = power[k];
+        }
+        let farm: f64 = power[..kept.len()].iter().sum();
+        let baseline: f64 = power[kept.len()..].iter().sum();
+        if !farm.is_finite() || !baseline.is_finite() {
+            return Err("model failed: non-finite power".into());
+        }
+        Ok((per_turbine, farm, baseline))
+    }
+}
+
+struct Steered {
+    yaw: Vec<f64>,
+    /// Per-turbine power at `yaw`, farm power, zero-yaw farm power [W].
+    predicted: (Vec<f64>, f64, f64),
+    evaluations: u64,
+}
+
+/// b − a wrapped to (−180, 180] [deg].
+pub fn angle_diff(a: f64, b: f64) -> f64 {
+    let d = (b - a).rem_euclid(360.0);
+    if d > 180.0 {
+        d - 360.0
+    } else {
+        d
+    }
+}

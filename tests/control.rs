@@ -1,0 +1,358 @@
+//! The control core driven directly: steering, removal of unavailable turbines, fallbacks,
+//! ramps, holds, hysteresis and determinism; then a million random input sequences.
+
+use proptest::prelude::*;
+use wakesteer::control::{ControlConfig, Controller};
+use wakesteer::msgs::{Header, TurbineState, TurbineStates, WindCondition};
+use wakesteer::optimise::{GeometricSettings, Optimiser};
+use wakesteer::{FarmPower, WakeModel};
+
+const S: i64 = 1_000_000_000;
+
+fn model() -> WakeModel {
+    WakeModel::default_v80()
+}
+
+fn row() -> (Vec<String>, Vec<[f64; 2]>) {
+    let ids = ["A", "B", "C"].map(String::from).to_vec();
+    (ids, vec![[0.0, 0.0], [560.0, 0.0], [1120.0, 0.0]])
+}
+
+fn wind(speed: f64, direction: f64) -> WindCondition {
+    WindCondition {
+        header: Header::default(),
+        speed,
+        direction,
+        turbulence_intensity: 0.06,
+    }
+}
+
+fn states(available: &[bool]) -> TurbineStates {
+    let turbines = ["A", "B", "C"]
+        .iter()
+        .zip(available)
+        .map(|(id, a)| TurbineState {
+            turbine_id: id.to_string(),
+            available: *a,
+            yaw_offset: 0.0,
+            power: 1e5,
+            wind_speed: f64::NAN,
+        })
+        .collect();
+    TurbineStates {
+        header: Header::default(),
+        turbines,
+    }
+}
+
+fn controller(m: &WakeModel, config: ControlConfig) -> Controller<'_> {
+    let (ids, xy) = row();
+    Controller::new(config, ids, xy, m).unwrap()
+}
+
+#[test]
+fn aligned_wind_steers_with_a_predicted_gain_within_bounds() {
+    let m = model();
+    let mut c = controller(
+        &m,
+        ControlConfig {
+            max_step: 30.0,
+            ..Default::default()
+        },
+    );
+    c.on_wind(0, &wind(8.0, 270.0)).unwrap();
+    c.on_turbines(0, &states(&[true; 3])).unwrap();
+    let out = c.decide(S);
+    let d = &out.decision;
+    assert_eq!(d.fallback, "");
+    assert!(
+        d.predicted_farm_power > d.baseline_farm_power,
+        "{} vs {}",
+        d.predicted_farm_power,
+        d.baseline_farm_power
+    );
+    assert_eq!(out.setpoints.turbine_ids, ["A", "B", "C"]);
+    assert!(out
+        .setpoints
+        .yaw_offset
+        .iter()
+        .all(|y| (-25.0..=25.0).contains(y)));
+    assert_eq!(
+        out.setpoints.yaw_offset[2], 0.0,
+        "the last turbine's wake reaches nobody"
+    );
+    for (h, y) in out
+        .setpoints
+        .nacelle_heading
+        .iter()
+        .zip(&out.setpoints.yaw_offset)
+    {
+        assert!((h - (270.0 - y).rem_euclid(360.0)).abs() < 1e-12);
+    }
+    // The prediction is the wake model's, at the published offsets.
+    let flow = m
+        .prepare(&row().1, wakesteer::WindCondition::new(8.0, 270.0, 0.06))
+        .unwrap();
+    assert_eq!(
+        d.predicted_farm_power,
+        flow.farm_power(&d.yaw_offset).unwrap()
+    );
+}
+
+#[test]
+fn unavailable_turbines_are_commanded_zero_and_absent_from_the_farm() {
+    let m = model();
+    let mut c = controller(
+        &m,
+        ControlConfig {
+            max_step: 30.0,
+            ..Default::default()
+        },
+    );
+    c.on_wind(0, &wind(8.0, 270.0)).unwrap();
+    c.on_turbines(0, &states(&[false, true, true])).unwrap();
+    let d = c.decide(S).decision;
+    assert_eq!(d.available, [false, true, true]);
+    assert_eq!(d.yaw_offset[0], 0.0);
+    assert_eq!(d.predicted_power[0], 0.0);
+    let two = m
+        .prepare(
+            &row().1[1..],
+            wakesteer::WindCondition::new(8.0, 270.0, 0.06),
+        )
+        .unwrap();
+    assert_eq!(
+        d.baseline_farm_power,
+        two.farm_power(&[0.0, 0.0]).unwrap(),
+        "A's wake is gone"
+    );
+    assert!(d.yaw_offset[1] != 0.0, "B now leads and steers");
+}
+
+#[test]
+fn stale_or_invalid_wind_falls_back_to_zero_with_a_reason() {
+    let m = model();
+    let mut c = controller(&m, ControlConfig::default());
+    c.on_turbines(0, &states(&[true; 3])).unwrap();
+    assert!(c.decide(S).decision.fallback.contains("no wind data"));
+    c.on_wind(0, &wind(8.0, 270.0)).unwrap();
+    assert!(c.decide(S).setpoints.yaw_offset.iter().any(|y| *y != 0.0));
+    c.on_turbines(40 * S, &states(&[true; 3])).unwrap();
+    let out = c.decide(40 * S);
+    assert!(
+        out.decision.fallback.contains("stale wind data"),
+        "{}",
+        out.decision.fallback
+    );
+    assert_eq!(out.setpoints.yaw_offset, [0.0; 3]);
+
+    for (bad, field) in [
+        (wind(f64::NAN, 270.0), "ws"),
+        (wind(8.0, 360.0), "direction"),
+        (wind(8.0, -1.0), "direction"),
+    ] {
+        c.on_wind(41 * S, &wind(8.0, 270.0)).unwrap();
+        let e = c.on_wind(41 * S, &bad).unwrap_err();
+        assert!(e.0.contains(field), "{e}");
+        let out = c.decide(41 * S);
+        assert!(
+            out.decision.fallback.contains("invalid wind message"),
+            "{}",
+            out.decision.fallback
+        );
+        assert_eq!(out.setpoints.yaw_offset, [0.0; 3]);
+    }
+    assert_eq!(c.counters.invalid_wind, 3);
+    c.on_wind(42 * S, &wind(8.0, 270.0)).unwrap();
+    assert_eq!(
+        c.decide(42 * S).decision.fallback,
+        "",
+        "a valid message recovers"
+    );
+}
+
+#[test]
+fn bad_turbine_states_are_refused_by_name() {
+    let m = model();
+    let mut c = controller(&m, ControlConfig::default());
+    let mut s = states(&[true; 3]);
+    s.turbines[1].turbine_id = "Z9".into();
+    assert!(c.on_turbines(0, &s).unwrap_err().0.contains("\"Z9\""));
+    let mut s = states(&[true; 3]);
+    s.turbines[2].turbine_id = "A".into();
+    assert!(c.on_turbines(0, &s).unwrap_err().0.contains("twice"));
+    let mut s = states(&[true; 3]);
+    s.turbines[0].power = f64::INFINITY;
+    assert!(c.on_turbines(0, &s).unwrap_err().0.contains("non-finite"));
+    assert_eq!(c.counters.invalid_turbines, 3);
+    // A turbine that is not mentioned counts as unavailable.
+    let mut s = states(&[true; 3]);
+    s.turbines.pop();
+    c.on_turbines(0, &s).unwrap();
+    c.on_wind(0, &wind(8.0, 270.0)).unwrap();
+    assert_eq!(c.decide(S).decision.available, [true, true, false]);
+}
+
+#[test]
+fn steps_are_bounded_ramps_apply_and_steady_wind_holds() {
+    let m = model();
+    let mut c = controller(
+        &m,
+        ControlConfig {
+            max_step: 4.0,
+            ..Default::default()
+        },
+    );
+    c.on_turbines(0, &states(&[true; 3])).unwrap();
+    c.on_wind(0, &wind(8.0, 270.0)).unwrap();
+    let first = c.decide(S).decision;
+    assert!(first.yaw_offset.iter().all(|y| y.abs() <= 4.0));
+    assert!(first.evaluations > 2, "optimised");
+    let second = c.decide(2 * S).decision;
+    assert_eq!(
+        second.evaluations, 2,
+        "same wind: held, only the prediction evaluated"
+    );
+    for (a, b) in first.yaw_offset.iter().zip(&second.yaw_offset) {
+        assert!((b - a).abs() <= 4.0 + 1e-12);
+    }
+    for ws in [2.5, 13.5, 25.0] {
+        let m = model();
+        let mut c = controller(&m, ControlConfig::default());
+        c.on_turbines(0, &states(&[true; 3])).unwrap();
+        c.on_wind(0, &wind(ws, 270.0)).unwrap();
+        let d = c.decide(S).decision;
+        assert_eq!(d.yaw_offset, [0.0; 3], "{ws} m/s");
+        assert_eq!(d.fallback, "", "ramps are normal operation, not a fallback");
+    }
+}
+
+#[test]
+fn sign_flips_wait_out_the_hysteresis_zone() {
+    let m = model();
+    let config = ControlConfig {
+        max_step: 30.0,
+        hysteresis: 4.0,
+        reoptimise_direction: 0.1,
+        filter_seconds: 0.0,
+        ..Default::default()
+    };
+    let mut c = controller(&m, config);
+    c.on_turbines(0, &states(&[true; 3])).unwrap();
+    let mut signs = Vec::new();
+    for (k, wd) in [266.0, 268.0, 272.0, 273.0, 274.5].iter().enumerate() {
+        let t = (k as i64 + 1) * S;
+        c.on_wind(t, &wind(8.0, *wd)).unwrap();
+        c.on_turbines(t, &states(&[true; 3])).unwrap();
+        signs.push(c.decide(t).decision.yaw_offset[0].signum());
+    }
+    assert_eq!(signs[0], signs[1], "same side of the row");
+    assert_eq!(signs[2], signs[0], "flip first proposed at 272°: held");
+    assert_eq!(signs[3], signs[0], "273° is inside the zone: still held");
+    assert_eq!(
+        signs[4], -signs[0],
+        "274.5° is past half the 4° zone: flipped"
+    );
+}
+
+#[test]
+fn same_inputs_same_decisions() {
+    let run = || {
+        let m = model();
+        let mut c = controller(&m, ControlConfig::default());
+        let mut out = Vec::new();
+        for k in 0..6 {
+            c.on_wind(k * S, &wind(8.0 + 0.3 * k as f64, 265.0 + 2.0 * k as f64))
+                .unwrap();
+            c.on_turbines(k * S, &states(&[true, k != 3, true]))
+                .unwrap();
+            let mut d = c.decide(k * S + S / 2).decision;
+            d.compute_seconds = 0.0; // wall-clock time is measured, not decided
+            out.push(d);
+        }
+        out
+    };
+    assert_eq!(run(), run());
+}
+
+/// One random input: a wind message, a turbine-states message or a decision, at a time step.
+#[derive(Debug, Clone)]
+enum Input {
+    Wind(f64, f64, f64),
+    Turbines(Vec<(u8, bool, f64)>),
+    Decide,
+}
+
+fn garbage_f64() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        4 => -50.0..400.0f64,
+        1 => Just(f64::NAN),
+        1 => Just(f64::INFINITY),
+        1 => Just(f64::NEG_INFINITY),
+        1 => Just(0.0),
+        1 => any::<f64>(),
+    ]
+}
+
+fn input() -> impl Strategy<Value = (u8, Input)> {
+    let msg = prop_oneof![
+        (
+            garbage_f64(),
+            garbage_f64(),
+            prop_oneof![0.0..0.3f64, garbage_f64()]
+        )
+            .prop_map(|(a, b, c)| Input::Wind(a, b, c)),
+        prop::collection::vec((0u8..5, any::<bool>(), garbage_f64()), 0..5)
+            .prop_map(Input::Turbines),
+        Just(Input::Decide),
+    ];
+    (0u8..40, msg)
+}
+
+proptest! {
+    // At least 10^6 sequences (WAKESTEER_CONTROL_CASES overrides, e.g. for a quick local run).
+    #![proptest_config(ProptestConfig {
+        cases: std::env::var("WAKESTEER_CONTROL_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(1_000_000),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    })]
+
+    #[test]
+    fn random_inputs_never_panic_or_leave_the_bounds(seq in prop::collection::vec(input(), 1..12)) {
+        let m = MODEL.with(|m| m.clone());
+        let config = ControlConfig {
+            optimiser: Optimiser::Geometric(GeometricSettings::default()),
+            budget_evaluations: 8,
+            yaw_min: -20.0,
+            yaw_max: 15.0,
+            ..ControlConfig::default()
+        };
+        let mut c = controller(&m, config);
+        let ids = ["A", "B", "C", "Z", ""];
+        let mut now = 0i64;
+        for (dt, inp) in seq {
+            now += dt as i64 * S;
+            match inp {
+                Input::Wind(a, b, t) => { let _ = c.on_wind(now, &WindCondition { header: Header::default(), speed: a, direction: b, turbulence_intensity: t }); }
+                Input::Turbines(ts) => {
+                    let turbines = ts.iter().map(|(i, a, p)| TurbineState { turbine_id: ids[*i as usize].into(), available: *a, yaw_offset: *p, power: *p, wind_speed: *p }).collect();
+                    let _ = c.on_turbines(now, &TurbineStates { header: Header::default(), turbines });
+                }
+                Input::Decide => {
+                    let out = c.decide(now);
+                    for y in out.setpoints.yaw_offset.iter().chain(&out.decision.yaw_offset) {
+                        prop_assert!(y.is_finite() && (-20.0..=15.0).contains(y), "setpoint {}", y);
+                    }
+                    prop_assert!(out.setpoints.nacelle_heading.iter().all(|h| (0.0..360.0).contains(h)));
+                    if !out.decision.fallback.is_empty() {
+                        prop_assert!(out.setpoints.yaw_offset.iter().all(|y| *y == 0.0));
+                    }
+                }
+            }
+        }
+    }
+}
+
+thread_local! {
+    static MODEL: WakeModel = WakeModel::new(wakesteer::turbine::Turbine::v80(), wakesteer::Variant::Niayifar, wakesteer::RotorAverage::Centre);
+}
