@@ -185,8 +185,8 @@ pub struct Controller<'m> {
     /// Offsets now commanded, and the filtered direction they were decided for.
     commanded: Vec<f64>,
     commanded_wd: f64,
-    /// Per turbine, the filtered direction at which a sign flip was first proposed.
-    flip_at: Vec<Option<f64>>,
+    /// Per turbine, the sign-flip hysteresis state.
+    flip: Vec<Hysteresis>,
     sequence: u64,
     pub counters: Counters,
 }
@@ -227,7 +227,7 @@ impl<'m> Controller<'m> {
             optimised: None,
             commanded: vec![0.0; n],
             commanded_wd: 0.0,
-            flip_at: vec![None; n],
+            flip: vec![Hysteresis::default(); n],
             sequence: 0,
             counters: Counters::default(),
         })
@@ -490,19 +490,7 @@ impl<'m> Controller<'m> {
         let mut yaw = vec![0.0; n];
         for i in (0..n).filter(|&i| available[i]) {
             let prev = self.commanded[i];
-            let mut target = raw[i] * factor;
-            // Hysteresis: a sign flip waits until the wind has moved half the zone's width
-            // past the direction where the flip was first proposed.
-            if prev * target < 0.0 {
-                let at = *self.flip_at[i].get_or_insert(wind.wd);
-                if angle_diff(at, wind.wd).abs() < c.hysteresis / 2.0 {
-                    target = prev;
-                } else {
-                    self.flip_at[i] = None;
-                }
-            } else {
-                self.flip_at[i] = None;
-            }
+            let target = self.flip[i].apply(prev, raw[i] * factor, wind.wd, c.hysteresis);
             yaw[i] =
                 (prev + (target - prev).clamp(-c.max_step, c.max_step)).clamp(c.yaw_min, c.yaw_max);
         }
@@ -547,6 +535,48 @@ impl<'m> Controller<'m> {
     }
 }
 
+/// Hysteresis around sign flips of one turbine's offset.
+///
+/// A flip is held until the wind has moved half the zone's width past the direction where the
+/// old sign was last optimal, which approximates leaving a zone centred on the flip; once
+/// released it stays released while the bounded steps carry the offset across zero.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hysteresis {
+    /// The filtered direction at the last decision where the optimum kept the commanded sign.
+    agreed_at: f64,
+    released: bool,
+}
+
+impl Default for Hysteresis {
+    fn default() -> Self {
+        Hysteresis {
+            agreed_at: f64::NAN,
+            released: false,
+        }
+    }
+}
+
+impl Hysteresis {
+    /// The offset to steer towards: `target`, or `prev` while a flip is held.
+    pub fn apply(&mut self, prev: f64, target: f64, wd: f64, width: f64) -> f64 {
+        if prev * target >= 0.0 {
+            *self = Hysteresis {
+                agreed_at: wd,
+                released: false,
+            };
+            return target;
+        }
+        let moved = angle_diff(self.agreed_at, wd).abs();
+        // No agreement seen yet (NaN): nothing to hold on to, the flip is released.
+        if self.released || moved.is_nan() || moved >= width / 2.0 {
+            self.released = true;
+            target
+        } else {
+            prev
+        }
+    }
+}
+
 struct Steered {
     yaw: Vec<f64>,
     /// Per-turbine power at `yaw`, farm power, zero-yaw farm power [W].
@@ -561,5 +591,47 @@ pub fn angle_diff(a: f64, b: f64) -> f64 {
         d - 360.0
     } else {
         d
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hysteresis_holds_a_flip_inside_the_zone_then_releases_it() {
+        let mut h = Hysteresis::default();
+        assert_eq!(h.apply(0.0, 10.0, 268.0, 4.0), 10.0);
+        assert_eq!(h.apply(10.0, 12.0, 269.0, 4.0), 12.0, "same sign: follows");
+        assert_eq!(
+            h.apply(12.0, -12.0, 270.0, 4.0),
+            12.0,
+            "1 deg past 269: held"
+        );
+        assert_eq!(h.apply(12.0, -12.0, 270.9, 4.0), 12.0, "1.9 deg: held");
+        assert_eq!(
+            h.apply(12.0, -12.0, 271.0, 4.0),
+            -12.0,
+            "2 deg = half the zone: released"
+        );
+        assert_eq!(
+            h.apply(2.0, -12.0, 270.5, 4.0),
+            -12.0,
+            "stays released on the way across zero"
+        );
+        assert_eq!(h.apply(-2.0, -12.0, 270.5, 4.0), -12.0);
+        assert_eq!(
+            h.apply(-12.0, 12.0, 270.0, 4.0),
+            -12.0,
+            "a new flip is held again"
+        );
+        let mut h = Hysteresis::default();
+        h.apply(5.0, 5.0, 359.5, 4.0);
+        assert_eq!(
+            h.apply(5.0, -5.0, 1.0, 4.0),
+            5.0,
+            "1.5 deg across north: held"
+        );
+        assert_eq!(h.apply(5.0, -5.0, 2.0, 4.0), -5.0);
     }
 }

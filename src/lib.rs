@@ -4,6 +4,7 @@
 //! [`objective`] trait is the seam every optimiser and controller works through.
 
 pub mod cases;
+pub mod config;
 pub mod control;
 pub mod dataset;
 pub mod error;
@@ -12,6 +13,7 @@ pub mod msgs;
 pub mod objective;
 pub mod optimise;
 pub mod plot;
+pub mod record;
 pub mod turbine;
 pub mod wake;
 

@@ -45,6 +45,24 @@ enum Command {
     /// Check or combine datasets.
     #[command(subcommand)]
     Dataset(DatasetCommand),
+    /// Run the control core on a recorded wind time series, offline, recording every input
+    /// and decision to MCAP as the node would.
+    DryRun(DryRunArgs),
+}
+
+#[derive(Args)]
+struct DryRunArgs {
+    #[arg(long, default_value = "config/controller.yaml")]
+    config: PathBuf,
+    /// Wind time series, CSV with the columns t (s), speed (m/s), direction (deg), ti.
+    #[arg(long)]
+    wind: PathBuf,
+    /// Turbine ids unavailable throughout.
+    #[arg(long, value_delimiter = ',')]
+    unavailable: Vec<String>,
+    /// Recording directory (default: the configuration's).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -234,6 +252,7 @@ fn main() {
         Command::Optimise(args) => optimise(args),
         Command::Layout(args) => layout(args),
         Command::Datagen(args) => datagen(args),
+        Command::DryRun(args) => dry_run(args),
         Command::Dataset(DatasetCommand::Verify { dir }) => dataset_verify(&dir),
         Command::Dataset(DatasetCommand::Merge { output, inputs }) => {
             dataset_merge(&inputs, &output)
@@ -616,5 +635,201 @@ fn dataset_merge(inputs: &[PathBuf], output: &Path) -> Result<()> {
             "; some parts are still missing"
         }
     );
+    Ok(())
+}
+
+#[derive(serde::Deserialize)]
+struct WindRow {
+    t: f64,
+    speed: f64,
+    direction: f64,
+    ti: f64,
+}
+
+fn dry_run(args: DryRunArgs) -> Result<()> {
+    use std::collections::BTreeMap;
+    use wakesteer::config::NodeConfig;
+    use wakesteer::control::Controller;
+    use wakesteer::msgs::{self, Header, Time};
+    use wakesteer::record::{Recorder, RECORDING_FORMAT_VERSION};
+
+    let config = NodeConfig::load(&args.config)?;
+    let (layout, turbine) = Layout::load_with_turbine(&config.layout)?;
+    let mut rows = Vec::new();
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_path(&args.wind)
+        .with_context(|| format!("reading {}", args.wind.display()))?;
+    for (i, row) in reader.deserialize::<WindRow>().enumerate() {
+        let row = row.with_context(|| format!("{}: row {}", args.wind.display(), i + 1))?;
+        if !row.t.is_finite() || rows.last().is_some_and(|r: &WindRow| row.t < r.t) {
+            bail!(
+                "{}: row {}: t must be finite and non-decreasing",
+                args.wind.display(),
+                i + 1
+            );
+        }
+        rows.push(row);
+    }
+    let (Some(first), Some(last)) = (rows.first(), rows.last()) else {
+        bail!("{}: no wind rows", args.wind.display());
+    };
+    let ids = layout.ids();
+    for id in &args.unavailable {
+        if !ids.contains(id) {
+            bail!("--unavailable: unknown turbine id {id:?}");
+        }
+    }
+    let model = WakeModel::new(
+        turbine,
+        config.objective.variant,
+        config.objective.rotor_average,
+    );
+    let mut controller = Controller::new(
+        config.control.clone(),
+        ids.clone(),
+        layout.positions(),
+        &model,
+    )
+    .map_err(|e| anyhow::anyhow!("controller: {e}"))?;
+    let session = BTreeMap::from([
+        (
+            "format_version".to_string(),
+            RECORDING_FORMAT_VERSION.to_string(),
+        ),
+        ("config".to_string(), serde_norway::to_string(&config)?),
+        ("layout".to_string(), layout.to_yaml()),
+        ("seed".to_string(), config.seed.to_string()),
+        ("source".to_string(), "dry-run".to_string()),
+        (
+            "wakesteer".to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        ),
+    ]);
+    let dir = args
+        .output
+        .clone()
+        .unwrap_or_else(|| config.recording.dir.clone());
+    let mut rec = Recorder::create(
+        &dir,
+        "dry_run",
+        config.recorded_topics(),
+        session,
+        config.rotation(),
+    )?;
+    let topics = config.topics.clone();
+    let ns = |t: f64| (t * 1e9).round() as i64;
+    let states = |now: i64| msgs::TurbineStates {
+        header: Header {
+            stamp: Time::from_nanos(now),
+            frame_id: String::new(),
+        },
+        turbines: ids
+            .iter()
+            .map(|id| msgs::TurbineState {
+                turbine_id: id.clone(),
+                available: !args.unavailable.contains(id),
+                yaw_offset: 0.0,
+                power: 0.0,
+                wind_speed: f64::NAN,
+            })
+            .collect(),
+    };
+    let start = ns(first.t);
+    let (step, every) = (
+        ns(config.setpoint_period),
+        (config.control_period / config.setpoint_period)
+            .round()
+            .max(1.0) as u64,
+    );
+    let mut next_row = 0;
+    let mut stdout = std::io::stdout().lock();
+    let mut tick = 0u64;
+    let mut gains = Vec::new();
+    loop {
+        let now = start + tick as i64 * step;
+        if now > ns(last.t) {
+            break;
+        }
+        while next_row < rows.len() && ns(rows[next_row].t) <= now {
+            let r = &rows[next_row];
+            let at = ns(r.t);
+            let msg = msgs::WindCondition {
+                header: Header {
+                    stamp: Time::from_nanos(at),
+                    frame_id: String::new(),
+                },
+                speed: r.speed,
+                direction: r.direction,
+                turbulence_intensity: r.ti,
+            };
+            rec.write(&topics.wind_condition, at as u64, at as u64, &msg)?;
+            if let Err(e) = controller.on_wind(at, &msg) {
+                tracing::warn!("t = {} s: {e}", r.t);
+            }
+            next_row += 1;
+        }
+        let s = states(now);
+        rec.write(&topics.turbine_states, now as u64, now as u64, &s)?;
+        if let Err(e) = controller.on_turbines(now, &s) {
+            tracing::warn!("{e}");
+        }
+        if tick.is_multiple_of(every) && tick > 0 {
+            let out = controller.decide(now);
+            rec.write(&topics.decision, now as u64, now as u64, &out.decision)?;
+            rec.write(
+                &topics.yaw_setpoints,
+                now as u64,
+                now as u64,
+                &out.setpoints,
+            )?;
+            rec.flush()?;
+            let d = &out.decision;
+            let gain = if d.baseline_farm_power > 0.0 {
+                d.predicted_farm_power / d.baseline_farm_power - 1.0
+            } else {
+                0.0
+            };
+            if d.fallback.is_empty() {
+                gains.push(gain);
+            }
+            writeln!(
+                stdout,
+                "decision {} t={:.0}s wd={:.1} ws={:.2} gain={:+.2}% evaluations={}{}",
+                d.sequence,
+                (now - start) as f64 / 1e9,
+                d.wind.direction,
+                d.wind.speed,
+                100.0 * gain,
+                d.evaluations,
+                if d.fallback.is_empty() {
+                    String::new()
+                } else {
+                    format!(" fallback: {}", d.fallback)
+                }
+            )?;
+            stdout.flush()?;
+        } else {
+            rec.write(
+                &topics.yaw_setpoints,
+                now as u64,
+                now as u64,
+                &controller.setpoints(now),
+            )?;
+        }
+        tick += 1;
+    }
+    let files = rec.finish()?;
+    let c = controller.counters;
+    writeln!(
+        stdout,
+        "{} decisions ({} fallbacks), mean predicted gain {:+.2} %, invalid messages: {} wind, {} turbine states; recorded {}",
+        tick / every,
+        c.fallbacks,
+        100.0 * gains.iter().sum::<f64>() / gains.len().max(1) as f64,
+        c.invalid_wind,
+        c.invalid_turbines,
+        files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(", ")
+    )?;
     Ok(())
 }

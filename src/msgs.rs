@@ -128,3 +128,65 @@ pub const DEFINITIONS: [(&str, &str); 5] = [
         include_str!("../msg/Decision.msg"),
     ),
 ];
+
+/// Definitions of the standard types the messages use, by full name.
+pub const STANDARD_DEFINITIONS: [(&str, &str); 2] = [
+    (
+        "std_msgs/Header",
+        "builtin_interfaces/Time stamp\nstring frame_id\n",
+    ),
+    ("builtin_interfaces/Time", "int32 sec\nuint32 nanosec\n"),
+];
+
+/// (type, name) of each field of a .msg text, in order; comments and blank lines skipped.
+pub fn fields(text: &str) -> Vec<(&str, &str)> {
+    text.lines()
+        .map(|l| l.split('#').next().unwrap_or("").trim())
+        .filter(|l| !l.is_empty())
+        .filter_map(|l| {
+            let mut parts = l.split_whitespace();
+            Some((parts.next()?, parts.next()?))
+        })
+        .collect()
+}
+
+/// The definition text of a type (`pkg/msg/T`, `pkg/T` or a bare name in `package`).
+fn definition(name: &str) -> Option<(String, &'static str)> {
+    let full = name.replace("/msg/", "/");
+    let full = if full.contains('/') {
+        full
+    } else {
+        format!("wakesteer_msgs/{full}")
+    };
+    STANDARD_DEFINITIONS
+        .iter()
+        .map(|(n, t)| (n.to_string(), *t))
+        .chain(
+            DEFINITIONS
+                .iter()
+                .map(|(n, t)| (n.replace("/msg/", "/"), *t)),
+        )
+        .find(|(n, _)| *n == full)
+}
+
+/// The `ros2msg` schema text of a type as rosbag2 writes it: its definition, then each
+/// dependency once (depth first) after a line of 80 `=` and `MSG: pkg/Type`.
+pub fn ros2msg_schema(type_name: &str) -> String {
+    let (_, top) = definition(type_name).expect("a known message type");
+    let mut text = top.to_string();
+    let mut seen = Vec::new();
+    fn walk(def: &str, seen: &mut Vec<String>, text: &mut String) {
+        for (ty, _) in fields(def) {
+            let base = ty.trim_end_matches("[]");
+            if let Some((full, dep)) = definition(base) {
+                if !seen.contains(&full) {
+                    seen.push(full.clone());
+                    text.push_str(&format!("\n{}\nMSG: {full}\n{dep}", "=".repeat(80)));
+                    walk(dep, seen, text);
+                }
+            }
+        }
+    }
+    walk(top, &mut seen, &mut text);
+    text
+}

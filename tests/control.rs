@@ -228,30 +228,34 @@ fn steps_are_bounded_ramps_apply_and_steady_wind_holds() {
 }
 
 #[test]
-fn sign_flips_wait_out_the_hysteresis_zone() {
+fn a_released_flip_completes_in_bounded_steps() {
     let m = model();
     let config = ControlConfig {
-        max_step: 30.0,
+        max_step: 5.0,
         hysteresis: 4.0,
         reoptimise_direction: 0.1,
         filter_seconds: 0.0,
         ..Default::default()
     };
     let mut c = controller(&m, config);
-    c.on_turbines(0, &states(&[true; 3])).unwrap();
-    let mut signs = Vec::new();
-    for (k, wd) in [266.0, 268.0, 272.0, 273.0, 274.5].iter().enumerate() {
+    let mut yaw = Vec::new();
+    for k in 0..16 {
         let t = (k as i64 + 1) * S;
-        c.on_wind(t, &wind(8.0, *wd)).unwrap();
+        let wd = if k < 8 { 266.0 } else { 275.0 };
+        c.on_wind(t, &wind(8.0, wd)).unwrap();
         c.on_turbines(t, &states(&[true; 3])).unwrap();
-        signs.push(c.decide(t).decision.yaw_offset[0].signum());
+        yaw.push(c.decide(t).decision.yaw_offset[0]);
     }
-    assert_eq!(signs[0], signs[1], "same side of the row");
-    assert_eq!(signs[2], signs[0], "flip first proposed at 272°: held");
-    assert_eq!(signs[3], signs[0], "273° is inside the zone: still held");
+    let (before, after) = (yaw[7], yaw[15]);
+    assert!(before.abs() > 10.0 && after.abs() > 10.0, "{yaw:?}");
     assert_eq!(
-        signs[4], -signs[0],
-        "274.5° is past half the 4° zone: flipped"
+        before.signum(),
+        -after.signum(),
+        "flipped across zero: {yaw:?}"
+    );
+    assert!(
+        yaw.windows(2).all(|w| (w[1] - w[0]).abs() <= 5.0 + 1e-12),
+        "bounded steps: {yaw:?}"
     );
 }
 

@@ -22,21 +22,11 @@ fn ros_format(ty: &str) -> Format {
     }
 }
 
-/// (name, type) per field, in order, from a .msg text (comments and blank lines skipped).
+/// (name, type) per field, in order.
 fn parse_msg(text: &str) -> Vec<(String, String)> {
-    text.lines()
-        .map(|l| l.split('#').next().unwrap().trim())
-        .filter(|l| !l.is_empty())
-        .map(|l| {
-            let mut parts = l.split_whitespace();
-            let ty = parts.next().unwrap().to_string();
-            let name = parts.next().expect("a field name").to_string();
-            assert!(
-                parts.next().is_none(),
-                "constants and defaults are not used: {l}"
-            );
-            (name, ty)
-        })
+    msgs::fields(text)
+        .into_iter()
+        .map(|(t, n)| (n.to_string(), t.to_string()))
         .collect()
 }
 
@@ -118,4 +108,21 @@ fn the_contract_has_not_moved() {
             "nacelle_heading"
         ]
     );
+}
+
+#[test]
+fn ros2msg_schemas_carry_every_dependency_once() {
+    let schema = msgs::ros2msg_schema("wakesteer_msgs/msg/Decision");
+    let sep = "=".repeat(80);
+    assert!(schema.starts_with(msgs::DEFINITIONS[4].1));
+    for dep in [
+        "MSG: std_msgs/Header\n",
+        "MSG: builtin_interfaces/Time\n",
+        "MSG: wakesteer_msgs/WindCondition\n",
+    ] {
+        assert_eq!(schema.matches(dep).count(), 1, "{dep}");
+        assert!(schema.contains(&format!("{sep}\n{dep}")));
+    }
+    let states = msgs::ros2msg_schema("wakesteer_msgs/msg/TurbineStates");
+    assert!(states.contains("MSG: wakesteer_msgs/TurbineState\n"));
 }

@@ -1,0 +1,65 @@
+# wakesteer controller node configuration. Every key is optional; the values below are the
+# defaults. Paths are relative to this file.
+
+# The farm: a layout file (YAML or CSV); its `turbine:` key names the turbine type.
+layout: layouts/hornsrev1.yaml
+
+# Topic names (ROS2_INTERFACE.md). QoS: inputs and decisions reliable, volatile, keep last
+# `depth`; setpoints reliable, transient local, keep last 1.
+topics:
+  wind_condition: /wind_farm/wind_condition
+  turbine_states: /wind_farm/turbine_states
+  yaw_setpoints: /wind_farm/yaw_setpoints
+  decision: /wakesteer/decision
+  clock: /clock
+  depth: 10
+
+# Take time from /clock (a simulated plant) instead of the system clock.
+use_sim_time: false
+
+control_period: 10.0      # s between decisions
+setpoint_period: 1.0      # s between setpoint publications
+
+# The model the optimiser maximises: wake_model (the PyWake-exact simulator) or surrogate.
+objective:
+  kind: wake_model
+  model: null             # surrogate model directory, for kind: surrogate
+  variant: niayifar       # niayifar | bastankhah
+  rotor_average: gq4x4    # gq4x4 | centre
+
+control:
+  # Safety: offsets never leave [yaw_min, yaw_max] (deg); 0 must lie inside.
+  yaw_min: -25.0
+  yaw_max: 25.0
+  max_step: 10.0          # deg: largest change of one turbine's offset per decision
+  hysteresis: 4.0         # deg of wind direction: a sign flip waits until the wind has moved
+                          # half this past the direction where the flip was first proposed
+  # Offsets ramp with wind speed (m/s): none at or below start, full from full to fade,
+  # none from stop on (above rated there is nothing to gain).
+  ramp: {start: 3.0, full: 5.0, fade: 10.0, stop: 13.0}
+  filter_seconds: 60.0    # wind filter window: circular mean of direction, means of speed, TI
+  # Re-optimise when the filtered wind moved this much since the last optimisation (or the
+  # available turbines changed); otherwise hold.
+  reoptimise_direction: 2.0   # deg
+  reoptimise_speed: 0.5       # m/s
+  reoptimise_ti: 0.01
+  # Older data than this falls back to zero offsets, with the reason in Decision.fallback.
+  wind_timeout: 30.0      # s
+  turbine_timeout: 30.0   # s
+  # The optimiser: anytime (default), serial-refine, ga or geometric, with its settings.
+  optimiser:
+    kind: anytime
+    passes: [9, 4, 4]
+    min_gain: 1.0e-6
+    min_window: 0.5
+  # Farm-power evaluations per optimisation (reproducible); budget_seconds adds a wall-clock
+  # cap (then decisions depend on machine speed).
+  budget_evaluations: 20000
+  budget_seconds: null
+
+seed: 1                   # recorded with the configuration
+
+recording:
+  dir: recordings         # MCAP output directory (relative to the working directory)
+  rotate_megabytes: 256   # start a new file past this size
+  rotate_minutes: 60.0    # or past this much log time

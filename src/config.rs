@@ -1,0 +1,239 @@
+//! The controller node's configuration file (`config/controller.yaml` documents every key):
+//! farm, topics, periods, objective, the control core's settings and recording.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::control::ControlConfig;
+use crate::error::{read_file, Error, Result};
+use crate::record::{Qos, Rotation, Topic};
+use crate::wake::{RotorAverage, Variant};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct NodeConfig {
+    /// Layout file, relative to this file (its turbine file too).
+    pub layout: PathBuf,
+    pub topics: Topics,
+    /// Take time from `/clock` instead of the system clock.
+    pub use_sim_time: bool,
+    /// Seconds between decisions.
+    pub control_period: f64,
+    /// Seconds between setpoint publications.
+    pub setpoint_period: f64,
+    pub objective: ObjectiveConfig,
+    pub control: ControlConfig,
+    /// Recorded with the configuration; seeds the randomised optimisers.
+    pub seed: u64,
+    pub recording: RecordingConfig,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Topics {
+    pub wind_condition: String,
+    pub turbine_states: String,
+    pub yaw_setpoints: String,
+    pub decision: String,
+    pub clock: String,
+    /// Keep-last depth of the input topics and of the decision topic (setpoints keep 1).
+    pub depth: u32,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ObjectiveKind {
+    WakeModel,
+    Surrogate,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ObjectiveConfig {
+    pub kind: ObjectiveKind,
+    /// Surrogate model directory (for `kind: surrogate`).
+    pub model: Option<PathBuf>,
+    pub variant: Variant,
+    pub rotor_average: RotorAverage,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RecordingConfig {
+    /// Directory of the MCAP files, relative to the working directory; empty disables.
+    pub dir: PathBuf,
+    pub rotate_megabytes: u64,
+    pub rotate_minutes: f64,
+}
+
+impl Default for NodeConfig {
+    fn default() -> Self {
+        NodeConfig {
+            layout: PathBuf::from("layouts/hornsrev1.yaml"),
+            topics: Topics::default(),
+            use_sim_time: false,
+            control_period: 10.0,
+            setpoint_period: 1.0,
+            objective: ObjectiveConfig::default(),
+            control: ControlConfig::default(),
+            seed: 1,
+            recording: RecordingConfig::default(),
+        }
+    }
+}
+
+impl Default for Topics {
+    fn default() -> Self {
+        Topics {
+            wind_condition: "/wind_farm/wind_condition".into(),
+            turbine_states: "/wind_farm/turbine_states".into(),
+            yaw_setpoints: "/wind_farm/yaw_setpoints".into(),
+            decision: "/wakesteer/decision".into(),
+            clock: "/clock".into(),
+            depth: 10,
+        }
+    }
+}
+
+impl Default for ObjectiveConfig {
+    fn default() -> Self {
+        ObjectiveConfig {
+            kind: ObjectiveKind::WakeModel,
+            model: None,
+            variant: Variant::Niayifar,
+            rotor_average: RotorAverage::Gq4x4,
+        }
+    }
+}
+
+impl Default for RecordingConfig {
+    fn default() -> Self {
+        RecordingConfig {
+            dir: PathBuf::from("recordings"),
+            rotate_megabytes: 256,
+            rotate_minutes: 60.0,
+        }
+    }
+}
+
+impl NodeConfig {
+    /// Reads and validates a configuration; relative paths are resolved against its folder.
+    pub fn load(path: &Path) -> Result<Self> {
+        let text = read_file(path)?;
+        let mut config: NodeConfig = serde_norway::from_str(&text).map_err(|e| Error::Parse {
+            path: path.to_owned(),
+            reason: e.to_string(),
+        })?;
+        config.layout = path.parent().unwrap_or(Path::new(".")).join(&config.layout);
+        config.validate().map_err(|e| e.within(path.display()))?;
+        Ok(config)
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        for (name, v) in [
+            ("control_period", self.control_period),
+            ("setpoint_period", self.setpoint_period),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::invalid(
+                    name,
+                    format!("{v} must be a positive number of seconds"),
+                ));
+            }
+        }
+        if self.objective.kind == ObjectiveKind::Surrogate {
+            return Err(Error::invalid(
+                "objective.kind",
+                "surrogate is not available in this build yet; use wake_model",
+            ));
+        }
+        self.control
+            .validate()
+            .map_err(|e| Error::invalid("control", e))?;
+        let minutes = self.recording.rotate_minutes;
+        if self.recording.rotate_megabytes == 0 || minutes.is_nan() || minutes <= 0.0 {
+            return Err(Error::invalid(
+                "recording",
+                "rotation size and time must be > 0",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The recorded topics with their QoS (ROS2_INTERFACE.md's defaults).
+    pub fn recorded_topics(&self) -> Vec<Topic> {
+        let t = &self.topics;
+        let volatile = Qos {
+            depth: t.depth,
+            transient_local: false,
+        };
+        vec![
+            Topic {
+                name: t.wind_condition.clone(),
+                type_name: "wakesteer_msgs/msg/WindCondition",
+                qos: volatile,
+            },
+            Topic {
+                name: t.turbine_states.clone(),
+                type_name: "wakesteer_msgs/msg/TurbineStates",
+                qos: volatile,
+            },
+            Topic {
+                name: t.yaw_setpoints.clone(),
+                type_name: "wakesteer_msgs/msg/YawSetpoints",
+                qos: Qos {
+                    depth: 1,
+                    transient_local: true,
+                },
+            },
+            Topic {
+                name: t.decision.clone(),
+                type_name: "wakesteer_msgs/msg/Decision",
+                qos: volatile,
+            },
+        ]
+    }
+
+    pub fn rotation(&self) -> Rotation {
+        Rotation {
+            max_bytes: self.recording.rotate_megabytes * 1024 * 1024,
+            max_duration_ns: (self.recording.rotate_minutes * 60e9) as u64,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_file_documents_the_defaults() {
+        let loaded = NodeConfig::load(Path::new("config/controller.yaml")).unwrap();
+        let defaults = NodeConfig {
+            layout: PathBuf::from("config/layouts/hornsrev1.yaml"),
+            ..NodeConfig::default()
+        };
+        assert_eq!(loaded, defaults);
+        assert!(loaded.layout.exists());
+    }
+
+    #[test]
+    fn bad_configurations_are_named() {
+        let dir = std::env::temp_dir().join(format!("wakesteer-cfg-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("c.yaml");
+        for (text, fragment) in [
+            ("control_period: -1\n", "control_period"),
+            ("control: {yaw_min: 5}\n", "contain 0"),
+            ("objective: {kind: surrogate}\n", "surrogate"),
+            ("no_such_key: 1\n", "no_such_key"),
+            ("control: {max_step: .nan}\n", "max_step"),
+        ] {
+            std::fs::write(&path, text).unwrap();
+            let e = NodeConfig::load(&path).unwrap_err().to_string();
+            assert!(e.contains(fragment), "{text:?}: {e}");
+        }
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+}

@@ -1,0 +1,127 @@
+//! Recordings: round trip through the mcap reader, and a `kill -9` loses at most the last
+//! decision period.
+
+use std::io::BufRead;
+use std::process::{Command, Stdio};
+
+use wakesteer::msgs::Decision;
+use wakesteer::record::from_cdr;
+
+fn wind_csv(path: &std::path::Path, seconds: usize) {
+    let mut text = String::from("t,speed,direction,ti\n");
+    for k in 0..seconds {
+        text += &format!(
+            "{k},{},{},0.06\n",
+            8.0 + (k as f64 / 300.0).sin(),
+            250.0 + 40.0 * k as f64 / seconds as f64
+        );
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+/// Decisions readable from a (possibly unfinished) file, chunk by chunk.
+fn decisions(bytes: &[u8]) -> Vec<Decision> {
+    let mut out = Vec::new();
+    for m in mcap::MessageStream::new(bytes).unwrap() {
+        match m {
+            Ok(m) if m.channel.topic == "/wakesteer/decision" => {
+                out.push(from_cdr(&m.data).unwrap())
+            }
+            Ok(_) => {}
+            Err(_) => break, // the torn end of a killed file
+        }
+    }
+    out
+}
+
+#[test]
+fn dry_run_recording_round_trips() {
+    let dir = std::env::temp_dir().join(format!("wakesteer-rec-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    wind_csv(&dir.join("wind.csv"), 200);
+    let out = Command::new(env!("CARGO_BIN_EXE_wakesteer"))
+        .args(["dry-run", "--wind"])
+        .arg(dir.join("wind.csv"))
+        .arg("-o")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let bytes = std::fs::read(dir.join("dry_run_000.mcap")).unwrap();
+    let summary = mcap::Summary::read(&bytes)
+        .unwrap()
+        .expect("a finished file has a summary");
+    let topics: Vec<&str> = summary
+        .channels
+        .values()
+        .map(|c| c.topic.as_str())
+        .collect();
+    for t in [
+        "/wind_farm/wind_condition",
+        "/wind_farm/turbine_states",
+        "/wind_farm/yaw_setpoints",
+        "/wakesteer/decision",
+    ] {
+        assert!(topics.contains(&t), "{t} missing: {topics:?}");
+    }
+    for c in summary.channels.values() {
+        assert_eq!(c.message_encoding, "cdr");
+        assert!(c.metadata["offered_qos_profiles"].contains("reliability: 1"));
+        assert_eq!(c.schema.as_ref().unwrap().encoding, "ros2msg");
+    }
+    let d = decisions(&bytes);
+    assert_eq!(d.len(), 19);
+    assert!(d
+        .iter()
+        .all(|d| d.yaw_offset.iter().all(|y| (-25.0..=25.0).contains(y))));
+    assert_eq!(d[0].turbine_ids.len(), 80);
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn kill_9_loses_at_most_the_last_decision_period() {
+    let dir = std::env::temp_dir().join(format!("wakesteer-kill-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    wind_csv(&dir.join("wind.csv"), 36_000);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_wakesteer"))
+        .args(["dry-run", "--wind"])
+        .arg(dir.join("wind.csv"))
+        .arg("-o")
+        .arg(&dir)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut lines = std::io::BufReader::new(child.stdout.take().unwrap()).lines();
+    let mut announced = 0;
+    while announced < 6 {
+        let line = lines.next().expect("the dry run ended early").unwrap();
+        if line.starts_with("decision ") {
+            announced += 1;
+        }
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let bytes = std::fs::read(dir.join("dry_run_000.mcap")).unwrap();
+    assert!(
+        mcap::Summary::read(&bytes)
+            .map(|s| s.is_none())
+            .unwrap_or(true),
+        "killed: no summary"
+    );
+    let d = decisions(&bytes);
+    assert!(
+        d.len() >= announced,
+        "{} decisions on disk, {announced} announced before the kill",
+        d.len()
+    );
+    assert_eq!(
+        d.iter().map(|d| d.sequence).collect::<Vec<_>>(),
+        (1..=d.len() as u64).collect::<Vec<_>>()
+    );
+    std::fs::remove_dir_all(dir).unwrap();
+}
