@@ -195,6 +195,31 @@ impl NodeConfig {
         ]
     }
 
+    /// What a recording stores about its session, so that a replay needs nothing else.
+    pub fn session_metadata(
+        &self,
+        layout: &crate::layout::Layout,
+        source: &str,
+    ) -> std::collections::BTreeMap<String, String> {
+        std::collections::BTreeMap::from([
+            (
+                "format_version".to_string(),
+                crate::record::RECORDING_FORMAT_VERSION.to_string(),
+            ),
+            (
+                "config".to_string(),
+                serde_norway::to_string(self).expect("configs serialise"),
+            ),
+            ("layout".to_string(), layout.to_yaml()),
+            ("seed".to_string(), self.seed.to_string()),
+            ("source".to_string(), source.to_string()),
+            (
+                "wakesteer".to_string(),
+                env!("CARGO_PKG_VERSION").to_string(),
+            ),
+        ])
+    }
+
     pub fn rotation(&self) -> Rotation {
         Rotation {
             max_bytes: self.recording.rotate_megabytes * 1024 * 1024,

@@ -14,6 +14,7 @@ pub mod objective;
 pub mod optimise;
 pub mod plot;
 pub mod record;
+pub mod ros;
 pub mod turbine;
 pub mod wake;
 

@@ -24,8 +24,14 @@ use wakesteer::{FarmModel, RotorAverage, Variant, WakeModel, WindCondition};
     about = "Wind-farm wake steering: simulate, optimise, control"
 )]
 struct Cli {
-    /// Log filter (tracing's env-filter syntax), e.g. `debug` or `wakesteer=trace`.
-    #[arg(long, global = true, default_value = "info", env = "WAKESTEER_LOG")]
+    /// Log filter (tracing's env-filter syntax), e.g. `debug` or `wakesteer=trace`. rustdds
+    /// warns on every send to a peer that is still being discovered, hence its default.
+    #[arg(
+        long,
+        global = true,
+        default_value = "info,rustdds=error",
+        env = "WAKESTEER_LOG"
+    )]
     log: String,
     #[command(subcommand)]
     command: Command,
@@ -48,6 +54,11 @@ enum Command {
     /// Run the control core on a recorded wind time series, offline, recording every input
     /// and decision to MCAP as the node would.
     DryRun(DryRunArgs),
+    /// Start the ROS 2 controller node `wakesteer_controller` (until Ctrl-C).
+    Run {
+        #[arg(long, default_value = "config/controller.yaml")]
+        config: PathBuf,
+    },
 }
 
 #[derive(Args)]
@@ -253,6 +264,7 @@ fn main() {
         Command::Layout(args) => layout(args),
         Command::Datagen(args) => datagen(args),
         Command::DryRun(args) => dry_run(args),
+        Command::Run { config } => run_node(&config),
         Command::Dataset(DatasetCommand::Verify { dir }) => dataset_verify(&dir),
         Command::Dataset(DatasetCommand::Merge { output, inputs }) => {
             dataset_merge(&inputs, &output)
@@ -647,11 +659,10 @@ struct WindRow {
 }
 
 fn dry_run(args: DryRunArgs) -> Result<()> {
-    use std::collections::BTreeMap;
     use wakesteer::config::NodeConfig;
     use wakesteer::control::Controller;
     use wakesteer::msgs::{self, Header, Time};
-    use wakesteer::record::{Recorder, RECORDING_FORMAT_VERSION};
+    use wakesteer::record::Recorder;
 
     let config = NodeConfig::load(&args.config)?;
     let (layout, turbine) = Layout::load_with_turbine(&config.layout)?;
@@ -692,20 +703,7 @@ fn dry_run(args: DryRunArgs) -> Result<()> {
         &model,
     )
     .map_err(|e| anyhow::anyhow!("controller: {e}"))?;
-    let session = BTreeMap::from([
-        (
-            "format_version".to_string(),
-            RECORDING_FORMAT_VERSION.to_string(),
-        ),
-        ("config".to_string(), serde_norway::to_string(&config)?),
-        ("layout".to_string(), layout.to_yaml()),
-        ("seed".to_string(), config.seed.to_string()),
-        ("source".to_string(), "dry-run".to_string()),
-        (
-            "wakesteer".to_string(),
-            env!("CARGO_PKG_VERSION").to_string(),
-        ),
-    ]);
+    let session = config.session_metadata(&layout, "dry-run");
     let dir = args
         .output
         .clone()
@@ -832,4 +830,14 @@ fn dry_run(args: DryRunArgs) -> Result<()> {
         files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(", ")
     )?;
     Ok(())
+}
+
+fn run_node(path: &Path) -> Result<()> {
+    let config = wakesteer::config::NodeConfig::load(path)?;
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()?;
+    runtime.block_on(wakesteer::ros::run(config, async {
+        let _ = tokio::signal::ctrl_c().await;
+    }))
 }

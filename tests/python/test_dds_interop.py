@@ -1,0 +1,167 @@
+"""The controller node against an independent DDS implementation: a Cyclone DDS peer on
+loopback (shared/reference/cyclone_lo.xml, XCDR1) publishes wind and turbine states for Horns
+Rev 1 and checks the setpoints and decisions that come back."""
+import os
+import signal
+import subprocess
+import time
+from dataclasses import dataclass
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+CYCLONE_XML = os.path.abspath(os.path.join(ROOT, "..", "shared", "reference", "cyclone_lo.xml"))
+# Cyclone reads its configuration when the library loads: set it before the import.
+os.environ["CYCLONEDDS_URI"] = "file://" + CYCLONE_XML
+
+from cyclonedds.core import Policy, Qos  # noqa: E402
+from cyclonedds.domain import DomainParticipant  # noqa: E402
+from cyclonedds.idl import IdlStruct  # noqa: E402
+from cyclonedds.idl.types import float64, int32, sequence, uint32, uint64  # noqa: E402
+import cyclonedds.idl.annotations as annotate  # noqa: E402
+from cyclonedds.pub import DataWriter  # noqa: E402
+from cyclonedds.sub import DataReader  # noqa: E402
+from cyclonedds.topic import Topic  # noqa: E402
+
+from test_pywake_oracle import BIN  # noqa: E402
+
+
+@dataclass
+@annotate.final
+class Time(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
+    sec: int32
+    nanosec: uint32
+
+
+@dataclass
+@annotate.final
+class Header(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
+    stamp: Time
+    frame_id: str
+
+
+@dataclass
+@annotate.final
+class WindCondition(IdlStruct, typename="wakesteer_msgs::msg::dds_::WindCondition_"):
+    header: Header
+    speed: float64
+    direction: float64
+    turbulence_intensity: float64
+
+
+@dataclass
+@annotate.final
+class TurbineState(IdlStruct, typename="wakesteer_msgs::msg::dds_::TurbineState_"):
+    turbine_id: str
+    available: bool
+    yaw_offset: float64
+    power: float64
+    wind_speed: float64
+
+
+@dataclass
+@annotate.final
+class TurbineStates(IdlStruct, typename="wakesteer_msgs::msg::dds_::TurbineStates_"):
+    header: Header
+    turbines: sequence[TurbineState]
+
+
+@dataclass
+@annotate.final
+class YawSetpoints(IdlStruct, typename="wakesteer_msgs::msg::dds_::YawSetpoints_"):
+    header: Header
+    wind_direction: float64
+    turbine_ids: sequence[str]
+    yaw_offset: sequence[float64]
+    nacelle_heading: sequence[float64]
+
+
+@dataclass
+@annotate.final
+class Decision(IdlStruct, typename="wakesteer_msgs::msg::dds_::Decision_"):
+    header: Header
+    sequence: uint64
+    wind: WindCondition
+    objective: str
+    optimiser: str
+    turbine_ids: sequence[str]
+    available: sequence[bool]
+    yaw_offset: sequence[float64]
+    predicted_power: sequence[float64]
+    predicted_farm_power: float64
+    baseline_farm_power: float64
+    evaluations: uint32
+    compute_seconds: float64
+    fallback: str
+
+
+def qos(depth, transient_local=False):
+    return Qos(Policy.Reliability.Reliable(1_000_000_000),
+               Policy.Durability.TransientLocal if transient_local else Policy.Durability.Volatile,
+               Policy.History.KeepLast(depth), Policy.DataRepresentation(use_cdrv0_representation=True))
+
+
+IDS = [f"WT{i:02d}" for i in range(1, 81)]
+
+
+def test_cyclone_peer_steers_horns_rev(tmp_path):
+    assert os.path.exists(CYCLONE_XML), CYCLONE_XML
+    domain = 40 + os.getpid() % 150
+    config = tmp_path / "controller.yaml"
+    config.write_text(
+        f"layout: {ROOT}/config/layouts/hornsrev1.yaml\n"
+        "control_period: 2.0\nsetpoint_period: 0.5\n"
+        "objective: {rotor_average: centre}\n"
+        "control: {budget_evaluations: 3000, wind_timeout: 4.0, filter_seconds: 5.0, max_step: 25.0}\n"
+        f"recording: {{dir: {tmp_path}/rec}}\n")
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_LOCALHOST_ONLY="1", WAKESTEER_LOG="warn,rustdds=error")
+    log = open(tmp_path / "node.log", "w")
+    node = subprocess.Popen([BIN, "run", "--config", str(config)], env=env, stdout=log, stderr=subprocess.STDOUT)
+    try:
+        dp = DomainParticipant(domain)
+        wind_w = DataWriter(dp, Topic(dp, "rt/wind_farm/wind_condition", WindCondition), qos=qos(10))
+        states_w = DataWriter(dp, Topic(dp, "rt/wind_farm/turbine_states", TurbineStates), qos=qos(10))
+        sp_r = DataReader(dp, Topic(dp, "rt/wind_farm/yaw_setpoints", YawSetpoints), qos=qos(1, True))
+        dec_r = DataReader(dp, Topic(dp, "rt/wakesteer/decision", Decision), qos=qos(10))
+        decisions, setpoints = [], []
+
+        def pump(seconds, send_wind, until=lambda: False):
+            end = time.time() + seconds
+            while time.time() < end and not until():
+                now = time.time()
+                h = Header(Time(int(now), int((now % 1) * 1e9)), "")
+                if send_wind:
+                    wind_w.write(WindCondition(h, 8.0, 270.0, 0.06))
+                states_w.write(TurbineStates(h, [TurbineState(i, i != "WT05", 0.0, 1e5, float("nan")) for i in IDS]))
+                decisions.extend(dec_r.take(N=20))
+                setpoints.extend(sp_r.take(N=20))
+                time.sleep(0.25)
+
+        # Discovery over loopback unicast takes several seconds; then two steering decisions.
+        pump(45, send_wind=True, until=lambda: sum(not d.fallback for d in decisions) >= 2)
+        steering = [d for d in decisions if not d.fallback]
+        assert steering, (f"no decision without fallback: {[d.fallback for d in decisions]}, "
+                          f"{len(setpoints)} setpoints; node log:\n" + (tmp_path / "node.log").read_text()[-3000:])
+        d = steering[-1]
+        assert list(d.turbine_ids) == IDS
+        assert d.predicted_farm_power > d.baseline_farm_power, "aligned wind: a positive predicted gain"
+        assert not d.available[4] and d.yaw_offset[4] == 0.0, "WT05 unavailable: commanded 0"
+        assert d.predicted_power[4] == 0.0, "WT05 absent from the optimised farm"
+        assert setpoints and all(list(s.turbine_ids) == IDS for s in setpoints)
+        assert all(-25.0 <= y <= 25.0 for s in setpoints for y in s.yaw_offset)
+        assert any(y != 0.0 for y in setpoints[-1].yaw_offset)
+
+        decisions.clear(), setpoints.clear()
+        pump(15, send_wind=False, until=lambda: any("stale wind" in d.fallback for d in decisions))
+        pump(1.5, send_wind=False)  # the setpoints that follow the fallback
+        stale = [d for d in decisions if "stale wind" in d.fallback]
+        assert stale, [d.fallback for d in decisions]
+        assert all(y == 0.0 for y in setpoints[-1].yaw_offset), "no wind: zero offsets"
+    finally:
+        node.send_signal(signal.SIGINT)
+        try:
+            node.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            node.kill()
+            node.wait()
+        log.close()
+    assert node.returncode == 0, (tmp_path / "node.log").read_text()[-3000:]
+    assert list((tmp_path / "rec").glob("*.mcap")), "the node recorded"
