@@ -125,3 +125,43 @@ fn kill_9_loses_at_most_the_last_decision_period() {
     );
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+mod decoding {
+    use wakesteer::msgs::{Decision, YawSetpoints};
+    use wakesteer::record::{from_cdr, to_cdr};
+
+    #[test]
+    fn cdr_round_trips_and_refuses_damage() {
+        let d = Decision {
+            sequence: 7,
+            turbine_ids: vec!["A".into()],
+            yaw_offset: vec![1.5],
+            fallback: "x".into(),
+            ..Default::default()
+        };
+        let bytes = to_cdr(&d).unwrap();
+        assert_eq!(
+            &bytes[..4],
+            &[0, 1, 0, 0],
+            "XCDR1 little-endian encapsulation"
+        );
+        assert_eq!(from_cdr::<Decision>(&bytes).unwrap(), d);
+        for cut in [0, 3, 4, 10, bytes.len() - 1] {
+            assert!(
+                from_cdr::<Decision>(&bytes[..cut]).is_err(),
+                "truncated at {cut}"
+            );
+        }
+        let sp = to_cdr(&YawSetpoints {
+            turbine_ids: vec!["WT01".into()],
+            ..Default::default()
+        })
+        .unwrap();
+        let mut huge = sp.clone();
+        huge[4 + 8..4 + 12].copy_from_slice(&u32::MAX.to_le_bytes()); // frame_id length, after sec and nanosec
+        assert!(
+            from_cdr::<YawSetpoints>(&huge).is_err(),
+            "a corrupt length fails, without allocating"
+        );
+    }
+}
