@@ -9,3 +9,4 @@ cargo bench --bench wake -- --warm-up-time 1 --measurement-time 5
 "$python" scripts/bench_wake.py
 "$python" scripts/bench_optimise.py
 bash scripts/bench_datagen.sh
+"$python" scripts/bench_control.py || true  # reports its figures even when above target
