@@ -161,6 +161,17 @@ impl NodeConfig {
         Ok(())
     }
 
+    /// The farm layout and the objective model the configuration names.
+    pub fn load_farm(&self) -> Result<(crate::layout::Layout, crate::wake::WakeModel)> {
+        let (layout, turbine) = crate::layout::Layout::load_with_turbine(&self.layout)?;
+        let model = crate::wake::WakeModel::new(
+            turbine,
+            self.objective.variant,
+            self.objective.rotor_average,
+        );
+        Ok((layout, model))
+    }
+
     /// The recorded topics with their QoS (ROS2_INTERFACE.md's defaults).
     pub fn recorded_topics(&self) -> Vec<Topic> {
         let t = &self.topics;

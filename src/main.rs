@@ -665,7 +665,7 @@ fn dry_run(args: DryRunArgs) -> Result<()> {
     use wakesteer::record::Recorder;
 
     let config = NodeConfig::load(&args.config)?;
-    let (layout, turbine) = Layout::load_with_turbine(&config.layout)?;
+    let (layout, model) = config.load_farm()?;
     let mut rows = Vec::new();
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
@@ -691,11 +691,6 @@ fn dry_run(args: DryRunArgs) -> Result<()> {
             bail!("--unavailable: unknown turbine id {id:?}");
         }
     }
-    let model = WakeModel::new(
-        turbine,
-        config.objective.variant,
-        config.objective.rotor_average,
-    );
     let mut controller = Controller::new(
         config.control.clone(),
         ids.clone(),

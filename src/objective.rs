@@ -45,6 +45,39 @@ impl WindCondition {
     }
 }
 
+/// The wind frame of WAKE_MODEL.md §2.1: downwind and cross-wind (left-positive) axes.
+#[derive(Debug, Clone, Copy)]
+pub struct WindFrame {
+    c: f64,
+    s: f64,
+}
+
+impl WindFrame {
+    pub fn new(wd: f64) -> Self {
+        let theta = (90.0 - wd) * std::f64::consts::PI / 180.0;
+        WindFrame {
+            c: theta.cos(),
+            s: theta.sin(),
+        }
+    }
+
+    /// (downwind, cross-wind) offset of `to` from `from` [m].
+    pub fn offset(&self, from: [f64; 2], to: [f64; 2]) -> (f64, f64) {
+        let (dx, dy) = (to[0] - from[0], to[1] - from[1]);
+        (-self.c * dx - self.s * dy, self.s * dx - self.c * dy)
+    }
+
+    /// Downwind coordinate of a point [m].
+    pub fn downwind(&self, p: [f64; 2]) -> f64 {
+        -self.c * p[0] - self.s * p[1]
+    }
+
+    /// Cross-wind coordinate of a point [m], positive to the left looking downstream.
+    pub fn crosswind(&self, p: [f64; 2]) -> f64 {
+        self.s * p[0] - self.c * p[1]
+    }
+}
+
 /// A model prepared for one farm and one wind condition: evaluates batches of yaw vectors.
 ///
 /// `yaw` holds B configurations of N turbines, row-major (`yaw[b * N + i]`), in degrees with

@@ -19,10 +19,8 @@ use rustdds::DomainParticipantBuilder;
 
 use crate::config::NodeConfig;
 use crate::control::Controller;
-use crate::layout::Layout;
 use crate::msgs;
 use crate::record::Recorder;
-use crate::wake::WakeModel;
 
 impl Message for msgs::WindCondition {}
 impl Message for msgs::TurbineStates {}
@@ -89,12 +87,7 @@ fn now_ns() -> i64 {
 
 /// Runs the controller node until `stop` resolves.
 pub async fn run(config: NodeConfig, stop: impl Future<Output = ()>) -> Result<()> {
-    let (layout, turbine) = Layout::load_with_turbine(&config.layout)?;
-    let model = WakeModel::new(
-        turbine,
-        config.objective.variant,
-        config.objective.rotor_average,
-    );
+    let (layout, model) = config.load_farm()?;
     let mut controller = Controller::new(
         config.control.clone(),
         layout.ids(),

@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::layout::validate_positions;
-use crate::objective::{check_yaw_batch, FarmModel, FarmPower, WindCondition};
+use crate::objective::{check_yaw_batch, FarmModel, FarmPower, WindCondition, WindFrame};
 use crate::turbine::Turbine;
 
 /// The deficit model's expansion rate (§4).
@@ -235,10 +235,9 @@ impl WakeModel {
         let k = self.variant.expansion_rate(wind.ti);
 
         // §2.1: project absolute coordinates, as PyWake does.
-        let theta = (90.0 - wind.wd) * PI / 180.0;
-        let (s, c) = theta.sin_cos();
-        let downwind: Vec<f64> = xy.iter().map(|p| -c * p[0] - s * p[1]).collect();
-        let crosswind: Vec<f64> = xy.iter().map(|p| s * p[0] - c * p[1]).collect();
+        let frame = WindFrame::new(wind.wd);
+        let downwind: Vec<f64> = xy.iter().map(|p| frame.downwind(*p)).collect();
+        let crosswind: Vec<f64> = xy.iter().map(|p| frame.crosswind(*p)).collect();
         // §2.2: stable sort on the downwind coordinate, then index.
         let mut order: Vec<usize> = (0..xy.len()).collect();
         order.sort_by(|&a, &b| downwind[a].total_cmp(&downwind[b]));

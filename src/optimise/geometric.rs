@@ -5,7 +5,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{Problem, WindFrame, WAKE_CONE_SLOPE};
+use super::{Problem, WAKE_CONE_SLOPE};
+use crate::objective::WindFrame;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]

@@ -22,7 +22,7 @@ pub use geometric::{geometric_yaw, GeometricSettings};
 pub use serial_refine::SerialRefineSettings;
 
 use crate::error::{Error, Result};
-use crate::objective::{FarmModel, FarmPower, WindCondition};
+use crate::objective::{FarmModel, FarmPower, WindCondition, WindFrame};
 
 /// One yaw-optimisation problem: a prepared objective plus the geometry the optimisers need.
 pub struct Problem<'a> {
@@ -143,34 +143,6 @@ pub fn wake_reaches(xy: &[[f64; 2]], wd: f64, rotor_diameter: f64) -> Vec<bool> 
             })
         })
         .collect()
-}
-
-/// The wind frame of WAKE_MODEL.md §2.1: downwind and cross-wind (left-positive) axes.
-#[derive(Debug, Clone, Copy)]
-pub struct WindFrame {
-    c: f64,
-    s: f64,
-}
-
-impl WindFrame {
-    pub fn new(wd: f64) -> Self {
-        let theta = (90.0 - wd) * std::f64::consts::PI / 180.0;
-        WindFrame {
-            c: theta.cos(),
-            s: theta.sin(),
-        }
-    }
-
-    /// (downwind, cross-wind) offset of `to` from `from` [m].
-    pub fn offset(&self, from: [f64; 2], to: [f64; 2]) -> (f64, f64) {
-        let (dx, dy) = (to[0] - from[0], to[1] - from[1]);
-        (-self.c * dx - self.s * dy, self.s * dx - self.c * dy)
-    }
-
-    /// Downwind coordinate of a point [m].
-    pub fn downwind(&self, p: [f64; 2]) -> f64 {
-        -self.c * p[0] - self.s * p[1]
-    }
 }
 
 /// The shared state of one optimisation run.

@@ -4,8 +4,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{Search, WindFrame};
+use super::Search;
 use crate::error::{Error, Result};
+use crate::objective::WindFrame;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
