@@ -54,7 +54,7 @@ control:
     min_window: 0.5
   # Farm-power evaluations per optimisation (reproducible); budget_seconds adds a wall-clock
   # cap (then decisions depend on machine speed).
-  budget_evaluations: 20000
+  budget_evaluations: 8000
   budget_seconds: null
 
 seed: 1                   # recorded with the configuration

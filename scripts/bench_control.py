@@ -34,7 +34,7 @@ def main():
                     seconds.append(d.compute_seconds)
                     evaluations.append(d.evaluations)
     s = np.array(seconds)
-    print(f"Horns Rev 1, wake_model (niayifar, gq4x4), anytime, budget 20,000 evaluations: "
+    print(f"Horns Rev 1, wake_model (niayifar, gq4x4), anytime, default budget: "
           f"{len(s)} decisions, latency p50 {np.percentile(s, 50):.3f} s, p99 {np.percentile(s, 99):.3f} s, "
           f"max {s.max():.3f} s; evaluations per decision median {int(np.median(evaluations))}")
     if np.percentile(s, 99) > 1.0:

@@ -102,7 +102,7 @@ impl Default for ControlConfig {
             wind_timeout: 30.0,
             turbine_timeout: 30.0,
             optimiser: Optimiser::Anytime(AnytimeSettings::default()),
-            budget_evaluations: 20_000,
+            budget_evaluations: 8_000,
             budget_seconds: None,
         }
     }

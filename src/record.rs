@@ -9,6 +9,7 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
+use byteorder::LittleEndian;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
@@ -61,18 +62,20 @@ pub struct Rotation {
 /// Serialises a message as ROS 2 does on the wire: the encapsulation header `00 01 00 00`
 /// (plain CDR, little endian), then the CDR body.
 pub fn to_cdr<T: Serialize>(msg: &T) -> Result<Vec<u8>> {
-    let out = cdr::serialize::<_, _, cdr::CdrLe>(msg, cdr::Infinite)
+    let mut out = CDR_LE.to_vec();
+    cdr_encoding::to_writer::<_, LittleEndian, _>(&mut out, msg)
         .map_err(|e| Error::invalid("message", format!("CDR encoding failed: {e}")))?;
-    debug_assert_eq!(out[..4], CDR_LE);
     Ok(out)
 }
 
-/// Decodes a CDR message with its encapsulation header.
+/// Decodes a CDR message with its encapsulation header. This is the decoder rustdds uses: every
+/// length is checked against the bytes left, so a corrupt length fails without allocating.
 pub fn from_cdr<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T> {
     if bytes.len() < 4 || bytes[..2] != CDR_LE[..2] {
         return Err(Error::invalid("message", "not little-endian plain CDR"));
     }
-    cdr::deserialize::<T>(bytes)
+    cdr_encoding::from_bytes::<T, LittleEndian>(&bytes[4..])
+        .map(|(msg, _)| msg)
         .map_err(|e| Error::invalid("message", format!("CDR decoding failed: {e}")))
 }
 

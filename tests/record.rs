@@ -165,3 +165,92 @@ mod decoding {
         );
     }
 }
+
+/// The fuzz target for message decoding: random bytes, and damaged valid encodings (which reach
+/// deeper than pure noise), for every message type. Decoding may fail; it must not panic, hang or
+/// allocate on a corrupt length.
+mod fuzz {
+    use proptest::prelude::*;
+    use wakesteer::msgs::{
+        Decision, Header, TurbineState, TurbineStates, WindCondition, YawSetpoints,
+    };
+    use wakesteer::record::{from_cdr, to_cdr};
+
+    fn valid_encodings() -> Vec<Vec<u8>> {
+        let header = Header {
+            frame_id: "farm".into(),
+            ..Default::default()
+        };
+        vec![
+            to_cdr(&WindCondition {
+                header: header.clone(),
+                speed: 8.0,
+                direction: 270.0,
+                turbulence_intensity: 0.06,
+            })
+            .unwrap(),
+            to_cdr(&TurbineStates {
+                header: header.clone(),
+                turbines: vec![
+                    TurbineState {
+                        turbine_id: "WT01".into(),
+                        available: true,
+                        ..Default::default()
+                    };
+                    3
+                ],
+            })
+            .unwrap(),
+            to_cdr(&YawSetpoints {
+                header: header.clone(),
+                turbine_ids: vec!["WT01".into(), "WT02".into()],
+                yaw_offset: vec![5.0, -5.0],
+                ..Default::default()
+            })
+            .unwrap(),
+            to_cdr(&Decision {
+                header,
+                turbine_ids: vec!["WT01".into()],
+                yaw_offset: vec![1.0],
+                fallback: "stale wind".into(),
+                ..Default::default()
+            })
+            .unwrap(),
+        ]
+    }
+
+    fn decode_all(bytes: &[u8]) {
+        let _ = from_cdr::<WindCondition>(bytes);
+        let _ = from_cdr::<TurbineStates>(bytes);
+        let _ = from_cdr::<YawSetpoints>(bytes);
+        let _ = from_cdr::<Decision>(bytes);
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 20_000, ..ProptestConfig::default() })]
+
+        #[test]
+        fn random_bytes_never_panic(mut bytes in proptest::collection::vec(any::<u8>(), 0..512)) {
+            decode_all(&bytes);
+            if bytes.len() >= 4 {
+                bytes[..4].copy_from_slice(&[0, 1, 0, 0]); // past the header check
+                decode_all(&bytes);
+            }
+        }
+
+        #[test]
+        fn damaged_messages_never_panic(
+            which in 0usize..4,
+            flips in proptest::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..8),
+            cut in any::<prop::sample::Index>(),
+        ) {
+            let mut bytes = valid_encodings()[which].clone();
+            for (at, value) in flips {
+                let k = at.index(bytes.len());
+                bytes[k] = value;
+            }
+            decode_all(&bytes);
+            decode_all(&bytes[..cut.index(bytes.len() + 1)]);
+        }
+    }
+}
