@@ -1,6 +1,7 @@
 """The controller node against an independent DDS implementation: a Cyclone DDS peer on
 loopback (shared/reference/cyclone_lo.xml, XCDR1) publishes wind and turbine states for Horns
-Rev 1 and checks the setpoints and decisions that come back."""
+Rev 1 and checks the setpoints and decisions that come back, then reads the node's own
+recording with Python's MCAP reader."""
 import os
 import signal
 import subprocess
@@ -21,6 +22,8 @@ from cyclonedds.pub import DataWriter  # noqa: E402
 from cyclonedds.sub import DataReader  # noqa: E402
 from cyclonedds.topic import Topic  # noqa: E402
 
+from mcap.reader import make_reader  # noqa: E402
+from mcap_ros2.decoder import DecoderFactory  # noqa: E402
 from test_pywake_oracle import BIN  # noqa: E402
 
 
@@ -121,7 +124,7 @@ def test_cyclone_peer_steers_horns_rev(tmp_path):
         states_w = DataWriter(dp, Topic(dp, "rt/wind_farm/turbine_states", TurbineStates), qos=qos(10))
         sp_r = DataReader(dp, Topic(dp, "rt/wind_farm/yaw_setpoints", YawSetpoints), qos=qos(1, True))
         dec_r = DataReader(dp, Topic(dp, "rt/wakesteer/decision", Decision), qos=qos(10))
-        decisions, setpoints = [], []
+        decisions, setpoints, received = [], [], set()
 
         def pump(seconds, send_wind, until=lambda: False):
             end = time.time() + seconds
@@ -131,7 +134,9 @@ def test_cyclone_peer_steers_horns_rev(tmp_path):
                 if send_wind:
                     wind_w.write(WindCondition(h, 8.0, 270.0, 0.06))
                 states_w.write(TurbineStates(h, [TurbineState(i, i != "WT05", 0.0, 1e5, float("nan")) for i in IDS]))
-                decisions.extend(dec_r.take(N=20))
+                new = dec_r.take(N=20)
+                received.update(d.sequence for d in new)
+                decisions.extend(new)
                 setpoints.extend(sp_r.take(N=20))
                 time.sleep(0.25)
 
@@ -164,4 +169,14 @@ def test_cyclone_peer_steers_horns_rev(tmp_path):
             node.wait()
         log.close()
     assert node.returncode == 0, (tmp_path / "node.log").read_text()[-3000:]
-    assert list((tmp_path / "rec").glob("*.mcap")), "the node recorded"
+    recorded = {}
+    for path in sorted((tmp_path / "rec").glob("*.mcap")):
+        with open(path, "rb") as f:
+            for _, channel, _, decoded in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+                recorded.setdefault(channel.topic, []).append(decoded)
+    assert recorded, "the node recorded"
+    assert {d.sequence for d in recorded["/wakesteer/decision"]} >= received, "every decision it sent is recorded"
+    assert any(w.speed == 8.0 and w.direction == 270.0 for w in recorded["/wind_farm/wind_condition"]), \
+        "the peer's inputs are recorded"
+    assert any(not t.available for s in recorded["/wind_farm/turbine_states"] for t in s.turbines)
+    assert all(-25.0 <= y <= 25.0 for s in recorded["/wind_farm/yaw_setpoints"] for y in s.yaw_offset)
