@@ -210,6 +210,7 @@ impl NodeConfig {
     pub fn session_metadata(
         &self,
         layout: &crate::layout::Layout,
+        turbine: &crate::turbine::Turbine,
         source: &str,
     ) -> std::collections::BTreeMap<String, String> {
         std::collections::BTreeMap::from([
@@ -222,6 +223,10 @@ impl NodeConfig {
                 serde_norway::to_string(self).expect("configs serialise"),
             ),
             ("layout".to_string(), layout.to_yaml()),
+            (
+                "turbine".to_string(),
+                serde_norway::to_string(turbine).expect("turbines serialise"),
+            ),
             ("seed".to_string(), self.seed.to_string()),
             ("source".to_string(), source.to_string()),
             (

@@ -18,7 +18,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use crate::msgs::{self, Header, Time};
-use crate::objective::{FarmModel, WindCondition};
+use crate::objective::{angle_diff, available_power_batch, FarmModel, WindCondition};
 use crate::optimise::{optimise_farm, AnytimeSettings, Budget, Optimiser};
 
 /// Wind-speed ramp of the offsets: none at or below `start`, full from `full` to `fade`,
@@ -235,6 +235,11 @@ impl<'m> Controller<'m> {
 
     pub fn turbine_ids(&self) -> &[String] {
         &self.ids
+    }
+
+    /// Decisions made so far.
+    pub fn decisions(&self) -> u64 {
+        self.sequence
     }
 
     /// Takes a wind message received at `now` [ns]. An invalid one is refused and counted,
@@ -510,24 +515,15 @@ impl<'m> Controller<'m> {
         available: &[bool],
         yaw: &[f64],
     ) -> Result<(Vec<f64>, f64, f64), String> {
-        let kept: Vec<usize> = (0..self.ids.len()).filter(|&i| available[i]).collect();
-        let xy: Vec<[f64; 2]> = kept.iter().map(|&i| self.xy[i]).collect();
-        let objective = self
-            .model
-            .prepare(&xy, *wind)
+        let n = self.ids.len();
+        let mut batch = yaw.to_vec();
+        batch.extend(std::iter::repeat_n(0.0, n));
+        let power = available_power_batch(self.model, &self.xy, available, *wind, &batch)
             .map_err(|e| format!("model failed: {e}"))?;
-        let mut batch: Vec<f64> = kept.iter().map(|&i| yaw[i]).collect();
-        batch.extend(std::iter::repeat_n(0.0, kept.len()));
-        let mut power = vec![0.0; batch.len()];
-        objective
-            .turbine_power_batch(&batch, &mut power)
-            .map_err(|e| format!("model failed: {e}"))?;
-        let mut per_turbine = vec![0.0; self.ids.len()];
-        for (k, &i) in kept.iter().enumerate() {
-            per_turbine[i] = power[k];
-        }
-        let farm: f64 = power[..kept.len()].iter().sum();
-        let baseline: f64 = power[kept.len()..].iter().sum();
+        let (per_turbine, zero) = power.split_at(n);
+        let farm: f64 = per_turbine.iter().sum();
+        let baseline: f64 = zero.iter().sum();
+        let per_turbine = per_turbine.to_vec();
         if !farm.is_finite() || !baseline.is_finite() {
             return Err("model failed: non-finite power".into());
         }
@@ -582,16 +578,6 @@ struct Steered {
     /// Per-turbine power at `yaw`, farm power, zero-yaw farm power [W].
     predicted: (Vec<f64>, f64, f64),
     evaluations: u64,
-}
-
-/// b − a wrapped to (−180, 180] [deg].
-pub fn angle_diff(a: f64, b: f64) -> f64 {
-    let d = (b - a).rem_euclid(360.0);
-    if d > 180.0 {
-        d - 360.0
-    } else {
-        d
-    }
 }
 
 #[cfg(test)]

@@ -59,6 +59,57 @@ enum Command {
         #[arg(long, default_value = "config/controller.yaml")]
         config: PathBuf,
     },
+    /// Start the simulated wind farm, the ROS 2 node `wakesteer_plant`, for its configured
+    /// duration (or until Ctrl-C).
+    Plant {
+        #[arg(long, default_value = "config/plant.yaml")]
+        config: PathBuf,
+    },
+    /// The closed loop on loopback DDS in sim time: the plant steered by the controller,
+    /// then the same wind with steering off; energy, gain and a plot.
+    Demo(DemoArgs),
+    /// Re-run the control core on recordings (files of one session, in order): check every
+    /// decision and setpoint byte for byte and score the decisions with the wake simulator.
+    /// Exits with status 3 when something was not reproduced.
+    Replay(ReplayArgs),
+}
+
+#[derive(Args)]
+struct ReplayArgs {
+    #[arg(required = true)]
+    recordings: Vec<PathBuf>,
+    /// Write the report as JSON to this file (`-` or no value: standard output, no table).
+    #[arg(long, num_args = 0..=1, default_missing_value = "-")]
+    json: Option<PathBuf>,
+    /// Farm power per decision (decided, zero yaw, upper bound) to this PNG.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Evaluations of the strong optimiser behind the upper bound; 0 skips scoring.
+    #[arg(long, default_value_t = 20_000)]
+    bound_evaluations: u64,
+}
+
+#[derive(Args)]
+struct DemoArgs {
+    /// Sim minutes to run.
+    #[arg(long, default_value_t = 60.0)]
+    minutes: f64,
+    /// Sim seconds per wall second.
+    #[arg(long, default_value_t = 60.0)]
+    speed: f64,
+    #[arg(long, default_value = "config/controller.yaml")]
+    config: PathBuf,
+    #[arg(long, default_value = "config/plant.yaml")]
+    plant_config: PathBuf,
+    /// Recording directory (default: the controller configuration's).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Farm power and yaw offsets over time (default: demo.png in the recording directory).
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Also write the summary as JSON here.
+    #[arg(long)]
+    json: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -265,6 +316,9 @@ fn main() {
         Command::Datagen(args) => datagen(args),
         Command::DryRun(args) => dry_run(args),
         Command::Run { config } => run_node(&config),
+        Command::Plant { config } => run_plant(&config),
+        Command::Demo(args) => demo(args),
+        Command::Replay(args) => replay(args),
         Command::Dataset(DatasetCommand::Verify { dir }) => dataset_verify(&dir),
         Command::Dataset(DatasetCommand::Merge { output, inputs }) => {
             dataset_merge(&inputs, &output)
@@ -650,14 +704,6 @@ fn dataset_merge(inputs: &[PathBuf], output: &Path) -> Result<()> {
     Ok(())
 }
 
-#[derive(serde::Deserialize)]
-struct WindRow {
-    t: f64,
-    speed: f64,
-    direction: f64,
-    ti: f64,
-}
-
 fn dry_run(args: DryRunArgs) -> Result<()> {
     use wakesteer::config::NodeConfig;
     use wakesteer::control::Controller;
@@ -666,25 +712,8 @@ fn dry_run(args: DryRunArgs) -> Result<()> {
 
     let config = NodeConfig::load(&args.config)?;
     let (layout, model) = config.load_farm()?;
-    let mut rows = Vec::new();
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_path(&args.wind)
-        .with_context(|| format!("reading {}", args.wind.display()))?;
-    for (i, row) in reader.deserialize::<WindRow>().enumerate() {
-        let row = row.with_context(|| format!("{}: row {}", args.wind.display(), i + 1))?;
-        if !row.t.is_finite() || rows.last().is_some_and(|r: &WindRow| row.t < r.t) {
-            bail!(
-                "{}: row {}: t must be finite and non-decreasing",
-                args.wind.display(),
-                i + 1
-            );
-        }
-        rows.push(row);
-    }
-    let (Some(first), Some(last)) = (rows.first(), rows.last()) else {
-        bail!("{}: no wind rows", args.wind.display());
-    };
+    let rows = wakesteer::plant::WindSeries::load(&args.wind)?.0;
+    let (first, last) = (rows[0].0, rows[rows.len() - 1].0);
     let ids = layout.ids();
     for id in &args.unavailable {
         if !ids.contains(id) {
@@ -698,7 +727,7 @@ fn dry_run(args: DryRunArgs) -> Result<()> {
         &model,
     )
     .map_err(|e| anyhow::anyhow!("controller: {e}"))?;
-    let session = config.session_metadata(&layout, "dry-run");
+    let session = config.session_metadata(&layout, &model.turbine, "dry-run");
     let dir = args
         .output
         .clone()
@@ -728,7 +757,7 @@ fn dry_run(args: DryRunArgs) -> Result<()> {
             })
             .collect(),
     };
-    let start = ns(first.t);
+    let start = ns(first);
     let (step, every) = (
         ns(config.setpoint_period),
         (config.control_period / config.setpoint_period)
@@ -741,24 +770,24 @@ fn dry_run(args: DryRunArgs) -> Result<()> {
     let mut gains = Vec::new();
     loop {
         let now = start + tick as i64 * step;
-        if now > ns(last.t) {
+        if now > ns(last) {
             break;
         }
-        while next_row < rows.len() && ns(rows[next_row].t) <= now {
-            let r = &rows[next_row];
-            let at = ns(r.t);
+        while next_row < rows.len() && ns(rows[next_row].0) <= now {
+            let (t, w) = rows[next_row];
+            let at = ns(t);
             let msg = msgs::WindCondition {
                 header: Header {
                     stamp: Time::from_nanos(at),
                     frame_id: String::new(),
                 },
-                speed: r.speed,
-                direction: r.direction,
-                turbulence_intensity: r.ti,
+                speed: w.ws,
+                direction: w.wd,
+                turbulence_intensity: w.ti,
             };
             rec.write(&topics.wind_condition, at as u64, at as u64, &msg)?;
             if let Err(e) = controller.on_wind(at, &msg) {
-                tracing::warn!("t = {} s: {e}", r.t);
+                tracing::warn!("t = {t} s: {e}");
             }
             next_row += 1;
         }
@@ -827,12 +856,297 @@ fn dry_run(args: DryRunArgs) -> Result<()> {
     Ok(())
 }
 
+fn runtime() -> Result<tokio::runtime::Runtime> {
+    Ok(tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()?)
+}
+
+async fn ctrl_c() {
+    let _ = tokio::signal::ctrl_c().await;
+}
+
 fn run_node(path: &Path) -> Result<()> {
     let config = wakesteer::config::NodeConfig::load(path)?;
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .enable_all()
-        .build()?;
-    runtime.block_on(wakesteer::ros::run(config, async {
-        let _ = tokio::signal::ctrl_c().await;
-    }))
+    let report = runtime()?.block_on(wakesteer::ros::run(config, ctrl_c()))?;
+    let c = report.counters;
+    println!(
+        "{} decisions ({} fallbacks), invalid messages: {} wind, {} turbine states",
+        report.decisions, c.fallbacks, c.invalid_wind, c.invalid_turbines
+    );
+    Ok(())
+}
+
+fn run_plant(path: &Path) -> Result<()> {
+    let config = wakesteer::plant::PlantConfig::load(path)?;
+    let trace = runtime()?.block_on(wakesteer::ros::run_plant(config, ctrl_c()))?;
+    println!(
+        "{:.0} s of sim time, energy {:.3} MWh",
+        trace.t.last().map_or(0.0, |t| t + 1.0),
+        trace.energy / 3.6e9
+    );
+    Ok(())
+}
+
+fn demo(args: DemoArgs) -> Result<()> {
+    use wakesteer::plot::{Panel, RGBColor, Series, TimeSeriesFigure};
+
+    let mut node = wakesteer::config::NodeConfig::load(&args.config)?;
+    if let Some(dir) = &args.output {
+        node.recording.dir = dir.clone();
+    }
+    let mut plant = wakesteer::plant::PlantConfig::load(&args.plant_config)?;
+    plant.duration = args.minutes * 60.0;
+    plant.speed = args.speed;
+    plant
+        .validate()
+        .context("--minutes and --speed must be > 0")?;
+    // The demo stays on this machine: loopback DDS unless the environment says otherwise.
+    if std::env::var_os("ROS_LOCALHOST_ONLY").is_none()
+        && std::env::var_os("ROS_AUTOMATIC_DISCOVERY_RANGE").is_none()
+    {
+        std::env::set_var("ROS_LOCALHOST_ONLY", "1");
+    }
+    let dir = node.recording.dir.clone();
+    let r = runtime()?.block_on(wakesteer::ros::run_demo(node, plant.clone()))?;
+    // Compare over the sim time both runs covered (a Ctrl-C ends the steered one early).
+    let n = r.steered.t.len().min(r.greedy.t.len());
+    let energy = |tr: &wakesteer::plant::Trace| {
+        tr.farm_power[..n].iter().sum::<f64>() * plant.publish_period / 3.6e9
+    };
+    let (steered, greedy) = (energy(&r.steered), energy(&r.greedy));
+    let gain = if greedy > 0.0 {
+        steered / greedy - 1.0
+    } else {
+        0.0
+    };
+    let sim_seconds = n as f64 * plant.publish_period;
+    let c = r.node.counters;
+    println!(
+        "{:.1} sim-minutes in {:.1} s of wall time ({:.0}x)",
+        sim_seconds / 60.0,
+        r.wall_seconds,
+        sim_seconds / r.wall_seconds
+    );
+    println!(
+        "energy with steering {steered:.4} MWh, without {greedy:.4} MWh: gain {:+.2} %",
+        100.0 * gain
+    );
+    println!(
+        "{} decisions, {} fallbacks; invalid messages: {} wind, {} turbine states",
+        r.node.decisions, c.fallbacks, c.invalid_wind, c.invalid_turbines
+    );
+    for f in &r.node.files {
+        println!("recorded {}", f.display());
+    }
+    let minutes =
+        |tr: &wakesteer::plant::Trace| -> Vec<f64> { tr.t[..n].iter().map(|t| t / 60.0).collect() };
+    let t = minutes(&r.steered);
+    let power = |tr: &wakesteer::plant::Trace| {
+        t.iter()
+            .zip(&tr.farm_power)
+            .map(|(t, p)| (*t, p / 1e6))
+            .collect()
+    };
+    let turbines = r.steered.yaw_offset.first().map_or(0, |y| y.len());
+    let yaw_series = (0..turbines)
+        .map(|i| Series {
+            label: String::new(),
+            colour: RGBColor(
+                40 + (150 * i / turbines.max(1)) as u8,
+                90,
+                200 - (150 * i / turbines.max(1)) as u8,
+            ),
+            points: t
+                .iter()
+                .zip(&r.steered.yaw_offset)
+                .map(|(t, y)| (*t, y[i]))
+                .collect(),
+        })
+        .collect();
+    let figure = TimeSeriesFigure {
+        title: format!(
+            "wakesteer demo: steering {:+.2} % energy over {:.0} min",
+            100.0 * gain,
+            sim_seconds / 60.0
+        ),
+        x_desc: "sim time [min]".into(),
+        panels: vec![
+            Panel {
+                y_desc: "farm power [MW]".into(),
+                series: vec![
+                    Series {
+                        label: "steering".into(),
+                        colour: RGBColor(200, 40, 40),
+                        points: power(&r.steered),
+                    },
+                    Series {
+                        label: "greedy (zero offsets)".into(),
+                        colour: RGBColor(60, 60, 60),
+                        points: power(&r.greedy),
+                    },
+                ],
+            },
+            Panel {
+                y_desc: "actual yaw offset [deg]".into(),
+                series: yaw_series,
+            },
+            Panel {
+                y_desc: "true wind direction [deg]".into(),
+                series: vec![Series {
+                    label: String::new(),
+                    colour: RGBColor(30, 120, 60),
+                    points: t
+                        .iter()
+                        .zip(&r.steered.wind)
+                        .map(|(t, w)| (*t, w.wd))
+                        .collect(),
+                }],
+            },
+        ],
+    };
+    let plot = args.plot.clone().unwrap_or_else(|| dir.join("demo.png"));
+    if let Some(parent) = plot.parent() {
+        std::fs::create_dir_all(parent)
+            .with_context(|| format!("creating {}", parent.display()))?;
+    }
+    figure.save(&plot)?;
+    println!("plot {}", plot.display());
+    if let Some(path) = &args.json {
+        let summary = serde_json::json!({
+            "sim_seconds": sim_seconds,
+            "wall_seconds": r.wall_seconds,
+            "energy_steering_mwh": steered,
+            "energy_greedy_mwh": greedy,
+            "gain": gain,
+            "decisions": r.node.decisions,
+            "fallbacks": c.fallbacks,
+            "invalid_wind": c.invalid_wind,
+            "invalid_turbine_states": c.invalid_turbines,
+            "recordings": r.node.files,
+        });
+        std::fs::write(path, serde_json::to_string_pretty(&summary)? + "\n")
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
+}
+
+fn replay(args: ReplayArgs) -> Result<()> {
+    use wakesteer::plot::{Panel, RGBColor, Series, TimeSeriesFigure};
+    use wakesteer::replay::{replay, Recording, ScoreOptions};
+
+    let recordings = args
+        .recordings
+        .iter()
+        .map(|p| Recording::read(p))
+        .collect::<Result<Vec<_>, _>>()?;
+    let started = std::time::Instant::now();
+    let report = replay(
+        &recordings,
+        ScoreOptions {
+            bound_evaluations: args.bound_evaluations,
+        },
+    )?;
+    let seconds = started.elapsed().as_secs_f64();
+    for t in &report.truncated {
+        eprintln!("warning: truncated recording, replayed as far as it goes: {t}");
+    }
+    let to_stdout = args.json.as_deref() == Some(Path::new("-"));
+    if !to_stdout {
+        let mw = |p: Option<f64>| p.map_or("-".to_string(), |p| format!("{:.3}", p / 1e6));
+        println!(
+            "{:>5} {:>8} {:>6} {:>5} {:>11} {:>9} {:>9}  {:<10} fallback",
+            "seq", "t [s]", "wd", "ws", "decided MW", "zero MW", "bound MW", "reproduced"
+        );
+        for d in &report.per_decision {
+            println!(
+                "{:>5} {:>8.1} {:>6} {:>5} {:>11} {:>9} {:>9}  {:<10} {}",
+                d.sequence,
+                d.t,
+                d.wind.map_or("-".into(), |w| format!("{:.1}", w.wd)),
+                d.wind.map_or("-".into(), |w| format!("{:.2}", w.ws)),
+                mw(d.power_decided),
+                mw(d.power_zero),
+                mw(d.power_bound),
+                if d.reproduced { "yes" } else { "NO" },
+                d.fallback
+            );
+        }
+        let pct = |g: Option<f64>| g.map_or("-".to_string(), |g| format!("{:+.2} %", 100.0 * g));
+        println!(
+            "{} messages ({} undecodable); decisions reproduced {}/{}, setpoints {}/{}; {} fallbacks",
+            report.messages,
+            report.undecodable,
+            report.decisions_reproduced,
+            report.decisions,
+            report.setpoints_reproduced,
+            report.setpoints,
+            report.fallbacks
+        );
+        println!(
+            "scored by {}: mean gain over zero yaw {} decided, {} bound ({} evaluations); captured {}",
+            report.scoring_model,
+            pct(report.mean_gain_decided),
+            pct(report.mean_gain_bound),
+            report.bound_evaluations,
+            report
+                .captured
+                .map_or("-".to_string(), |c| format!("{:.1} %", 100.0 * c))
+        );
+        println!(
+            "replayed in {seconds:.2} s ({:.1} decisions/s{})",
+            report.decisions as f64 / seconds,
+            if report.bound_evaluations > 0 {
+                ", scoring included"
+            } else {
+                ""
+            }
+        );
+    }
+    if let Some(path) = &args.json {
+        let text = serde_json::to_string_pretty(&report)? + "\n";
+        if to_stdout {
+            print!("{text}");
+        } else {
+            std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
+        }
+    }
+    if let Some(path) = &args.plot {
+        let line =
+            |label: &str, colour, f: fn(&wakesteer::replay::DecisionReport) -> Option<f64>| {
+                Series {
+                    label: label.into(),
+                    colour,
+                    points: report
+                        .per_decision
+                        .iter()
+                        .filter_map(|d| Some((d.t / 60.0, f(d)? / 1e6)))
+                        .collect(),
+                }
+            };
+        TimeSeriesFigure {
+            title: format!("replay of {}", args.recordings[0].display()),
+            x_desc: "time since the first message [min]".into(),
+            panels: vec![Panel {
+                y_desc: "farm power by the wake simulator [MW]".into(),
+                series: vec![
+                    line("upper bound", RGBColor(40, 120, 40), |d| d.power_bound),
+                    line("decided", RGBColor(200, 40, 40), |d| d.power_decided),
+                    line("zero yaw", RGBColor(60, 60, 60), |d| d.power_zero),
+                ],
+            }],
+        }
+        .save(path)?;
+    }
+    if !report.reproduced() {
+        eprintln!(
+            "not reproduced: {} of {} decisions and {} of {} setpoints differ",
+            report.decisions - report.decisions_reproduced,
+            report.decisions,
+            report.setpoints - report.setpoints_reproduced,
+            report.setpoints
+        );
+        std::process::exit(3);
+    }
+    Ok(())
 }

@@ -27,6 +27,12 @@ impl Time {
     }
 }
 
+/// `rosgraph_msgs/Clock`: sim time, published by the plant on `/clock`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Clock {
+    pub clock: Time,
+}
+
 /// `std_msgs/Header`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Header {

@@ -78,6 +78,16 @@ impl WindFrame {
     }
 }
 
+/// b − a wrapped to (−180, 180] [deg].
+pub fn angle_diff(a: f64, b: f64) -> f64 {
+    let d = (b - a).rem_euclid(360.0);
+    if d > 180.0 {
+        d - 360.0
+    } else {
+        d
+    }
+}
+
 /// A model prepared for one farm and one wind condition: evaluates batches of yaw vectors.
 ///
 /// `yaw` holds B configurations of N turbines, row-major (`yaw[b * N + i]`), in degrees with
@@ -150,4 +160,43 @@ pub fn check_yaw_batch(yaw: &[f64], n: usize, outputs: usize) -> Result<usize> {
         ));
     }
     Ok(b)
+}
+
+/// Per-turbine power [W] for a batch of whole-farm yaw configurations (B×N, row-major) when
+/// only the `available` turbines stand: the others make nothing and cast no wake.
+pub fn available_power_batch(
+    model: &dyn FarmModel,
+    xy: &[[f64; 2]],
+    available: &[bool],
+    wind: WindCondition,
+    yaw: &[f64],
+) -> Result<Vec<f64>> {
+    let n = xy.len();
+    if available.len() != n {
+        return Err(Error::invalid(
+            "available",
+            format!("{} flags for {n} turbines", available.len()),
+        ));
+    }
+    let batch = check_yaw_batch(yaw, n, yaw.len().checked_div(n).unwrap_or(0))?;
+    let kept: Vec<usize> = (0..n).filter(|&i| available[i]).collect();
+    let mut power = vec![0.0; yaw.len()];
+    if kept.is_empty() {
+        return Ok(power);
+    }
+    let sub_xy: Vec<[f64; 2]> = kept.iter().map(|&i| xy[i]).collect();
+    let sub_yaw: Vec<f64> = yaw
+        .chunks(n)
+        .flat_map(|row| kept.iter().map(|&i| row[i]))
+        .collect();
+    let mut sub = vec![0.0; kept.len() * batch];
+    model
+        .prepare(&sub_xy, wind)?
+        .turbine_power_batch(&sub_yaw, &mut sub)?;
+    for (row, sub_row) in power.chunks_mut(n).zip(sub.chunks(kept.len())) {
+        for (&i, p) in kept.iter().zip(sub_row) {
+            row[i] = *p;
+        }
+    }
+    Ok(power)
 }

@@ -5,6 +5,7 @@ use std::path::Path;
 use std::sync::Once;
 
 use plotters::prelude::*;
+pub use plotters::style::RGBColor;
 use plotters::style::{register_font, FontStyle};
 
 use crate::error::{Error, Result};
@@ -162,6 +163,107 @@ impl FarmFigure<'_> {
             mw.iter().copied().enumerate(),
             BLUE.stroke_width(2),
         ))?;
+        Ok(())
+    }
+}
+
+/// One line of a [`TimeSeriesFigure`] panel; an empty label leaves it out of the legend.
+pub struct Series {
+    pub label: String,
+    pub colour: RGBColor,
+    pub points: Vec<(f64, f64)>,
+}
+
+/// A panel of a [`TimeSeriesFigure`]: lines over a shared x axis.
+pub struct Panel {
+    pub y_desc: String,
+    pub series: Vec<Series>,
+}
+
+/// Panels stacked above each other over one x axis (time, or decision number).
+pub struct TimeSeriesFigure {
+    pub title: String,
+    pub x_desc: String,
+    pub panels: Vec<Panel>,
+}
+
+impl TimeSeriesFigure {
+    pub fn save(&self, path: &Path) -> Result<()> {
+        ensure_font();
+        let height = 80 + 360 * self.panels.len().max(1) as u32;
+        let root = BitMapBackend::new(path, (1400, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
+        let root = root
+            .titled(&self.title, ("sans-serif", 26))
+            .map_err(|e| plot_err(path, e))?;
+        let areas = root.split_evenly((self.panels.len().max(1), 1));
+        let points = || {
+            self.panels
+                .iter()
+                .flat_map(|p| &p.series)
+                .flat_map(|s| &s.points)
+        };
+        let x0 = points().map(|p| p.0).fold(f64::INFINITY, f64::min);
+        let x1 = points().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max);
+        let (x0, x1) = if x0 < x1 { (x0, x1) } else { (0.0, 1.0) };
+        for (panel, area) in self.panels.iter().zip(&areas) {
+            self.draw_panel(panel, area, x0..x1)
+                .map_err(|e| plot_err(path, e))?;
+        }
+        root.present().map_err(|e| plot_err(path, e))?;
+        Ok(())
+    }
+
+    fn draw_panel<DB: DrawingBackend>(
+        &self,
+        panel: &Panel,
+        area: &DrawingArea<DB, plotters::coord::Shift>,
+        x: std::ops::Range<f64>,
+    ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        let ys = || panel.series.iter().flat_map(|s| &s.points).map(|p| p.1);
+        let lo = ys().fold(f64::INFINITY, f64::min);
+        let hi = ys().fold(f64::NEG_INFINITY, f64::max);
+        let (lo, hi) = if lo < hi {
+            (lo, hi)
+        } else if lo.is_finite() {
+            (lo - 1.0, lo + 1.0)
+        } else {
+            (0.0, 1.0)
+        };
+        let pad = (hi - lo) * 0.05;
+        let mut chart = ChartBuilder::on(area)
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x, (lo - pad)..(hi + pad))?;
+        chart
+            .configure_mesh()
+            .x_desc(self.x_desc.as_str())
+            .y_desc(panel.y_desc.as_str())
+            .label_style(("sans-serif", 14))
+            .draw()?;
+        let mut labelled = false;
+        for s in &panel.series {
+            let line = chart.draw_series(LineSeries::new(
+                s.points.iter().copied(),
+                s.colour.stroke_width(2),
+            ))?;
+            if !s.label.is_empty() {
+                let colour = s.colour;
+                line.label(s.label.as_str()).legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(3))
+                });
+                labelled = true;
+            }
+        }
+        if labelled {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 14))
+                .draw()?;
+        }
         Ok(())
     }
 }

@@ -1,0 +1,807 @@
+//! The simulated wind farm: true wind from a CSV series or a seeded generator, yaw drives with
+//! a rate limit and a deadband, outages on a schedule, and turbine power from the wake
+//! simulator at the actual yaw. It knows nothing of DDS: [`Plant::advance`] steps sim time and
+//! hands back what a SCADA system would publish; the ROS layer (`ros::run_plant`) and the
+//! offline greedy run of `wakesteer demo` both drive it.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
+
+use crate::config::Topics;
+use crate::error::{read_file, Error, Result};
+use crate::layout::Layout;
+use crate::msgs::{self, Header, Time};
+use crate::objective::{angle_diff, available_power_batch, WindCondition};
+use crate::wake::{RotorAverage, Variant, WakeModel};
+
+const NS: f64 = 1e9;
+
+/// The plant's configuration; `config/plant.yaml` documents each key.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlantConfig {
+    /// Layout file, relative to this file (its turbine file too).
+    pub layout: PathBuf,
+    pub wind: WindSource,
+    /// The plant's own wake model: independent of the controller's, so that a reality gap
+    /// can be set on purpose.
+    pub variant: Variant,
+    pub rotor_average: RotorAverage,
+    /// Sim seconds per step (yaw drives and `/clock`).
+    pub step: f64,
+    /// Sim seconds between wind and turbine-state publications (and power samples).
+    pub publish_period: f64,
+    /// Yaw drive rate [deg/s].
+    pub yaw_rate: f64,
+    /// A drive starts moving when its heading is this far from the target [deg].
+    pub deadband: f64,
+    pub outages: Vec<Outage>,
+    pub noise: Noise,
+    pub topics: Topics,
+    /// Seeds the wind generator and the measurement noise.
+    pub seed: u64,
+    /// Sim seconds to run.
+    pub duration: f64,
+    /// Sim seconds per wall second.
+    pub speed: f64,
+    /// Wall seconds to hold sim time at 0 until a controller's setpoints arrive (0: start at
+    /// once). A controller that is still discovering would otherwise miss the start.
+    pub wait_for_controller: f64,
+}
+
+/// Where the true wind comes from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum WindSource {
+    Generator(WindGenerator),
+    /// CSV with the columns t (s), speed (m/s), direction (deg), ti; interpolated linearly
+    /// (direction the short way round), held beyond the ends. Relative to the config file.
+    Csv {
+        path: PathBuf,
+    },
+}
+
+/// A slowly veering, fluctuating wind: trends plus Ornstein-Uhlenbeck fluctuations.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct WindGenerator {
+    /// Direction at t = 0 [deg] and its trend [deg/h].
+    pub direction: f64,
+    pub veer: f64,
+    /// Standard deviation of the direction fluctuation [deg].
+    pub direction_std: f64,
+    /// Speed at t = 0 [m/s], its trend [m/s per h] and fluctuation [m/s].
+    pub speed: f64,
+    pub speed_change: f64,
+    pub speed_std: f64,
+    /// TI at t = 0, its trend [per h] and fluctuation.
+    pub ti: f64,
+    pub ti_change: f64,
+    pub ti_std: f64,
+    /// Correlation time of the fluctuations [s].
+    pub time_constant: f64,
+}
+
+/// A turbine out of service from `start` to `end` [sim s].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Outage {
+    pub turbine: String,
+    pub start: f64,
+    pub end: f64,
+}
+
+/// Measurement error of the published wind: a bias plus white noise.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Noise {
+    pub speed_bias: f64,
+    pub speed_std: f64,
+    pub direction_bias: f64,
+    pub direction_std: f64,
+    pub ti_std: f64,
+}
+
+impl Default for PlantConfig {
+    fn default() -> Self {
+        PlantConfig {
+            layout: PathBuf::from("layouts/hornsrev1.yaml"),
+            wind: WindSource::Generator(WindGenerator::default()),
+            variant: Variant::Niayifar,
+            rotor_average: RotorAverage::Gq4x4,
+            step: 0.2,
+            publish_period: 1.0,
+            yaw_rate: 0.3,
+            deadband: 4.0,
+            outages: vec![Outage {
+                turbine: "WT02".into(),
+                start: 1200.0,
+                end: 2100.0,
+            }],
+            noise: Noise {
+                direction_std: 1.0,
+                speed_std: 0.1,
+                ..Noise::default()
+            },
+            topics: Topics::default(),
+            seed: 1,
+            duration: 3600.0,
+            speed: 60.0,
+            wait_for_controller: 30.0,
+        }
+    }
+}
+
+impl Default for WindGenerator {
+    fn default() -> Self {
+        WindGenerator {
+            direction: 262.0,
+            veer: 16.0,
+            direction_std: 2.0,
+            speed: 8.0,
+            speed_change: 0.0,
+            speed_std: 0.4,
+            ti: 0.06,
+            ti_change: 0.0,
+            ti_std: 0.005,
+            time_constant: 60.0,
+        }
+    }
+}
+
+impl PlantConfig {
+    /// Reads and validates a configuration; relative paths are resolved against its folder.
+    pub fn load(path: &Path) -> Result<Self> {
+        let text = read_file(path)?;
+        let mut config: PlantConfig = serde_norway::from_str(&text).map_err(|e| Error::Parse {
+            path: path.to_owned(),
+            reason: e.to_string(),
+        })?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        config.layout = dir.join(&config.layout);
+        if let WindSource::Csv { path: csv } = &mut config.wind {
+            *csv = dir.join(&*csv);
+        }
+        config.validate().map_err(|e| e.within(path.display()))?;
+        Ok(config)
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        for (name, v) in [
+            ("step", self.step),
+            ("publish_period", self.publish_period),
+            ("yaw_rate", self.yaw_rate),
+            ("duration", self.duration),
+            ("speed", self.speed),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::invalid(name, format!("{v} must be > 0")));
+            }
+        }
+        if !(self.deadband.is_finite() && self.deadband >= 0.0) {
+            return Err(Error::invalid("deadband", "must be ≥ 0"));
+        }
+        if !(self.wait_for_controller.is_finite() && self.wait_for_controller >= 0.0) {
+            return Err(Error::invalid("wait_for_controller", "must be ≥ 0"));
+        }
+        let steps = self.publish_period / self.step;
+        if (steps - steps.round()).abs() > 1e-9 {
+            return Err(Error::invalid(
+                "publish_period",
+                format!("must be a whole number of steps ({} s)", self.step),
+            ));
+        }
+        for (i, o) in self.outages.iter().enumerate() {
+            if !(o.start.is_finite() && o.end.is_finite() && o.start < o.end) {
+                return Err(Error::invalid(
+                    format!("outages[{i}]"),
+                    "needs finite start < end",
+                ));
+            }
+        }
+        let n = &self.noise;
+        if [n.speed_std, n.direction_std, n.ti_std]
+            .iter()
+            .any(|s| !(s.is_finite() && *s >= 0.0))
+            || !(n.speed_bias.is_finite() && n.direction_bias.is_finite())
+        {
+            return Err(Error::invalid("noise", "needs finite biases and stds ≥ 0"));
+        }
+        if let WindSource::Generator(g) = &self.wind {
+            let values = [
+                g.direction,
+                g.veer,
+                g.direction_std,
+                g.speed,
+                g.speed_change,
+                g.speed_std,
+                g.ti,
+                g.ti_change,
+                g.ti_std,
+                g.time_constant,
+            ];
+            if values.iter().any(|v| !v.is_finite()) || g.time_constant <= 0.0 {
+                return Err(Error::invalid(
+                    "wind",
+                    "generator values must be finite, time_constant > 0",
+                ));
+            }
+            WindCondition::new(g.speed, g.direction, g.ti)
+                .validate()
+                .map_err(|e| e.within("wind"))?;
+        }
+        Ok(())
+    }
+
+    /// The layout and the plant's wake model.
+    pub fn load_farm(&self) -> Result<(Layout, WakeModel)> {
+        let (layout, turbine) = Layout::load_with_turbine(&self.layout)?;
+        Ok((
+            layout,
+            WakeModel::new(turbine, self.variant, self.rotor_average),
+        ))
+    }
+}
+
+/// A wind time series: (t [s], wind), t non-decreasing.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WindSeries(pub Vec<(f64, WindCondition)>);
+
+#[derive(Deserialize)]
+struct WindRow {
+    t: f64,
+    speed: f64,
+    direction: f64,
+    ti: f64,
+}
+
+impl WindSeries {
+    /// Reads a CSV with the columns t, speed, direction, ti. Rows are kept as they are (the
+    /// controller must see invalid values to refuse them); only t is checked.
+    pub fn load(path: &Path) -> Result<Self> {
+        let bad = |reason: String| Error::Parse {
+            path: path.to_owned(),
+            reason,
+        };
+        let mut reader = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .from_path(path)
+            .map_err(|e| bad(e.to_string()))?;
+        let mut rows: Vec<(f64, WindCondition)> = Vec::new();
+        for (i, row) in reader.deserialize::<WindRow>().enumerate() {
+            let row = row.map_err(|e| bad(format!("row {}: {e}", i + 1)))?;
+            if !row.t.is_finite() || rows.last().is_some_and(|(t, _)| row.t < *t) {
+                return Err(bad(format!(
+                    "row {}: t must be finite and non-decreasing",
+                    i + 1
+                )));
+            }
+            rows.push((row.t, WindCondition::new(row.speed, row.direction, row.ti)));
+        }
+        if rows.is_empty() {
+            return Err(bad("no wind rows".into()));
+        }
+        Ok(WindSeries(rows))
+    }
+
+    /// The wind at `t`, interpolated (direction the short way round), held beyond the ends.
+    pub fn at(&self, t: f64) -> WindCondition {
+        let rows = &self.0;
+        let k = rows.partition_point(|(tk, _)| *tk <= t);
+        if k == 0 {
+            return rows[0].1;
+        }
+        if k == rows.len() {
+            return rows[k - 1].1;
+        }
+        let ((t0, a), (t1, b)) = (rows[k - 1], rows[k]);
+        let f = if t1 > t0 { (t - t0) / (t1 - t0) } else { 0.0 };
+        WindCondition::new(
+            a.ws + f * (b.ws - a.ws),
+            (a.wd + f * angle_diff(a.wd, b.wd)).rem_euclid(360.0),
+            a.ti + f * (b.ti - a.ti),
+        )
+    }
+}
+
+/// The true wind as time goes on.
+enum Wind {
+    Series(WindSeries),
+    Generated {
+        g: WindGenerator,
+        rng: Box<ChaCha8Rng>,
+        /// Fluctuations of direction, speed and TI.
+        x: [f64; 3],
+    },
+}
+
+impl Wind {
+    fn at(&mut self, t: f64, dt: f64) -> WindCondition {
+        match self {
+            Wind::Series(s) => s.at(t),
+            Wind::Generated { g, rng, x } => {
+                // Exact Ornstein-Uhlenbeck update over dt.
+                let a = (-dt / g.time_constant).exp();
+                let b = (1.0 - a * a).sqrt();
+                for (xi, std) in x.iter_mut().zip([g.direction_std, g.speed_std, g.ti_std]) {
+                    let z: f64 = StandardNormal.sample(rng.as_mut());
+                    *xi = a * *xi + b * std * z;
+                }
+                let hours = t / 3600.0;
+                WindCondition::new(
+                    (g.speed + g.speed_change * hours + x[1]).max(0.5),
+                    (g.direction + g.veer * hours + x[0]).rem_euclid(360.0),
+                    (g.ti + g.ti_change * hours + x[2]).clamp(0.01, 0.5),
+                )
+            }
+        }
+    }
+}
+
+/// What the plant publishes at a publication instant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Measurements {
+    pub wind: msgs::WindCondition,
+    pub states: msgs::TurbineStates,
+}
+
+/// The plant's history, one row per publication: what a person plots.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Trace {
+    /// Sim time [s].
+    pub t: Vec<f64>,
+    pub wind: Vec<WindCondition>,
+    /// True farm power [W].
+    pub farm_power: Vec<f64>,
+    /// Actual yaw offsets [deg], one row per publication.
+    pub yaw_offset: Vec<Vec<f64>>,
+    /// Energy over the run [J]: power sampled at each publication, held for one period.
+    pub energy: f64,
+}
+
+/// The simulated farm.
+pub struct Plant {
+    ids: Vec<String>,
+    index: HashMap<String, usize>,
+    xy: Vec<[f64; 2]>,
+    model: WakeModel,
+    config: PlantConfig,
+    outages: Vec<(usize, f64, f64)>,
+    wind: Wind,
+    true_wind: WindCondition,
+    noise_rng: ChaCha8Rng,
+    step_ns: i64,
+    publish_every: u64,
+    steps: u64,
+    /// Nacelle headings [deg], whether each drive is moving, and the commanded offsets [deg].
+    heading: Vec<f64>,
+    moving: Vec<bool>,
+    command: Vec<f64>,
+    available: Vec<bool>,
+    pub trace: Trace,
+    /// Setpoint messages refused.
+    pub rejected: u64,
+}
+
+impl Plant {
+    pub fn new(config: &PlantConfig, layout: &Layout, model: WakeModel) -> Result<Self> {
+        config.validate()?;
+        let ids = layout.ids();
+        let index: HashMap<String, usize> = ids
+            .iter()
+            .enumerate()
+            .map(|(i, id)| (id.clone(), i))
+            .collect();
+        let outages = config
+            .outages
+            .iter()
+            .enumerate()
+            .map(|(k, o)| match index.get(&o.turbine) {
+                Some(&i) => Ok((i, o.start, o.end)),
+                None => Err(Error::invalid(
+                    format!("outages[{k}].turbine"),
+                    format!("unknown turbine id {:?}", o.turbine),
+                )),
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let mut wind = match &config.wind {
+            WindSource::Csv { path } => Wind::Series(WindSeries::load(path)?),
+            WindSource::Generator(g) => Wind::Generated {
+                g: g.clone(),
+                rng: Box::new(stream(config.seed, 1)),
+                x: [0.0; 3],
+            },
+        };
+        let step = config.step;
+        let true_wind = wind.at(0.0, step);
+        true_wind
+            .validate()
+            .map_err(|e| e.within("wind at t = 0"))?;
+        let n = ids.len();
+        let mut plant = Plant {
+            xy: layout.positions(),
+            ids,
+            index,
+            model,
+            outages,
+            wind,
+            true_wind,
+            noise_rng: stream(config.seed, 2),
+            step_ns: (step * NS).round() as i64,
+            publish_every: (config.publish_period / step).round() as u64,
+            steps: 0,
+            heading: vec![true_wind.wd; n],
+            moving: vec![false; n],
+            command: vec![0.0; n],
+            available: vec![true; n],
+            trace: Trace::default(),
+            rejected: 0,
+            config: config.clone(),
+        };
+        plant.update_availability();
+        Ok(plant)
+    }
+
+    pub fn turbine_ids(&self) -> &[String] {
+        &self.ids
+    }
+
+    /// Sim time [ns].
+    pub fn now(&self) -> i64 {
+        self.steps as i64 * self.step_ns
+    }
+
+    /// Whether the configured duration has run.
+    pub fn finished(&self) -> bool {
+        self.now() as f64 / NS >= self.config.duration - 1e-9
+    }
+
+    pub fn true_wind(&self) -> WindCondition {
+        self.true_wind
+    }
+
+    /// Actual offsets [deg]: the true wind direction minus the nacelle heading.
+    pub fn yaw_offsets(&self) -> Vec<f64> {
+        self.heading
+            .iter()
+            .map(|h| angle_diff(*h, self.true_wind.wd))
+            .collect()
+    }
+
+    /// Takes commanded offsets. A message naming an unknown turbine, or with non-finite or
+    /// mismatched values, is refused whole; turbines it does not name keep their command.
+    pub fn command(&mut self, sp: &msgs::YawSetpoints) -> Result<(), String> {
+        let problem = if sp.turbine_ids.len() != sp.yaw_offset.len() {
+            Some(format!(
+                "{} ids for {} offsets",
+                sp.turbine_ids.len(),
+                sp.yaw_offset.len()
+            ))
+        } else {
+            sp.turbine_ids
+                .iter()
+                .zip(&sp.yaw_offset)
+                .find_map(|(id, y)| match self.index.get(id) {
+                    None => Some(format!("unknown turbine id {id:?}")),
+                    Some(_) if !(y.is_finite() && y.abs() <= 90.0) => {
+                        Some(format!("turbine {id:?}: offset {y} is not in [-90, 90]"))
+                    }
+                    Some(_) => None,
+                })
+        };
+        if let Some(reason) = problem {
+            self.rejected += 1;
+            return Err(format!("setpoints refused: {reason}"));
+        }
+        for (id, y) in sp.turbine_ids.iter().zip(&sp.yaw_offset) {
+            self.command[self.index[id]] = *y;
+        }
+        Ok(())
+    }
+
+    /// True power per turbine [W] at the actual yaw; unavailable turbines make none and cast
+    /// no wake.
+    pub fn powers(&self) -> Result<Vec<f64>> {
+        available_power_batch(
+            &self.model,
+            &self.xy,
+            &self.available,
+            self.true_wind,
+            &self.yaw_offsets(),
+        )
+    }
+
+    fn update_availability(&mut self) {
+        let t = self.now() as f64 / NS;
+        self.available.fill(true);
+        for &(i, start, end) in &self.outages {
+            if (start..end).contains(&t) {
+                self.available[i] = false;
+            }
+        }
+    }
+
+    /// Moves every available drive one step towards its target heading.
+    fn drive(&mut self) {
+        let dt = self.config.step;
+        let reach = self.config.yaw_rate * dt;
+        for i in 0..self.ids.len() {
+            if !self.available[i] {
+                self.moving[i] = false;
+                continue;
+            }
+            let target = self.true_wind.wd - self.command[i];
+            let error = angle_diff(self.heading[i], target);
+            if error.abs() > self.config.deadband {
+                self.moving[i] = true;
+            }
+            if self.moving[i] {
+                if error.abs() <= reach {
+                    self.heading[i] = target.rem_euclid(360.0);
+                    self.moving[i] = false;
+                } else {
+                    self.heading[i] = (self.heading[i] + reach * error.signum()).rem_euclid(360.0);
+                }
+            }
+        }
+    }
+
+    /// Publishes (at t = 0 and every publish period) or advances one step: the wind moves,
+    /// the schedule sets availability, the drives turn. Returns the measurements when this
+    /// instant is a publication.
+    pub fn advance(&mut self) -> Result<Option<Measurements>> {
+        let out = if self.steps.is_multiple_of(self.publish_every) {
+            Some(self.publish()?)
+        } else {
+            None
+        };
+        self.steps += 1;
+        self.true_wind = self.wind.at(self.now() as f64 / NS, self.config.step);
+        self.true_wind
+            .validate()
+            .map_err(|e| e.within(format!("true wind at t = {} s", self.now() as f64 / NS)))?;
+        self.update_availability();
+        self.drive();
+        Ok(out)
+    }
+
+    /// Runs to the end with the commands as they stand (all 0 for a new plant: greedy
+    /// operation), as fast as it computes. Returns the trace.
+    pub fn run_open_loop(mut self) -> Result<Trace> {
+        while !self.finished() {
+            self.advance()?;
+        }
+        Ok(self.trace)
+    }
+
+    fn publish(&mut self) -> Result<Measurements> {
+        let powers = self.powers()?;
+        let offsets = self.yaw_offsets();
+        let farm: f64 = powers.iter().sum();
+        let now = self.now();
+        let tr = &mut self.trace;
+        tr.t.push(now as f64 / NS);
+        tr.wind.push(self.true_wind);
+        tr.farm_power.push(farm);
+        tr.yaw_offset.push(offsets.clone());
+        tr.energy += farm * self.config.publish_period;
+
+        let header = Header {
+            stamp: Time::from_nanos(now),
+            frame_id: String::new(),
+        };
+        let n = &self.config.noise;
+        let rng = &mut self.noise_rng;
+        let mut z = || -> f64 { StandardNormal.sample(rng) };
+        let w = self.true_wind;
+        let wind = msgs::WindCondition {
+            header: header.clone(),
+            speed: (w.ws + n.speed_bias + n.speed_std * z()).max(0.1),
+            direction: (w.wd + n.direction_bias + n.direction_std * z()).rem_euclid(360.0),
+            turbulence_intensity: (w.ti + n.ti_std * z()).clamp(0.005, 0.5),
+        };
+        let states = msgs::TurbineStates {
+            header,
+            turbines: self
+                .ids
+                .iter()
+                .enumerate()
+                .map(|(i, id)| msgs::TurbineState {
+                    turbine_id: id.clone(),
+                    available: self.available[i],
+                    yaw_offset: offsets[i],
+                    power: powers[i],
+                    wind_speed: f64::NAN,
+                })
+                .collect(),
+        };
+        Ok(Measurements { wind, states })
+    }
+}
+
+/// An independent ChaCha8 stream of `seed`.
+fn stream(seed: u64, stream: u64) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(stream);
+    rng
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The defaults, less their Horns Rev 1 outage.
+    fn defaults() -> PlantConfig {
+        PlantConfig {
+            outages: Vec::new(),
+            ..PlantConfig::default()
+        }
+    }
+
+    fn row_plant(config: PlantConfig) -> Plant {
+        let layout = Layout::from_positions("row", &[[0.0, 0.0], [560.0, 0.0], [1120.0, 0.0]]);
+        Plant::new(&config, &layout, WakeModel::default_v80()).unwrap()
+    }
+
+    fn steady() -> PlantConfig {
+        PlantConfig {
+            wind: WindSource::Generator(WindGenerator {
+                direction: 270.0,
+                veer: 0.0,
+                direction_std: 0.0,
+                speed_std: 0.0,
+                ti_std: 0.0,
+                ..WindGenerator::default()
+            }),
+            ..defaults()
+        }
+    }
+
+    fn setpoints(ids: &[&str], yaw: &[f64]) -> msgs::YawSetpoints {
+        msgs::YawSetpoints {
+            turbine_ids: ids.iter().map(|s| s.to_string()).collect(),
+            yaw_offset: yaw.to_vec(),
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn drives_turn_at_their_rate_and_ignore_the_deadband() {
+        let mut p = row_plant(steady());
+        let ids: Vec<String> = p.turbine_ids().to_vec();
+        let ids: Vec<&str> = ids.iter().map(|s| s.as_str()).collect();
+        p.command(&setpoints(&ids, &[20.0, 3.0, 0.0])).unwrap();
+        for _ in 0..50 {
+            p.advance().unwrap(); // 10 s at 0.2 s
+        }
+        let y = p.yaw_offsets();
+        assert!((y[0] - 3.0).abs() < 1e-9, "0.3 deg/s for 10 s: {y:?}");
+        assert_eq!(y[1], 0.0, "3° is inside the 4° deadband");
+        for _ in 0..500 {
+            p.advance().unwrap();
+        }
+        assert!(
+            (p.yaw_offsets()[0] - 20.0).abs() < 1e-9,
+            "arrives and stops"
+        );
+    }
+
+    #[test]
+    fn steering_the_front_turbine_gains_and_outages_remove_turbines() {
+        let config = PlantConfig {
+            outages: vec![Outage {
+                turbine: "T2".into(),
+                start: 5.0,
+                end: 8.0,
+            }],
+            ..steady()
+        };
+        let mut p = row_plant(config);
+        let before = p.powers().unwrap();
+        let greedy: f64 = before.iter().sum();
+        for _ in 0..30 {
+            p.advance().unwrap();
+        }
+        let m = p.advance().unwrap().expect("t = 6 s is a publication");
+        assert!(!m.states.turbines[1].available && m.states.turbines[1].power == 0.0);
+        assert!(
+            m.states.turbines[2].power > before[2] * 1.05,
+            "T2's wake is gone"
+        );
+        let ids = ["T1", "T2", "T3"];
+        assert!(p.command(&setpoints(&["nope"], &[1.0])).is_err());
+        assert!(p.command(&setpoints(&ids, &[f64::NAN, 0.0, 0.0])).is_err());
+        assert_eq!(p.rejected, 2);
+        p.command(&setpoints(&ids, &[20.0, 15.0, 0.0])).unwrap();
+        for _ in 0..400 {
+            p.advance().unwrap();
+        }
+        let steered: f64 = p.powers().unwrap().iter().sum();
+        assert!(steered > greedy, "{steered} vs {greedy}");
+    }
+
+    #[test]
+    fn the_same_seed_gives_the_same_wind_and_noise() {
+        let noisy = PlantConfig {
+            noise: Noise {
+                direction_std: 1.0,
+                speed_std: 0.2,
+                ..Noise::default()
+            },
+            ..defaults()
+        };
+        let run = |c: &PlantConfig| {
+            let mut p = row_plant(c.clone());
+            (0..100)
+                .filter_map(|_| p.advance().unwrap())
+                .map(|m| m.wind)
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(run(&noisy), run(&noisy));
+        let other = PlantConfig {
+            seed: 2,
+            ..noisy.clone()
+        };
+        assert_ne!(run(&noisy), run(&other));
+    }
+
+    #[test]
+    fn the_shipped_file_documents_the_defaults() {
+        let loaded = PlantConfig::load(Path::new("config/plant.yaml")).unwrap();
+        let defaults = PlantConfig {
+            layout: PathBuf::from("config/layouts/hornsrev1.yaml"),
+            ..PlantConfig::default()
+        };
+        assert_eq!(loaded, defaults);
+        let (layout, model) = loaded.load_farm().unwrap();
+        Plant::new(&loaded, &layout, model).unwrap();
+    }
+
+    #[test]
+    fn bad_configurations_are_named() {
+        let dir = std::env::temp_dir().join(format!("wakesteer-plant-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("p.yaml");
+        for (text, fragment) in [
+            ("yaw_rate: 0\n", "yaw_rate"),
+            ("step: 0.3\n", "whole number of steps"),
+            (
+                "outages: [{turbine: WT01, start: 5, end: 1}]\n",
+                "outages[0]",
+            ),
+            ("wind: {kind: generator, speed: .nan}\n", "wind"),
+            ("wind: {kind: csv}\n", "path"),
+            ("noise: {speed_std: -1}\n", "noise"),
+            ("nope: 1\n", "nope"),
+        ] {
+            std::fs::write(&path, text).unwrap();
+            let e = PlantConfig::load(&path).unwrap_err().to_string();
+            assert!(e.contains(fragment), "{text:?}: {e}");
+        }
+        let layout = Layout::from_positions("row", &[[0.0, 0.0], [560.0, 0.0]]);
+        let e = Plant::new(&PlantConfig::default(), &layout, WakeModel::default_v80())
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.contains("WT02"), "{e}");
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn series_interpolate_the_short_way_round() {
+        let s = WindSeries(vec![
+            (0.0, WindCondition::new(8.0, 350.0, 0.06)),
+            (10.0, WindCondition::new(10.0, 10.0, 0.08)),
+        ]);
+        let w = s.at(5.0);
+        assert!((w.wd - 0.0).abs() < 1e-9 || (w.wd - 360.0).abs() < 1e-9);
+        assert!((w.ws - 9.0).abs() < 1e-12);
+        assert_eq!(s.at(-1.0), s.0[0].1);
+        assert_eq!(s.at(99.0), s.0[1].1);
+    }
+}

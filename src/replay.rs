@@ -1,0 +1,410 @@
+//! Replay: re-run the control core on a recording's inputs with its recorded clock, check that
+//! every decision and setpoint comes out byte for byte as recorded (the copper-rs determinism
+//! contract), and score each decision against the wake simulator at the recorded wind.
+//!
+//! A recording carries everything needed: the configuration, layout, turbine and seed in its
+//! `wakesteer` metadata record. The one recorded field that cannot repeat is
+//! `Decision.compute_seconds` (wall time); it is taken from the recording before comparing.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::{NodeConfig, ObjectiveKind};
+use crate::control::Controller;
+use crate::error::{Error, Result};
+use crate::layout::Layout;
+use crate::msgs;
+use crate::objective::{available_power_batch, WindCondition};
+use crate::optimise::{optimise_farm, Budget, Optimiser};
+use crate::record::{from_cdr, to_cdr, RECORDING_FORMAT_VERSION, SESSION_METADATA};
+use crate::turbine::Turbine;
+use crate::wake::WakeModel;
+
+/// One recorded message, in file order.
+#[derive(Debug, Clone)]
+pub struct Recorded {
+    pub topic: String,
+    pub log_time: u64,
+    pub data: Vec<u8>,
+}
+
+/// A recording read back: its session and its messages.
+#[derive(Debug, Clone)]
+pub struct Recording {
+    pub path: PathBuf,
+    pub session: BTreeMap<String, String>,
+    pub config: NodeConfig,
+    pub layout: Layout,
+    pub turbine: Turbine,
+    pub messages: Vec<Recorded>,
+    /// Why reading stopped before the end of the file, if it did (a killed writer, a cut file).
+    pub truncated: Option<String>,
+}
+
+impl Recording {
+    /// Reads a recording. A file that is not a wakesteer recording, or one of another format
+    /// version, is refused with the reason; a truncated one is read as far as it goes.
+    pub fn read(path: &Path) -> Result<Self> {
+        let bytes = std::fs::read(path).map_err(|source| Error::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        let bad = |reason: String| Error::Parse {
+            path: path.to_owned(),
+            reason,
+        };
+        if !bytes.starts_with(mcap::MAGIC) {
+            return Err(bad("not an MCAP file (no magic bytes)".into()));
+        }
+        let lenient = mcap::read::Options::IgnoreEndMagic.into();
+        let mut session = None;
+        let records = mcap::read::LinearReader::new_with_options(&bytes, lenient)
+            .map_err(|e| bad(e.to_string()))?;
+        for record in records {
+            match record {
+                Ok(mcap::records::Record::Metadata(m)) if m.name == SESSION_METADATA => {
+                    session = Some(m.metadata);
+                    break;
+                }
+                Ok(_) => {}
+                Err(_) => break,
+            }
+        }
+        let session = session.ok_or_else(|| {
+            bad(format!(
+                "no {SESSION_METADATA:?} metadata record: not a wakesteer recording, or cut before its start"
+            ))
+        })?;
+        let field = |key: &str| {
+            session
+                .get(key)
+                .ok_or_else(|| bad(format!("session metadata lacks {key:?}")))
+        };
+        let version = field("format_version")?;
+        if version.trim() != RECORDING_FORMAT_VERSION.to_string() {
+            return Err(bad(format!(
+                "recording format version {version}; this build of wakesteer reads version {RECORDING_FORMAT_VERSION}"
+            )));
+        }
+        let yaml = |key: &str| -> Result<String> { Ok(field(key)?.clone()) };
+        let config: NodeConfig = serde_norway::from_str(&yaml("config")?)
+            .map_err(|e| bad(format!("recorded config: {e}")))?;
+        config
+            .validate()
+            .map_err(|e| bad(format!("recorded config: {e}")))?;
+        let layout: Layout = serde_norway::from_str(&yaml("layout")?)
+            .map_err(|e| bad(format!("recorded layout: {e}")))?;
+        layout
+            .validate()
+            .map_err(|e| bad(format!("recorded layout: {e}")))?;
+        let turbine: Turbine = serde_norway::from_str(&yaml("turbine")?)
+            .map_err(|e| bad(format!("recorded turbine: {e}")))?;
+        turbine
+            .validate()
+            .map_err(|e| bad(format!("recorded turbine: {e}")))?;
+
+        let mut messages = Vec::new();
+        let mut truncated = None;
+        let stream = mcap::MessageStream::new_with_options(&bytes, lenient)
+            .map_err(|e| bad(e.to_string()))?;
+        for m in stream {
+            match m {
+                Ok(m) => messages.push(Recorded {
+                    topic: m.channel.topic.clone(),
+                    log_time: m.log_time,
+                    data: m.data.into_owned(),
+                }),
+                Err(e) => {
+                    truncated = Some(format!("after {} messages: {e}", messages.len()));
+                    break;
+                }
+            }
+        }
+        Ok(Recording {
+            path: path.to_owned(),
+            session,
+            config,
+            layout,
+            turbine,
+            messages,
+            truncated,
+        })
+    }
+}
+
+/// How to score.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScoreOptions {
+    /// Evaluations of the strong optimiser that gives the upper bound (anytime, warm-started
+    /// from the decision); 0 skips scoring.
+    pub bound_evaluations: u64,
+}
+
+impl Default for ScoreOptions {
+    fn default() -> Self {
+        ScoreOptions {
+            bound_evaluations: 20_000,
+        }
+    }
+}
+
+/// One decision, replayed and scored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DecisionReport {
+    pub sequence: u64,
+    /// Seconds since the recording's first message.
+    pub t: f64,
+    pub reproduced: bool,
+    pub fallback: String,
+    pub wind: Option<WindCondition>,
+    /// Farm power by the wake simulator at the recorded wind [W]: at the decided yaw, at zero
+    /// yaw, and at the strong optimiser's yaw (the upper bound). None for fallbacks or when
+    /// scoring is off.
+    pub power_decided: Option<f64>,
+    pub power_zero: Option<f64>,
+    pub power_bound: Option<f64>,
+}
+
+/// What a replay found.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Report {
+    pub recordings: Vec<String>,
+    pub source: String,
+    pub messages: u64,
+    /// Messages that did not decode (counted, skipped).
+    pub undecodable: u64,
+    pub truncated: Vec<String>,
+    pub decisions: u64,
+    pub decisions_reproduced: u64,
+    pub setpoints: u64,
+    pub setpoints_reproduced: u64,
+    pub fallbacks: u64,
+    pub scoring_model: String,
+    pub bound_evaluations: u64,
+    /// Over the scored decisions: mean gain over zero yaw at the decided yaw and at the
+    /// bound, and the share of the bound's gain that the decisions captured.
+    pub mean_gain_decided: Option<f64>,
+    pub mean_gain_bound: Option<f64>,
+    pub captured: Option<f64>,
+    pub per_decision: Vec<DecisionReport>,
+}
+
+impl Report {
+    pub fn reproduced(&self) -> bool {
+        self.decisions_reproduced == self.decisions && self.setpoints_reproduced == self.setpoints
+    }
+}
+
+/// Replays recordings of one session, in order, through a fresh control core.
+pub fn replay(recordings: &[Recording], score: ScoreOptions) -> Result<Report> {
+    let first = recordings
+        .first()
+        .ok_or_else(|| Error::invalid("recordings", "none given"))?;
+    let config = &first.config;
+    if let Some(other) = recordings[1..]
+        .iter()
+        .find(|r| r.config != *config || r.layout != first.layout)
+    {
+        return Err(Error::invalid(
+            "recordings",
+            format!(
+                "{} is from another session than {}",
+                other.path.display(),
+                first.path.display()
+            ),
+        ));
+    }
+    if config.objective.kind == ObjectiveKind::Surrogate {
+        return Err(Error::invalid(
+            "objective",
+            "the recording used the surrogate, which this build lacks",
+        ));
+    }
+    let model = WakeModel::new(
+        first.turbine.clone(),
+        config.objective.variant,
+        config.objective.rotor_average,
+    );
+    let ids = first.layout.ids();
+    let xy = first.layout.positions();
+    let mut controller = Controller::new(config.control.clone(), ids, xy.clone(), &model)
+        .map_err(|e| Error::invalid("recorded config", e))?;
+    let topics = &config.topics;
+    let mut report = Report {
+        recordings: recordings
+            .iter()
+            .map(|r| r.path.display().to_string())
+            .collect(),
+        source: first.session.get("source").cloned().unwrap_or_default(),
+        messages: 0,
+        undecodable: 0,
+        truncated: recordings
+            .iter()
+            .filter_map(|r| {
+                r.truncated
+                    .as_ref()
+                    .map(|t| format!("{}: {t}", r.path.display()))
+            })
+            .collect(),
+        decisions: 0,
+        decisions_reproduced: 0,
+        setpoints: 0,
+        setpoints_reproduced: 0,
+        fallbacks: 0,
+        scoring_model: format!(
+            "wake_model ({}, {})",
+            model.variant.as_str(),
+            model.rotor_average.as_str()
+        ),
+        bound_evaluations: score.bound_evaluations,
+        mean_gain_decided: None,
+        mean_gain_bound: None,
+        captured: None,
+        per_decision: Vec::new(),
+    };
+    let start = recordings
+        .iter()
+        .flat_map(|r| r.messages.first())
+        .map(|m| m.log_time)
+        .next()
+        .unwrap_or(0);
+    let mut decided = Vec::new();
+    for m in recordings.iter().flat_map(|r| &r.messages) {
+        report.messages += 1;
+        let now = m.log_time as i64;
+        let topic = m.topic.as_str();
+        let ok = if topic == topics.wind_condition {
+            from_cdr::<msgs::WindCondition>(&m.data)
+                .map(|w| {
+                    let _ = controller.on_wind(now, &w);
+                })
+                .is_ok()
+        } else if topic == topics.turbine_states {
+            from_cdr::<msgs::TurbineStates>(&m.data)
+                .map(|s| {
+                    let _ = controller.on_turbines(now, &s);
+                })
+                .is_ok()
+        } else if topic == topics.decision {
+            // The node decided here whatever became of the record: so does the replay.
+            let mut ours = controller.decide(now).decision;
+            let recorded = from_cdr::<msgs::Decision>(&m.data).ok();
+            if let Some(r) = &recorded {
+                ours.compute_seconds = r.compute_seconds;
+            }
+            let reproduced = recorded.is_some() && to_cdr(&ours)? == m.data;
+            let shown = recorded.as_ref().unwrap_or(&ours);
+            report.decisions += 1;
+            report.decisions_reproduced += reproduced as u64;
+            report.fallbacks += !shown.fallback.is_empty() as u64;
+            report.per_decision.push(DecisionReport {
+                sequence: shown.sequence,
+                t: (m.log_time.saturating_sub(start)) as f64 / 1e9,
+                reproduced,
+                fallback: shown.fallback.clone(),
+                wind: None,
+                power_decided: None,
+                power_zero: None,
+                power_bound: None,
+            });
+            let ok = recorded.is_some();
+            decided.push(recorded);
+            ok
+        } else if topic == topics.yaw_setpoints {
+            report.setpoints += 1;
+            let ours = controller.setpoints(now);
+            let reproduced = to_cdr(&ours)? == m.data;
+            report.setpoints_reproduced += reproduced as u64;
+            true
+        } else {
+            true // another topic: not the controller's business
+        };
+        report.undecodable += !ok as u64;
+    }
+    if score.bound_evaluations > 0 {
+        score_decisions(&mut report, &decided, config, &model, &xy, score)?;
+    }
+    Ok(report)
+}
+
+/// What an upper bound depends on.
+#[derive(PartialEq)]
+struct BoundKey {
+    wind: [u64; 3],
+    available: Vec<bool>,
+}
+
+/// Fills in the wake simulator's view of each steering decision.
+fn score_decisions(
+    report: &mut Report,
+    decided: &[Option<msgs::Decision>],
+    config: &NodeConfig,
+    model: &WakeModel,
+    xy: &[[f64; 2]],
+    score: ScoreOptions,
+) -> Result<()> {
+    let n = xy.len();
+    let bounds = (config.control.yaw_min, config.control.yaw_max);
+    let strong = Optimiser::Anytime(Default::default());
+    let (mut gains, mut bound_gains) = (Vec::new(), Vec::new());
+    // Held decisions repeat their wind and availability: bound those once.
+    let mut last_bound: Option<(BoundKey, f64)> = None;
+    for (row, d) in report.per_decision.iter_mut().zip(decided) {
+        let Some(d) = d else { continue };
+        if !d.fallback.is_empty() || d.yaw_offset.len() != n || d.available.len() != n {
+            continue;
+        }
+        let wind = WindCondition::new(d.wind.speed, d.wind.direction, d.wind.turbulence_intensity);
+        if wind.validate().is_err() {
+            continue;
+        }
+        let mut batch = d.yaw_offset.clone();
+        batch.extend(std::iter::repeat_n(0.0, n));
+        let power = available_power_batch(model, xy, &d.available, wind, &batch)?;
+        let decided_power: f64 = power[..n].iter().sum();
+        let zero: f64 = power[n..].iter().sum();
+        let key = BoundKey {
+            wind: [wind.ws, wind.wd, wind.ti].map(f64::to_bits),
+            available: d.available.clone(),
+        };
+        let bound = match &last_bound {
+            Some((k, b)) if *k == key => *b,
+            _ => {
+                let r = optimise_farm(
+                    model,
+                    xy,
+                    &d.available,
+                    wind,
+                    bounds,
+                    &strong,
+                    Budget {
+                        evaluations: Some(score.bound_evaluations),
+                        seconds: None,
+                    },
+                    Some(&d.yaw_offset),
+                )?;
+                let b = r.outcome.farm_power.max(decided_power);
+                last_bound = Some((key, b));
+                b
+            }
+        };
+        row.wind = Some(wind);
+        row.power_decided = Some(decided_power);
+        row.power_zero = Some(zero);
+        row.power_bound = Some(bound);
+        if zero > 0.0 {
+            gains.push(decided_power / zero - 1.0);
+            bound_gains.push(bound / zero - 1.0);
+        }
+    }
+    let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
+    report.mean_gain_decided = mean(&gains);
+    report.mean_gain_bound = mean(&bound_gains);
+    report.captured = match (report.mean_gain_decided, report.mean_gain_bound) {
+        (Some(g), Some(b)) if b > 0.0 => Some(g / b),
+        _ => None,
+    };
+    Ok(())
+}
