@@ -25,11 +25,12 @@ use wakesteer::{FarmModel, RotorAverage, Variant, WakeModel, WindCondition};
 )]
 struct Cli {
     /// Log filter (tracing's env-filter syntax), e.g. `debug` or `wakesteer=trace`. rustdds
-    /// warns on every send to a peer that is still being discovered, hence its default.
+    /// warns on every send to a peer that is still being discovered, and on loopback it
+    /// cannot leave the multicast groups it never joined; hence the default.
     #[arg(
         long,
         global = true,
-        default_value = "info,rustdds=error",
+        default_value = "info,rustdds=error,rustdds::network::udp_listener=off,ros2_client::distributions=error",
         env = "WAKESTEER_LOG"
     )]
     log: String,
@@ -846,7 +847,7 @@ fn dry_run(args: DryRunArgs) -> Result<()> {
     writeln!(
         stdout,
         "{} decisions ({} fallbacks), mean predicted gain {:+.2} %, invalid messages: {} wind, {} turbine states; recorded {}",
-        tick / every,
+        controller.decisions(),
         c.fallbacks,
         100.0 * gains.iter().sum::<f64>() / gains.len().max(1) as f64,
         c.invalid_wind,

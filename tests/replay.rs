@@ -1,0 +1,232 @@
+//! Replay and determinism: the committed recordings replay to their golden summaries, the
+//! same inputs and seed give the same decision records, replay(A) reproduces A, and damaged
+//! or foreign files get a clear message.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use serde_json::Value;
+use wakesteer::msgs::Decision;
+use wakesteer::record::{from_cdr, to_cdr, Recorder, Rotation};
+use wakesteer::replay::{replay, Recording, ScoreOptions};
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("wakesteer-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Equal JSON, numbers within a relative 1e-9 (the golden files were written by a release
+/// build; the arithmetic is the same, but the margin costs nothing).
+fn assert_json_close(got: &Value, want: &Value, at: &str) {
+    match (got, want) {
+        (Value::Number(a), Value::Number(b)) => {
+            let (a, b) = (a.as_f64().unwrap(), b.as_f64().unwrap());
+            assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "{at}: {a} != {b}");
+        }
+        (Value::Array(a), Value::Array(b)) => {
+            assert_eq!(a.len(), b.len(), "{at}: length");
+            for (i, (x, y)) in a.iter().zip(b).enumerate() {
+                assert_json_close(x, y, &format!("{at}[{i}]"));
+            }
+        }
+        (Value::Object(a), Value::Object(b)) => {
+            assert_eq!(
+                a.keys().collect::<Vec<_>>(),
+                b.keys().collect::<Vec<_>>(),
+                "{at}: keys"
+            );
+            for (k, x) in a {
+                assert_json_close(x, &b[k], &format!("{at}.{k}"));
+            }
+        }
+        _ => assert_eq!(got, want, "{at}"),
+    }
+}
+
+#[test]
+fn committed_recordings_replay_to_their_golden_summaries() {
+    let mut goldens: Vec<PathBuf> = std::fs::read_dir("recordings")
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.to_string_lossy().ends_with(".replay.json"))
+        .collect();
+    goldens.sort();
+    assert!(goldens.len() >= 2, "{goldens:?}");
+    for golden in goldens {
+        let want: Value = serde_json::from_str(&std::fs::read_to_string(&golden).unwrap()).unwrap();
+        let mcap = golden.to_string_lossy().replace(".replay.json", ".mcap");
+        let recording = Recording::read(Path::new(&mcap)).unwrap();
+        assert!(recording.truncated.is_none(), "{mcap}");
+        let report = replay(
+            &[recording],
+            ScoreOptions {
+                bound_evaluations: want["bound_evaluations"].as_u64().unwrap(),
+            },
+        )
+        .unwrap();
+        assert!(report.reproduced(), "{mcap}: {report:?}");
+        assert!(report.decisions > 20, "{mcap}");
+        assert_json_close(
+            &serde_json::to_value(&report).unwrap(),
+            &want,
+            &golden.display().to_string(),
+        );
+    }
+}
+
+fn wind_csv(path: &Path) {
+    let mut text = String::from("t,speed,direction,ti\n");
+    for k in 0..240 {
+        let speed = if k == 100 {
+            "nan".to_string()
+        } else {
+            format!("{:.3}", 8.0 + (k as f64 / 50.0).sin())
+        };
+        text += &format!("{k},{speed},{:.3},0.06\n", 262.0 + 16.0 * k as f64 / 240.0);
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+fn dry_run(wind: &Path, out: &Path) -> PathBuf {
+    let status = Command::new(env!("CARGO_BIN_EXE_wakesteer"))
+        .args(["dry-run", "--unavailable", "WT07", "--wind"])
+        .arg(wind)
+        .arg("-o")
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    out.join("dry_run_000.mcap")
+}
+
+/// The decision records with the one wall-clock field, compute_seconds, zeroed.
+fn decision_records(rec: &Recording) -> Vec<(u64, Vec<u8>)> {
+    rec.messages
+        .iter()
+        .filter(|m| m.topic == rec.config.topics.decision)
+        .map(|m| {
+            let mut d: Decision = from_cdr(&m.data).unwrap();
+            d.compute_seconds = 0.0;
+            (m.log_time, to_cdr(&d).unwrap())
+        })
+        .collect()
+}
+
+#[test]
+fn same_inputs_and_seed_give_identical_records_and_replay_reproduces_them() {
+    let dir = temp_dir("determinism");
+    wind_csv(&dir.join("wind.csv"));
+    let a = Recording::read(&dry_run(&dir.join("wind.csv"), &dir.join("a"))).unwrap();
+    let b = Recording::read(&dry_run(&dir.join("wind.csv"), &dir.join("b"))).unwrap();
+    let (da, db) = (decision_records(&a), decision_records(&b));
+    assert_eq!(da.len(), 23);
+    assert!(da == db, "record A equals record B");
+    let others = |r: &Recording| -> Vec<(String, u64, Vec<u8>)> {
+        r.messages
+            .iter()
+            .filter(|m| m.topic != r.config.topics.decision)
+            .map(|m| (m.topic.clone(), m.log_time, m.data.clone()))
+            .collect()
+    };
+    assert!(others(&a) == others(&b), "inputs and setpoints identical");
+
+    let report = replay(
+        &[a],
+        ScoreOptions {
+            bound_evaluations: 0,
+        },
+    )
+    .unwrap();
+    assert!(report.reproduced(), "replay(A) equals A: {report:?}");
+    assert_eq!(report.decisions, 23);
+    assert_eq!(report.fallbacks, 1, "the NaN message");
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn a_truncated_recording_replays_as_far_as_it_goes() {
+    let bytes = std::fs::read("recordings/hornsrev1_veer_outage.mcap").unwrap();
+    let dir = temp_dir("truncated");
+    let cut = dir.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 3 / 5]).unwrap();
+    let rec = Recording::read(&cut).unwrap();
+    assert!(rec.truncated.is_some());
+    let report = replay(
+        &[rec],
+        ScoreOptions {
+            bound_evaluations: 0,
+        },
+    )
+    .unwrap();
+    assert!(report.decisions > 10 && report.reproduced(), "{report:?}");
+    assert_eq!(report.truncated.len(), 1);
+
+    let out = Command::new(env!("CARGO_BIN_EXE_wakesteer"))
+        .args(["replay", "--bound-evaluations", "0"])
+        .arg(&cut)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("truncated recording"));
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn foreign_files_and_other_versions_are_refused_by_name() {
+    let dir = temp_dir("foreign");
+    let text = dir.join("notes.mcap");
+    std::fs::write(&text, "not a recording").unwrap();
+    let e = Recording::read(&text).unwrap_err().to_string();
+    assert!(e.contains("not an MCAP file"), "{e}");
+
+    let write = |prefix: &str, session: BTreeMap<String, String>| {
+        Recorder::create(
+            &dir,
+            prefix,
+            vec![],
+            session,
+            Rotation {
+                max_bytes: 1 << 20,
+                max_duration_ns: u64::MAX,
+            },
+        )
+        .unwrap()
+        .finish()
+        .unwrap()
+        .remove(0)
+    };
+    let head = dir.join("head.mcap");
+    let bytes = std::fs::read("recordings/hornsrev1_stale_wind.mcap").unwrap();
+    std::fs::write(&head, &bytes[..64]).unwrap();
+    let e = Recording::read(&head).unwrap_err().to_string();
+    assert!(e.contains("not a wakesteer recording"), "{e}");
+
+    let empty = write("empty", BTreeMap::new());
+    let e = Recording::read(&empty).unwrap_err().to_string();
+    assert!(e.contains("lacks \"format_version\""), "{e}");
+
+    let future = write(
+        "future",
+        BTreeMap::from([("format_version".to_string(), "99".to_string())]),
+    );
+    let e = Recording::read(&future).unwrap_err().to_string();
+    assert!(
+        e.contains("format version 99") && e.contains("reads version 1"),
+        "{e}"
+    );
+
+    let out = Command::new(env!("CARGO_BIN_EXE_wakesteer"))
+        .arg("replay")
+        .arg(&future)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("format version 99"));
+    std::fs::remove_dir_all(dir).unwrap();
+}
