@@ -690,3 +690,61 @@ pub fn verify(dir: &Path) -> Result<Manifest> {
     }
     Ok(m)
 }
+
+fn as_f64(bytes: &[u8]) -> Vec<f64> {
+    bytes
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+        .collect()
+}
+
+/// Reads the samples of one split (0 train, 1 validation, 2 test) from a dataset, after
+/// [`verify`] has checked every file.
+pub fn load_split(dir: &Path, split: u8) -> Result<Vec<Sample>> {
+    let m = verify(dir)?;
+    let mut out = Vec::new();
+    for entry in &m.files {
+        let path = dir.join(&entry.name);
+        let bytes = read_part(dir, entry)?;
+        let st = SafeTensors::deserialize(&bytes).map_err(|e| Error::Parse {
+            path: path.clone(),
+            reason: format!("not a safetensors file: {e:?}"),
+        })?;
+        let (s, t) = (entry.samples as usize, entry.turbine_rows as usize);
+        let offsets = as_i64(tensor(&st, &path, "offsets", Dtype::I64, s + 1)?);
+        let rows =
+            |name| -> Result<Vec<f64>> { Ok(as_f64(tensor(&st, &path, name, Dtype::F64, t)?)) };
+        let per =
+            |name| -> Result<Vec<f64>> { Ok(as_f64(tensor(&st, &path, name, Dtype::F64, s)?)) };
+        let (x, y, yaw, power, ws_eff) = (
+            rows("x")?,
+            rows("y")?,
+            rows("yaw")?,
+            rows("power")?,
+            rows("ws_eff")?,
+        );
+        let (ws, wd, ti, farm) = (per("ws")?, per("wd")?, per("ti")?, per("farm_power")?);
+        let ids = as_i64(tensor(&st, &path, "scenario", Dtype::I64, s)?);
+        let styles = tensor(&st, &path, "style", Dtype::U8, s)?;
+        let splits_here = tensor(&st, &path, "split", Dtype::U8, s)?;
+        for k in (0..s).filter(|&k| splits_here[k] == split) {
+            let span = offsets[k] as usize..offsets[k + 1] as usize;
+            out.push(Sample {
+                scenario: ids[k] as u64,
+                style: *Style::ALL
+                    .get(styles[k] as usize)
+                    .ok_or_else(|| Error::Parse {
+                        path: path.clone(),
+                        reason: format!("sample {k}: style {} unknown", styles[k]),
+                    })?,
+                wind: WindCondition::new(ws[k], wd[k], ti[k]),
+                xy: span.clone().map(|i| [x[i], y[i]]).collect(),
+                yaw: yaw[span.clone()].to_vec(),
+                power: power[span.clone()].to_vec(),
+                ws_eff: ws_eff[span].to_vec(),
+                farm_power: farm[k],
+            });
+        }
+    }
+    Ok(out)
+}

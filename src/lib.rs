@@ -17,6 +17,7 @@ pub mod plot;
 pub mod record;
 pub mod replay;
 pub mod ros;
+pub mod surrogate;
 pub mod turbine;
 pub mod wake;
 

@@ -73,6 +73,67 @@ enum Command {
     /// decision and setpoint byte for byte and score the decisions with the wake simulator.
     /// Exits with status 3 when something was not reproduced.
     Replay(ReplayArgs),
+    /// Train (or resume) the graph-transformer surrogate on wakesteer datasets.
+    Train(TrainArgs),
+    /// The paper's metrics of a trained surrogate: test-split accuracy, direction sweeps,
+    /// attention maps (JSON and PNG).
+    Evaluate(EvaluateArgs),
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum DeviceKind {
+    Cpu,
+    /// Needs a build with `--features cuda`.
+    Cuda,
+}
+
+fn device(kind: DeviceKind) -> Result<candle_core::Device> {
+    Ok(match kind {
+        DeviceKind::Cpu => candle_core::Device::Cpu,
+        DeviceKind::Cuda => candle_core::Device::new_cuda(0)
+            .context("no CUDA device (is this a --features cuda build on a GPU machine?)")?,
+    })
+}
+
+#[derive(Args)]
+struct TrainArgs {
+    /// Dataset directories (train and validation splits are used).
+    #[arg(long, required = true, num_args = 1..)]
+    data: Vec<PathBuf>,
+    /// Architecture: paper-small, paper-final, cpu or tiny (ignored when resuming).
+    #[arg(long, default_value = "cpu")]
+    preset: String,
+    #[arg(long)]
+    steps: Option<u64>,
+    #[arg(long)]
+    batch: Option<usize>,
+    #[arg(long)]
+    lr: Option<f64>,
+    #[arg(long)]
+    warmup: Option<u64>,
+    #[arg(long)]
+    validate_every: Option<u64>,
+    #[arg(long, value_enum, default_value = "cpu")]
+    device: DeviceKind,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Model directory; an existing checkpoint there is resumed.
+    #[arg(short, long)]
+    output: PathBuf,
+}
+
+#[derive(Args)]
+struct EvaluateArgs {
+    #[arg(long, default_value = wakesteer::surrogate::Surrogate::DEFAULT_DIR)]
+    model: PathBuf,
+    /// Dataset directories (their test splits are used).
+    #[arg(long, required = true, num_args = 1..)]
+    data: Vec<PathBuf>,
+    /// Directory for the JSON report and the PNG figures.
+    #[arg(long, default_value = "evaluation")]
+    plots: PathBuf,
+    #[arg(long, value_enum, default_value = "cpu")]
+    device: DeviceKind,
 }
 
 #[derive(Args)]
@@ -214,6 +275,17 @@ struct LayoutArgs {
 enum Backend {
     /// The PyWake-exact wake simulator.
     Wake,
+    /// The graph-transformer surrogate (`--model`, default the shipped one). It predicts
+    /// power only: ws_eff and ct come out null, and the case's variant is the model's.
+    Surrogate,
+}
+
+fn load_surrogate(model: &Option<PathBuf>) -> Result<wakesteer::surrogate::Surrogate> {
+    let dir = model
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(wakesteer::surrogate::Surrogate::DEFAULT_DIR));
+    wakesteer::surrogate::Surrogate::load(&dir, &candle_core::Device::Cpu)
+        .with_context(|| format!("loading the surrogate from {}", dir.display()))
 }
 
 #[derive(Args)]
@@ -229,6 +301,9 @@ struct FarmPowerArgs {
     turbine: Option<PathBuf>,
     #[arg(long, value_enum, default_value = "wake")]
     backend: Backend,
+    /// Surrogate model directory (with `--backend surrogate`).
+    #[arg(long)]
+    model: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -263,6 +338,9 @@ struct OptimiseArgs {
     rotor_average: RotorAverage,
     #[arg(long, value_enum, default_value = "wake")]
     backend: Backend,
+    /// Surrogate model directory (with `--backend surrogate`).
+    #[arg(long)]
+    model: Option<PathBuf>,
     #[arg(long, value_enum, default_value = "ga")]
     optimiser: OptimiserKind,
     /// GA population.
@@ -320,6 +398,8 @@ fn main() {
         Command::Plant { config } => run_plant(&config),
         Command::Demo(args) => demo(args),
         Command::Replay(args) => replay(args),
+        Command::Train(args) => train(args),
+        Command::Evaluate(args) => evaluate(args),
         Command::Dataset(DatasetCommand::Verify { dir }) => dataset_verify(&dir),
         Command::Dataset(DatasetCommand::Merge { output, inputs }) => {
             dataset_merge(&inputs, &output)
@@ -340,8 +420,14 @@ fn load_turbine(path: &Option<PathBuf>) -> Result<Turbine> {
 
 fn farm_power(args: FarmPowerArgs) -> Result<()> {
     let turbine = load_turbine(&args.turbine)?;
-    let Backend::Wake = args.backend;
+    let surrogate = match args.backend {
+        Backend::Wake => None,
+        Backend::Surrogate => Some(load_surrogate(&args.model)?),
+    };
     let Some(cases_path) = &args.cases else {
+        if surrogate.is_some() {
+            bail!("--backend surrogate needs --cases");
+        }
         return hornsrev1_example(turbine);
     };
     let text = if cases_path == Path::new("-") {
@@ -359,6 +445,17 @@ fn farm_power(args: FarmPowerArgs) -> Result<()> {
         .cases
         .par_iter()
         .map(|case| {
+            if let Some(s) = &surrogate {
+                let mut power = vec![0.0; case.yaw.len()];
+                s.prepare(&case.xy, case.wind)?
+                    .turbine_power_batch(&case.yaw, &mut power)?;
+                return Ok(CaseOutput {
+                    ws_eff: vec![f64::NAN; power.len()],
+                    ct: vec![f64::NAN; power.len()],
+                    farm_power: power.iter().sum(),
+                    power,
+                });
+            }
             let model = WakeModel::new(turbine.clone(), case.variant, case.rotor_average);
             let flow = model.prepare(&case.xy, case.wind)?;
             let r = flow.evaluate(&case.yaw)?;
@@ -370,7 +467,11 @@ fn farm_power(args: FarmPowerArgs) -> Result<()> {
             })
         })
         .collect::<wakesteer::Result<_>>()?;
-    let json = file.to_json(&outputs, "wakesteer wake");
+    let engine = match args.backend {
+        Backend::Wake => "wakesteer wake",
+        Backend::Surrogate => "wakesteer surrogate",
+    };
+    let json = file.to_json(&outputs, engine);
     match &args.output {
         Some(path) => {
             std::fs::write(path, json).with_context(|| format!("writing {}", path.display()))?
@@ -450,11 +551,13 @@ fn optimise(args: OptimiseArgs) -> Result<()> {
         evaluations: args.budget_evaluations,
         seconds: args.budget_seconds,
     };
-    let Backend::Wake = args.backend;
-    let model = WakeModel::new(turbine, args.variant, args.rotor_average);
+    let model: Box<dyn FarmModel> = match args.backend {
+        Backend::Wake => Box::new(WakeModel::new(turbine, args.variant, args.rotor_average)),
+        Backend::Surrogate => Box::new(load_surrogate(&args.model)?),
+    };
     let xy = layout.positions();
     let result = optimise_farm(
-        &model,
+        model.as_ref(),
         &xy,
         &available,
         wind,
@@ -1149,5 +1252,59 @@ fn replay(args: ReplayArgs) -> Result<()> {
         );
         std::process::exit(3);
     }
+    Ok(())
+}
+
+fn train(args: TrainArgs) -> Result<()> {
+    use wakesteer::surrogate::{train::TrainSettings, ModelConfig, Normalisation, SurrogateConfig};
+    let model = ModelConfig::preset(&args.preset).with_context(|| {
+        format!(
+            "unknown preset {:?}; presets: {}",
+            args.preset,
+            ModelConfig::PRESETS.join(", ")
+        )
+    })?;
+    let d = TrainSettings::default();
+    let settings = TrainSettings {
+        steps: args.steps.unwrap_or(d.steps),
+        batch: args.batch.unwrap_or(d.batch),
+        lr: args.lr.unwrap_or(d.lr),
+        warmup: args.warmup.unwrap_or(d.warmup),
+        validate_every: args.validate_every.unwrap_or(d.validate_every),
+        seed: args.seed,
+        ..d
+    };
+    let config = SurrogateConfig {
+        preset: Some(args.preset.clone()),
+        model,
+        normalisation: Normalisation::v80(),
+        rotor_diameter: Turbine::v80().diameter,
+        trained_on: "niayifar gq4x4".into(),
+    };
+    let m = wakesteer::surrogate::train::train(
+        &args.data,
+        &args.output,
+        config,
+        settings,
+        &device(args.device)?,
+    )?;
+    if let Some(v) = m.history.last() {
+        println!(
+            "step {}: validation accuracy mean {:.4} %, min {:.3} %, mse {:.3e}; {:.0} s in all; {}",
+            m.step,
+            100.0 * v.validation.mean,
+            100.0 * v.validation.min,
+            v.validation.mse,
+            m.wall_seconds,
+            args.output.display()
+        );
+    }
+    Ok(())
+}
+
+fn evaluate(args: EvaluateArgs) -> Result<()> {
+    let surrogate = wakesteer::surrogate::Surrogate::load(&args.model, &device(args.device)?)?;
+    let report = wakesteer::surrogate::evaluate::evaluate(&surrogate, &args.data, &args.plots)?;
+    println!("{}", serde_json::to_string_pretty(&report)?);
     Ok(())
 }

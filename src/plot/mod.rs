@@ -267,3 +267,82 @@ impl TimeSeriesFigure {
         Ok(())
     }
 }
+
+/// A farm with an arrow from turbine j to turbine i wherever i's attention to j exceeds the
+/// threshold (the paper's attention figure), and the wind direction.
+pub struct AttentionFigure<'a> {
+    pub title: &'a str,
+    pub xy: &'a [[f64; 2]],
+    pub wd: f64,
+    /// Row i: turbine i's attention over every turbine (rows sum to 1).
+    pub attention: &'a [Vec<f32>],
+    pub threshold: f32,
+}
+
+impl AttentionFigure<'_> {
+    pub fn save(&self, path: &Path) -> Result<()> {
+        ensure_font();
+        let root = BitMapBackend::new(path, (1000, 900)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
+        self.draw(&root).map_err(|e| plot_err(path, e))?;
+        root.present().map_err(|e| plot_err(path, e))?;
+        Ok(())
+    }
+
+    fn draw<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        let n = self.xy.len().max(1) as f64;
+        let cx = self.xy.iter().map(|p| p[0]).sum::<f64>() / n;
+        let cy = self.xy.iter().map(|p| p[1]).sum::<f64>() / n;
+        let pts: Vec<(f64, f64)> = self
+            .xy
+            .iter()
+            .map(|p| ((p[0] - cx) / 1e3, (p[1] - cy) / 1e3))
+            .collect();
+        let half = pts
+            .iter()
+            .map(|p| p.0.abs().max(p.1.abs()))
+            .fold(0.0, f64::max)
+            * 1.15
+            + 0.3;
+        let mut chart = ChartBuilder::on(area)
+            .caption(self.title, ("sans-serif", 20))
+            .margin(15)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(-half..half, -half..half)?;
+        chart
+            .configure_mesh()
+            .x_desc("east [km]")
+            .y_desc("north [km]")
+            .label_style(("sans-serif", 14))
+            .draw()?;
+        for (i, row) in self.attention.iter().enumerate() {
+            for (j, &a) in row.iter().enumerate() {
+                if i == j || a <= self.threshold {
+                    continue;
+                }
+                let (from, to) = (pts[j], pts[i]);
+                let shade = (255.0 * (1.0 - a.min(1.0) as f64)) as u8;
+                let colour = RGBColor(255, shade / 2, shade / 2);
+                chart.draw_series(LineSeries::new([from, to], colour.stroke_width(2)))?;
+                // The head: a dot near the receiving turbine.
+                let head = (
+                    from.0 + 0.85 * (to.0 - from.0),
+                    from.1 + 0.85 * (to.1 - from.1),
+                );
+                chart.draw_series(std::iter::once(Circle::new(head, 3, colour.filled())))?;
+            }
+        }
+        chart.draw_series(pts.iter().map(|p| Circle::new(*p, 4, BLUE.filled())))?;
+        let wd = self.wd.to_radians();
+        let (ux, uy) = (-wd.sin(), -wd.cos());
+        let tail = (-0.85 * half * ux, -0.85 * half * uy);
+        let head = (tail.0 + 0.2 * half * ux, tail.1 + 0.2 * half * uy);
+        chart.draw_series(LineSeries::new([tail, head], BLACK.stroke_width(3)))?;
+        chart.draw_series(std::iter::once(Circle::new(head, 5, BLACK.filled())))?;
+        Ok(())
+    }
+}

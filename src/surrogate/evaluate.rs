@@ -1,0 +1,174 @@
+//! The paper's evaluation of a trained surrogate: accuracy on the test split (layouts never
+//! seen in training), wind-direction sweeps against the wake simulator on Horns Rev 1 and two
+//! unseen generated layouts, and the last block's attention drawn on the farm.
+
+use std::path::{Path, PathBuf};
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use super::train::{accuracy, load_samples, Accuracy};
+use super::{write, Surrogate};
+use crate::error::{Error, Result};
+use crate::layout::playgen::{self, Limits, Style, TurbineCount};
+use crate::layout::Layout;
+use crate::objective::{FarmModel, WindCondition};
+use crate::plot::{AttentionFigure, Panel, RGBColor, Series, TimeSeriesFigure};
+use crate::wake::{RotorAverage, Variant, WakeModel};
+
+/// One farm's direction sweep at zero yaw.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Sweep {
+    pub farm: String,
+    pub turbines: usize,
+    pub ws: f64,
+    pub ti: f64,
+    /// Relative farm-power accuracy 1 − |P̂ − P|/P over the 360 directions.
+    pub mean_accuracy: f64,
+    pub min_accuracy: f64,
+    pub plot: PathBuf,
+    pub attention_plot: PathBuf,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Report {
+    pub model: PathBuf,
+    pub test: Accuracy,
+    pub sweeps: Vec<Sweep>,
+}
+
+/// The farms of the sweeps: Horns Rev 1 and two generated layouts whose seeds no dataset
+/// uses (datasets seed per scenario stream; these come from a plain seeded generator).
+pub fn sweep_farms() -> Result<Vec<(String, Vec<[f64; 2]>)>> {
+    let hr1 = Layout::load(Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/config/layouts/hornsrev1.yaml"
+    )))?;
+    let mut farms = vec![("Horns Rev 1".to_string(), hr1.positions())];
+    for (style, n, seed) in [
+        (Style::Cluster, 40, 90_001),
+        (Style::ParallelString, 60, 90_002),
+    ] {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let xy = playgen::generate(
+            &mut rng,
+            style,
+            TurbineCount::Exactly(n),
+            80.0,
+            &Limits::default(),
+        )?;
+        farms.push((format!("generated {} ({n})", style.as_str()), xy));
+    }
+    Ok(farms)
+}
+
+pub fn evaluate(surrogate: &Surrogate, data: &[PathBuf], out: &Path) -> Result<Report> {
+    std::fs::create_dir_all(out).map_err(|source| Error::Io {
+        path: out.to_owned(),
+        source,
+    })?;
+    let test = load_samples(data, 2)?;
+    if test.is_empty() {
+        return Err(Error::invalid("data", "no test samples"));
+    }
+    let test = accuracy(
+        surrogate.model(),
+        &surrogate.config.normalisation,
+        &test,
+        surrogate.device(),
+    )?;
+    let truth = WakeModel::new(
+        crate::turbine::Turbine::v80(),
+        Variant::Niayifar,
+        RotorAverage::Gq4x4,
+    );
+    let (ws, ti) = (10.0, 0.05);
+    let mut sweeps = Vec::new();
+    for (k, (name, xy)) in sweep_farms()?.into_iter().enumerate() {
+        let n = xy.len();
+        let zero = vec![0.0; n];
+        let (mut predicted, mut actual) = (Vec::new(), Vec::new());
+        for wd in 0..360 {
+            let wind = WindCondition::new(ws, wd as f64, ti);
+            predicted.push(surrogate.prepare(&xy, wind)?.farm_power(&zero)?);
+            actual.push(FarmModel::prepare(&truth, &xy, wind)?.farm_power(&zero)?);
+        }
+        let acc: Vec<f64> = predicted
+            .iter()
+            .zip(&actual)
+            .map(|(p, a)| 1.0 - (p - a).abs() / a)
+            .collect();
+        let plot = out.join(format!("sweep_{k}.png"));
+        let line = |label: &str, colour, v: &[f64], scale: f64| Series {
+            label: label.into(),
+            colour,
+            points: v
+                .iter()
+                .enumerate()
+                .map(|(d, p)| (d as f64, p * scale))
+                .collect(),
+        };
+        let errors: Vec<f64> = predicted
+            .iter()
+            .zip(&actual)
+            .map(|(p, a)| (p - a) / a)
+            .collect();
+        TimeSeriesFigure {
+            title: format!("{name}: farm power at {ws} m/s, TI {ti}, zero yaw"),
+            x_desc: "wind direction [deg]".into(),
+            panels: vec![
+                Panel {
+                    y_desc: "farm power [MW]".into(),
+                    series: vec![
+                        line(
+                            "wake simulator (niayifar, gq4x4)",
+                            RGBColor(40, 40, 40),
+                            &actual,
+                            1e-6,
+                        ),
+                        line("surrogate", RGBColor(200, 40, 40), &predicted, 1e-6),
+                    ],
+                },
+                Panel {
+                    y_desc: "relative error [%]".into(),
+                    series: vec![line("", RGBColor(40, 90, 200), &errors, 100.0)],
+                },
+            ],
+        }
+        .save(&plot)?;
+        let wd = 270.0;
+        let attention = surrogate.attention(&xy, WindCondition::new(ws, wd, ti), &zero)?;
+        let attention_plot = out.join(format!("attention_{k}.png"));
+        AttentionFigure {
+            title: &format!(
+                "{name}: last block's attention (mean of heads) > 0.1, wind from {wd}°"
+            ),
+            xy: &xy,
+            wd,
+            attention: &attention,
+            threshold: 0.1,
+        }
+        .save(&attention_plot)?;
+        sweeps.push(Sweep {
+            farm: name,
+            turbines: n,
+            ws,
+            ti,
+            mean_accuracy: acc.iter().sum::<f64>() / acc.len() as f64,
+            min_accuracy: acc.iter().copied().fold(f64::INFINITY, f64::min),
+            plot,
+            attention_plot,
+        });
+    }
+    let report = Report {
+        model: surrogate.dir.clone(),
+        test,
+        sweeps,
+    };
+    write(
+        &out.join("evaluation.json"),
+        serde_json::to_string_pretty(&report).expect("reports serialise") + "\n",
+    )?;
+    Ok(report)
+}

@@ -1,0 +1,330 @@
+//! The graph-transformer surrogate: it predicts every turbine's power from layout, yaw and
+//! wind, and answers the same batched farm-power trait as the wake simulator, so every
+//! optimiser, the controller and replay take it unchanged.
+//!
+//! Features per turbine (5, as in the paper), for wind direction wd:
+//! - the stream-wise and span-wise coordinates in the wind frame ([`WindFrame`]: x along the
+//!   wind, y across it), less their farm mean (so the model is translation-invariant), divided
+//!   by `coordinate_scale` metres;
+//! - yaw / `yaw_scale` degrees;
+//! - (ws − `ws_mean`) / `ws_scale` and (TI − `ti_mean`) / `ti_scale`, the farm's wind on every
+//!   turbine.
+//!
+//! The output is power / `power_scale` (the rated power). A model directory holds
+//! `model.safetensors`, `config.json` (architecture plus normalisation) and `metrics.json`.
+
+pub mod evaluate;
+pub mod model;
+pub mod train;
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use candle_core::{DType, Device, Tensor};
+use candle_nn::{VarBuilder, VarMap};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{read_file, Error, Result};
+use crate::objective::{check_yaw_batch, FarmModel, FarmPower, WindCondition, WindFrame};
+pub use model::{GraphTransformer, ModelConfig};
+
+/// How raw quantities become features and targets.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Normalisation {
+    pub coordinate_scale: f64,
+    pub yaw_scale: f64,
+    pub ws_mean: f64,
+    pub ws_scale: f64,
+    pub ti_mean: f64,
+    pub ti_scale: f64,
+    pub power_scale: f64,
+}
+
+impl Normalisation {
+    /// For the datasets' ranges (ws 8–15 m/s, TI 0.05–0.15, yaw ±30°) and the V80.
+    pub fn v80() -> Self {
+        Normalisation {
+            coordinate_scale: 20.0 * 80.0,
+            yaw_scale: 30.0,
+            ws_mean: 11.5,
+            ws_scale: 3.5,
+            ti_mean: 0.1,
+            ti_scale: 0.05,
+            power_scale: 2.0e6,
+        }
+    }
+
+    /// The yaw-independent features of a farm: (N × 5) row-major, the yaw column left 0.
+    pub fn farm_features(&self, xy: &[[f64; 2]], wind: WindCondition) -> Vec<f32> {
+        let frame = WindFrame::new(wind.wd);
+        let n = xy.len().max(1) as f64;
+        let (mx, my) = xy.iter().fold((0.0, 0.0), |(a, b), p| {
+            (a + frame.downwind(*p) / n, b + frame.crosswind(*p) / n)
+        });
+        let ws = (wind.ws - self.ws_mean) / self.ws_scale;
+        let ti = (wind.ti - self.ti_mean) / self.ti_scale;
+        xy.iter()
+            .flat_map(|p| {
+                [
+                    (frame.downwind(*p) - mx) / self.coordinate_scale,
+                    (frame.crosswind(*p) - my) / self.coordinate_scale,
+                    0.0,
+                    ws,
+                    ti,
+                ]
+            })
+            .map(|v| v as f32)
+            .collect()
+    }
+}
+
+/// `config.json`: everything a model directory needs besides its weights.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SurrogateConfig {
+    /// Preset the architecture came from, if any.
+    pub preset: Option<String>,
+    pub model: ModelConfig,
+    pub normalisation: Normalisation,
+    pub rotor_diameter: f64,
+    /// The wake model the training data came from, e.g. "niayifar gq4x4".
+    pub trained_on: String,
+}
+
+impl SurrogateConfig {
+    pub fn load(dir: &Path) -> Result<Self> {
+        let path = dir.join("config.json");
+        let config: SurrogateConfig =
+            serde_json::from_str(&read_file(&path)?).map_err(|e| Error::Parse {
+                path: path.clone(),
+                reason: e.to_string(),
+            })?;
+        config
+            .model
+            .validate()
+            .map_err(|e| Error::Parse { path, reason: e })?;
+        Ok(config)
+    }
+
+    pub fn save(&self, dir: &Path) -> Result<()> {
+        write(
+            &dir.join("config.json"),
+            serde_json::to_string_pretty(self).expect("configs serialise") + "\n",
+        )
+    }
+}
+
+pub(crate) fn write(path: &Path, text: String) -> Result<()> {
+    std::fs::write(path, text).map_err(|source| Error::Io {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+fn candle_err(context: impl std::fmt::Display) -> impl Fn(candle_core::Error) -> Error {
+    move |e| Error::invalid("surrogate", format!("{context}: {e}"))
+}
+
+/// The parameter names and shapes the architecture has, from a fresh build.
+pub fn expected_shapes(cfg: &ModelConfig) -> Result<HashMap<String, Vec<usize>>> {
+    let vm = VarMap::new();
+    GraphTransformer::load(VarBuilder::from_varmap(&vm, DType::F32, &Device::Cpu), cfg)
+        .map_err(candle_err("building the model"))?;
+    let data = vm.data().lock().expect("not poisoned");
+    Ok(data
+        .iter()
+        .map(|(k, v)| (k.clone(), v.dims().to_vec()))
+        .collect())
+}
+
+/// Reads weights and checks them against the architecture: a missing, extra or wrong-shaped
+/// tensor is named.
+pub fn load_weights(
+    path: &Path,
+    cfg: &ModelConfig,
+    device: &Device,
+) -> Result<HashMap<String, Tensor>> {
+    let bad = |reason: String| Error::Parse {
+        path: path.to_owned(),
+        reason,
+    };
+    let tensors = candle_core::safetensors::load(path, device)
+        .map_err(|e| bad(format!("not readable as safetensors: {e}")))?;
+    let expected = expected_shapes(cfg)?;
+    let mut names: Vec<&String> = expected.keys().collect();
+    names.sort();
+    for name in names {
+        match tensors.get(name) {
+            None => {
+                return Err(bad(format!(
+                    "tensor {name} is missing: the weights do not match config.json"
+                )))
+            }
+            Some(t) if t.dims() != expected[name].as_slice() => {
+                return Err(bad(format!(
+                    "tensor {name} has shape {:?}, config.json expects {:?}",
+                    t.dims(),
+                    expected[name]
+                )))
+            }
+            Some(t) if t.dtype() != DType::F32 => {
+                return Err(bad(format!(
+                    "tensor {name} is {:?}, expected F32",
+                    t.dtype()
+                )))
+            }
+            Some(_) => {}
+        }
+    }
+    let mut extra: Vec<&String> = tensors
+        .keys()
+        .filter(|k| !expected.contains_key(*k))
+        .collect();
+    extra.sort();
+    if let Some(name) = extra.first() {
+        return Err(bad(format!(
+            "unexpected tensor {name}: the weights do not match config.json"
+        )));
+    }
+    Ok(tensors)
+}
+
+/// A trained surrogate, ready for inference (weights as plain tensors: no autograd graph).
+pub struct Surrogate {
+    pub config: SurrogateConfig,
+    pub dir: PathBuf,
+    model: GraphTransformer,
+    device: Device,
+}
+
+/// Configurations per forward pass: bounds the (B, H, N, N) attention tensors.
+const CHUNK: usize = 256;
+
+impl Surrogate {
+    /// The model shipped in `models/` (used when none is named).
+    pub const DEFAULT_DIR: &'static str = "models/wakesteer-cpu";
+
+    pub fn load(dir: &Path, device: &Device) -> Result<Self> {
+        let config = SurrogateConfig::load(dir)?;
+        let tensors = load_weights(&dir.join("model.safetensors"), &config.model, device)?;
+        let vb = VarBuilder::from_tensors(tensors, DType::F32, device);
+        let model = GraphTransformer::load(vb, &config.model).map_err(candle_err(dir.display()))?;
+        Ok(Surrogate {
+            config,
+            dir: dir.to_owned(),
+            model,
+            device: device.clone(),
+        })
+    }
+
+    pub fn model(&self) -> &GraphTransformer {
+        &self.model
+    }
+
+    pub fn device(&self) -> &Device {
+        &self.device
+    }
+
+    /// Features of B configurations of one farm: (B, N, 5).
+    pub fn features(&self, base: &[f32], n: usize, yaw: &[f64]) -> Result<Tensor> {
+        let b = yaw.len() / n;
+        let scale = self.config.normalisation.yaw_scale;
+        let mut data = Vec::with_capacity(b * n * 5);
+        for row in yaw.chunks(n) {
+            for (i, y) in row.iter().enumerate() {
+                let f = &base[5 * i..5 * i + 5];
+                data.extend_from_slice(&[f[0], f[1], (y / scale) as f32, f[3], f[4]]);
+            }
+        }
+        Tensor::from_vec(data, (b, n, 5), &self.device).map_err(candle_err("features"))
+    }
+
+    /// Last block's attention averaged over heads (N × N, row i: where turbine i looks).
+    pub fn attention(
+        &self,
+        xy: &[[f64; 2]],
+        wind: WindCondition,
+        yaw: &[f64],
+    ) -> Result<Vec<Vec<f32>>> {
+        let n = xy.len();
+        check_yaw_batch(yaw, n, 1)?;
+        let base = self.config.normalisation.farm_features(xy, wind);
+        let x = self.features(&base, n, yaw)?;
+        let (_, weights) = self
+            .model
+            .forward_with_attention(&x, None)
+            .map_err(candle_err("forward"))?;
+        let Some(w) = weights else {
+            return Ok(vec![vec![0.0; n]; n]);
+        };
+        w.mean(1)
+            .and_then(|m| m.squeeze(0))
+            .and_then(|m| m.to_vec2::<f32>())
+            .map_err(candle_err("attention"))
+    }
+}
+
+/// A farm prepared for the surrogate: its yaw-independent features.
+pub struct SurrogateFarm<'a> {
+    surrogate: &'a Surrogate,
+    n: usize,
+    base: Vec<f32>,
+}
+
+impl FarmModel for Surrogate {
+    fn name(&self) -> &str {
+        "surrogate"
+    }
+
+    fn rotor_diameter(&self) -> f64 {
+        self.config.rotor_diameter
+    }
+
+    fn prepare<'a>(
+        &'a self,
+        xy: &[[f64; 2]],
+        wind: WindCondition,
+    ) -> Result<Box<dyn FarmPower + 'a>> {
+        wind.validate()?;
+        crate::layout::validate_positions(xy)?;
+        Ok(Box::new(SurrogateFarm {
+            surrogate: self,
+            n: xy.len(),
+            base: self.config.normalisation.farm_features(xy, wind),
+        }))
+    }
+}
+
+impl FarmPower for SurrogateFarm<'_> {
+    fn n_turbines(&self) -> usize {
+        self.n
+    }
+
+    fn turbine_power_batch(&self, yaw: &[f64], power: &mut [f64]) -> Result<()> {
+        let n = self.n;
+        check_yaw_batch(yaw, n, power.len())?;
+        if power.len() != yaw.len() {
+            return Err(Error::invalid(
+                "power",
+                "needs one value per turbine and configuration",
+            ));
+        }
+        let scale = self.surrogate.config.normalisation.power_scale;
+        for (rows, out) in yaw.chunks(CHUNK * n).zip(power.chunks_mut(CHUNK * n)) {
+            let x = self.surrogate.features(&self.base, n, rows)?;
+            let y = self
+                .surrogate
+                .model
+                .forward(&x, None)
+                .and_then(|y| y.flatten_all())
+                .and_then(|y| y.to_vec1::<f32>())
+                .map_err(candle_err("forward"))?;
+            for (o, v) in out.iter_mut().zip(y) {
+                // Power is never negative; the model's raw output can be, slightly.
+                *o = (v as f64).max(0.0) * scale;
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,259 @@
+//! The graph transformer (the paper's Methodology): an encoder MLP, L NormFormer-style
+//! attention blocks over the fully connected graph of turbines, and a decoder MLP. No
+//! positional encoding, so the model is permutation-equivariant; farms of different sizes
+//! share a batch through a key-padding mask.
+//!
+//! Layer norms and the softmax use candle's unfused ops: the fused ones have no backward pass
+//! and would silently leave most parameters without a gradient (CANDLE_NOTES.md).
+
+use candle_core::{Module, Result, Tensor, D};
+use candle_nn::{Init, Linear, VarBuilder};
+use serde::{Deserialize, Serialize};
+
+/// The architecture.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelConfig {
+    /// Input features per turbine.
+    pub features: usize,
+    /// Width of the attention blocks.
+    pub hidden: usize,
+    pub heads: usize,
+    pub blocks: usize,
+    /// Width of the encoder and decoder MLPs' hidden layer.
+    pub mlp: usize,
+    /// Width of each block's feed-forward layer.
+    pub ffn: usize,
+    pub layer_norm_eps: f64,
+}
+
+impl ModelConfig {
+    /// The named presets: the paper's two sizes, and one that trains on a 2-core CPU.
+    pub fn preset(name: &str) -> Option<Self> {
+        let paper = |blocks| ModelConfig {
+            features: 5,
+            hidden: 512, // 4 heads of 128
+            heads: 4,
+            blocks,
+            mlp: 512,
+            ffn: 2048,
+            layer_norm_eps: 1e-5,
+        };
+        Some(match name {
+            "paper-small" => paper(5),
+            "paper-final" => paper(8),
+            "cpu" => ModelConfig {
+                features: 5,
+                hidden: 64,
+                heads: 4,
+                blocks: 4,
+                mlp: 128,
+                ffn: 256,
+                layer_norm_eps: 1e-5,
+            },
+            "tiny" => ModelConfig {
+                features: 5,
+                hidden: 16,
+                heads: 2,
+                blocks: 1,
+                mlp: 16,
+                ffn: 32,
+                layer_norm_eps: 1e-5,
+            },
+            _ => return None,
+        })
+    }
+
+    pub const PRESETS: [&'static str; 4] = ["paper-small", "paper-final", "cpu", "tiny"];
+
+    pub fn validate(&self) -> std::result::Result<(), String> {
+        if self.features == 0
+            || self.hidden == 0
+            || self.heads == 0
+            || self.mlp == 0
+            || self.ffn == 0
+        {
+            return Err("every width must be > 0".into());
+        }
+        if !self.hidden.is_multiple_of(self.heads) {
+            return Err(format!(
+                "hidden {} is not a multiple of heads {}",
+                self.hidden, self.heads
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// LayerNorm over the last dimension, with `weight` and `bias`.
+#[derive(Debug, Clone)]
+pub struct LayerNorm {
+    weight: Tensor,
+    bias: Tensor,
+    eps: f32,
+}
+
+impl LayerNorm {
+    pub fn load(vb: VarBuilder, size: usize, eps: f64) -> Result<Self> {
+        Ok(LayerNorm {
+            weight: vb.get_with_hints(size, "weight", Init::Const(1.0))?,
+            bias: vb.get_with_hints(size, "bias", Init::Const(0.0))?,
+            eps: eps as f32,
+        })
+    }
+
+    pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
+        candle_nn::ops::layer_norm_slow(x, &self.weight, &self.bias, self.eps)
+    }
+}
+
+/// Linear → GELU → Linear.
+#[derive(Debug, Clone)]
+pub struct Mlp {
+    fc1: Linear,
+    fc2: Linear,
+}
+
+impl Mlp {
+    pub fn load(vb: VarBuilder, input: usize, hidden: usize, output: usize) -> Result<Self> {
+        Ok(Mlp {
+            fc1: candle_nn::linear(input, hidden, vb.pp("fc1"))?,
+            fc2: candle_nn::linear(hidden, output, vb.pp("fc2"))?,
+        })
+    }
+
+    /// (.., input) → (.., output)
+    pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
+        self.fc2.forward(&self.fc1.forward(x)?.gelu_erf()?)
+    }
+}
+
+/// Multi-head self-attention over all turbines of a farm.
+#[derive(Debug, Clone)]
+pub struct Attention {
+    qkv: Linear,
+    out: Linear,
+    heads: usize,
+}
+
+impl Attention {
+    pub fn load(vb: VarBuilder, cfg: &ModelConfig) -> Result<Self> {
+        Ok(Attention {
+            qkv: candle_nn::linear(cfg.hidden, 3 * cfg.hidden, vb.pp("qkv"))?,
+            out: candle_nn::linear(cfg.hidden, cfg.hidden, vb.pp("out"))?,
+            heads: cfg.heads,
+        })
+    }
+
+    /// x (B, N, d), key_mask (B, 1, 1, N) additive (0 or −1e9) → (B, N, d) and the attention
+    /// weights (B, H, N, N).
+    pub fn forward(&self, x: &Tensor, key_mask: Option<&Tensor>) -> Result<(Tensor, Tensor)> {
+        let (b, n, d) = x.dims3()?;
+        let hd = d / self.heads;
+        // (B, N, 3d) → 3 × (B, H, N, hd)
+        let qkv = self.qkv.forward(x)?.reshape((b, n, 3, self.heads, hd))?;
+        let part = |k: usize| -> Result<Tensor> {
+            qkv.narrow(2, k, 1)?
+                .squeeze(2)?
+                .transpose(1, 2)?
+                .contiguous()
+        };
+        let (q, k, v) = (part(0)?, part(1)?, part(2)?);
+        // (B, H, N, N)
+        let mut scores = (q.matmul(&k.transpose(2, 3)?.contiguous()?)? / (hd as f64).sqrt())?;
+        if let Some(mask) = key_mask {
+            scores = scores.broadcast_add(mask)?;
+        }
+        let weights = candle_nn::ops::softmax(&scores, D::Minus1)?;
+        // (B, H, N, hd) → (B, N, d)
+        let y = weights
+            .matmul(&v)?
+            .transpose(1, 2)?
+            .contiguous()?
+            .reshape((b, n, d))?;
+        Ok((self.out.forward(&y)?, weights))
+    }
+}
+
+/// One block: x + LN(MHA(LN(x))), then h + FFN(LN(h)) with a GELU feed-forward.
+#[derive(Debug, Clone)]
+pub struct Block {
+    ln_attn: LayerNorm,
+    attn: Attention,
+    ln_post_attn: LayerNorm,
+    ln_ffn: LayerNorm,
+    ffn: Mlp,
+}
+
+impl Block {
+    pub fn load(vb: VarBuilder, cfg: &ModelConfig) -> Result<Self> {
+        let eps = cfg.layer_norm_eps;
+        Ok(Block {
+            ln_attn: LayerNorm::load(vb.pp("ln_attn"), cfg.hidden, eps)?,
+            attn: Attention::load(vb.pp("attn"), cfg)?,
+            ln_post_attn: LayerNorm::load(vb.pp("ln_post_attn"), cfg.hidden, eps)?,
+            ln_ffn: LayerNorm::load(vb.pp("ln_ffn"), cfg.hidden, eps)?,
+            ffn: Mlp::load(vb.pp("ffn"), cfg.hidden, cfg.ffn, cfg.hidden)?,
+        })
+    }
+
+    /// (B, N, d) → (B, N, d) and the attention weights (B, H, N, N).
+    pub fn forward(&self, x: &Tensor, key_mask: Option<&Tensor>) -> Result<(Tensor, Tensor)> {
+        let (a, weights) = self.attn.forward(&self.ln_attn.forward(x)?, key_mask)?;
+        let h = (x + self.ln_post_attn.forward(&a)?)?;
+        let out = (&h + self.ffn.forward(&self.ln_ffn.forward(&h)?)?)?;
+        Ok((out, weights))
+    }
+}
+
+/// The whole model: features (B, N, F) → normalised power (B, N).
+#[derive(Debug, Clone)]
+pub struct GraphTransformer {
+    encoder: Mlp,
+    blocks: Vec<Block>,
+    ln_out: LayerNorm,
+    decoder: Mlp,
+}
+
+impl GraphTransformer {
+    pub fn load(vb: VarBuilder, cfg: &ModelConfig) -> Result<Self> {
+        Ok(GraphTransformer {
+            encoder: Mlp::load(vb.pp("encoder"), cfg.features, cfg.mlp, cfg.hidden)?,
+            blocks: (0..cfg.blocks)
+                .map(|i| Block::load(vb.pp(format!("blocks.{i}")), cfg))
+                .collect::<Result<_>>()?,
+            ln_out: LayerNorm::load(vb.pp("ln_out"), cfg.hidden, cfg.layer_norm_eps)?,
+            decoder: Mlp::load(vb.pp("decoder"), cfg.hidden, cfg.mlp, 1)?,
+        })
+    }
+
+    /// x (B, N, F); mask (B, N), 1 for a turbine and 0 for padding. Returns (B, N) and, when
+    /// asked, the last block's attention weights (B, H, N, N).
+    pub fn forward_with_attention(
+        &self,
+        x: &Tensor,
+        mask: Option<&Tensor>,
+    ) -> Result<(Tensor, Option<Tensor>)> {
+        let key_mask = match mask {
+            // (B, N) → (B, 1, 1, N): 0 where a turbine stands, −1e9 on padding.
+            Some(m) => Some(((m - 1.0)? * 1e9)?.unsqueeze(1)?.unsqueeze(1)?),
+            None => None,
+        };
+        let mut h = self.encoder.forward(x)?;
+        let mut last = None;
+        for block in &self.blocks {
+            let (next, weights) = block.forward(&h, key_mask.as_ref())?;
+            h = next;
+            last = Some(weights);
+        }
+        let y = self
+            .decoder
+            .forward(&self.ln_out.forward(&h)?)?
+            .squeeze(D::Minus1)?;
+        Ok((y, last))
+    }
+
+    pub fn forward(&self, x: &Tensor, mask: Option<&Tensor>) -> Result<Tensor> {
+        Ok(self.forward_with_attention(x, mask)?.0)
+    }
+}

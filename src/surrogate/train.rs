@@ -1,0 +1,365 @@
+//! Training and evaluation of the surrogate on wakesteer datasets: AdamW on the masked MSE of
+//! per-turbine normalised power, a linear warm-up then a cosine learning rate, batches
+//! bucketed by turbine count (little padding), validation and a checkpoint every K steps.
+//! A run resumes from its checkpoint: weights and step (AdamW's moments start afresh).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use candle_core::{DType, Device, Tensor};
+use candle_nn::{AdamW, Optimizer, ParamsAdamW, VarBuilder, VarMap};
+use rand::seq::SliceRandom;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use super::{candle_err, write, GraphTransformer, Normalisation, SurrogateConfig};
+use crate::dataset::{load_split, Sample};
+use crate::error::{read_file, Error, Result};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrainSettings {
+    /// Total optimiser steps of the run (a resumed run continues to this).
+    pub steps: u64,
+    /// Farms per batch.
+    pub batch: usize,
+    pub lr: f64,
+    /// The cosine ends here.
+    pub min_lr: f64,
+    pub warmup: u64,
+    pub weight_decay: f64,
+    /// Validate and checkpoint every this many steps.
+    pub validate_every: u64,
+    /// Validation samples used (the first of a seeded shuffle); 0: all.
+    pub validation_samples: usize,
+    pub seed: u64,
+}
+
+impl Default for TrainSettings {
+    fn default() -> Self {
+        TrainSettings {
+            steps: 20_000,
+            batch: 64,
+            lr: 1e-3,
+            min_lr: 1e-5,
+            warmup: 500,
+            weight_decay: 1e-4,
+            validate_every: 500,
+            validation_samples: 2_000,
+            seed: 1,
+        }
+    }
+}
+
+impl TrainSettings {
+    /// The learning rate at `step`: linear warm-up, then cosine down to `min_lr`.
+    pub fn learning_rate(&self, step: u64) -> f64 {
+        if step < self.warmup {
+            return self.lr * (step + 1) as f64 / self.warmup as f64;
+        }
+        let span = self.steps.saturating_sub(self.warmup).max(1) as f64;
+        let t = ((step - self.warmup) as f64 / span).min(1.0);
+        self.min_lr + 0.5 * (self.lr - self.min_lr) * (1.0 + (std::f64::consts::PI * t).cos())
+    }
+}
+
+/// The paper's accuracy metrics over a set of samples.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Accuracy {
+    pub samples: usize,
+    /// Per-turbine MSE of normalised power.
+    pub mse: f64,
+    /// 1 − |P̂ − P| / P of farm power: mean and minimum.
+    pub mean: f64,
+    pub min: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Validation {
+    pub step: u64,
+    pub train_loss: f64,
+    pub learning_rate: f64,
+    pub validation: Accuracy,
+    pub elapsed_seconds: f64,
+}
+
+/// `metrics.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Metrics {
+    pub step: u64,
+    pub settings: TrainSettings,
+    pub data: Vec<PathBuf>,
+    pub train_samples: usize,
+    pub validation_samples: usize,
+    pub parameters: usize,
+    pub history: Vec<Validation>,
+    /// Wall time over all sittings [s].
+    pub wall_seconds: f64,
+}
+
+/// A padded batch: features (B, N, 5), mask (B, N), targets (B, N).
+pub struct Batch {
+    pub x: Tensor,
+    pub mask: Tensor,
+    pub target: Tensor,
+}
+
+/// Pads the samples `idx` to their largest farm.
+pub fn batch(
+    samples: &[Sample],
+    idx: &[usize],
+    norm: &Normalisation,
+    device: &Device,
+) -> Result<Batch> {
+    let n = idx.iter().map(|&i| samples[i].xy.len()).max().unwrap_or(1);
+    let b = idx.len();
+    let (mut x, mut mask, mut target) =
+        (vec![0f32; b * n * 5], vec![0f32; b * n], vec![0f32; b * n]);
+    for (k, &i) in idx.iter().enumerate() {
+        let s = &samples[i];
+        let base = norm.farm_features(&s.xy, s.wind);
+        for t in 0..s.xy.len() {
+            let row = (k * n + t) * 5;
+            x[row..row + 5].copy_from_slice(&base[5 * t..5 * t + 5]);
+            x[row + 2] = (s.yaw[t] / norm.yaw_scale) as f32;
+            mask[k * n + t] = 1.0;
+            target[k * n + t] = (s.power[t] / norm.power_scale) as f32;
+        }
+    }
+    let err = candle_err("batch");
+    Ok(Batch {
+        x: Tensor::from_vec(x, (b, n, 5), device).map_err(&err)?,
+        mask: Tensor::from_vec(mask, (b, n), device).map_err(&err)?,
+        target: Tensor::from_vec(target, (b, n), device).map_err(&err)?,
+    })
+}
+
+/// Batches of similar turbine counts: a seeded shuffle, a stable sort by count, chunks of
+/// `size`, then the chunks shuffled.
+pub fn bucketed(samples: &[Sample], size: usize, rng: &mut ChaCha8Rng) -> Vec<Vec<usize>> {
+    let mut idx: Vec<usize> = (0..samples.len()).collect();
+    idx.shuffle(rng);
+    idx.sort_by_key(|&i| samples[i].xy.len());
+    let mut batches: Vec<Vec<usize>> = idx.chunks(size.max(1)).map(|c| c.to_vec()).collect();
+    batches.shuffle(rng);
+    batches
+}
+
+/// Masked mean squared error.
+pub fn loss(model: &GraphTransformer, b: &Batch) -> candle_core::Result<Tensor> {
+    let y = model.forward(&b.x, Some(&b.mask))?;
+    let se = ((y - &b.target)?.sqr()? * &b.mask)?;
+    se.sum_all()? / b.mask.sum_all()?.to_scalar::<f32>()? as f64
+}
+
+/// The paper's metrics of `model` on `samples`.
+pub fn accuracy(
+    model: &GraphTransformer,
+    norm: &Normalisation,
+    samples: &[Sample],
+    device: &Device,
+) -> Result<Accuracy> {
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let (mut se, mut count, mut sum, mut min) = (0.0, 0usize, 0.0, f64::INFINITY);
+    for idx in bucketed(samples, 64, &mut rng) {
+        let b = batch(samples, &idx, norm, device)?;
+        let y = model
+            .forward(&b.x, Some(&b.mask))
+            .and_then(|y| y.to_vec2::<f32>())
+            .map_err(candle_err("forward"))?;
+        for (row, &i) in y.iter().zip(&idx) {
+            let s = &samples[i];
+            let mut predicted = 0.0;
+            for (t, p) in s.power.iter().enumerate() {
+                let v = row[t] as f64;
+                se += (v - p / norm.power_scale).powi(2);
+                predicted += v.max(0.0) * norm.power_scale;
+            }
+            count += s.power.len();
+            let acc = 1.0 - (predicted - s.farm_power).abs() / s.farm_power;
+            sum += acc;
+            min = min.min(acc);
+        }
+    }
+    Ok(Accuracy {
+        samples: samples.len(),
+        mse: se / count.max(1) as f64,
+        mean: sum / samples.len().max(1) as f64,
+        min,
+    })
+}
+
+/// Samples of a split from several datasets.
+pub fn load_samples(dirs: &[PathBuf], split: u8) -> Result<Vec<Sample>> {
+    let mut out = Vec::new();
+    for d in dirs {
+        out.extend(load_split(d, split)?);
+    }
+    Ok(out)
+}
+
+/// Trains (or resumes) the model in `out`. `config` is used for a new run; a resumed run
+/// keeps the one in `out`.
+pub fn train(
+    data: &[PathBuf],
+    out: &Path,
+    config: SurrogateConfig,
+    settings: TrainSettings,
+    device: &Device,
+) -> Result<Metrics> {
+    let io = |path: &Path| {
+        let path = path.to_owned();
+        move |source| Error::Io {
+            path: path.clone(),
+            source,
+        }
+    };
+    std::fs::create_dir_all(out).map_err(io(out))?;
+    let weights = out.join("model.safetensors");
+    let resuming = weights.exists();
+    let config = if resuming {
+        SurrogateConfig::load(out)?
+    } else {
+        config
+    };
+    config
+        .model
+        .validate()
+        .map_err(|e| Error::invalid("model", e))?;
+    let train_set = load_samples(data, 0)?;
+    let mut validation = load_samples(data, 1)?;
+    if train_set.is_empty() || validation.is_empty() {
+        return Err(Error::invalid(
+            "data",
+            "needs training and validation samples",
+        ));
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
+    validation.shuffle(&mut rng);
+    if settings.validation_samples > 0 {
+        validation.truncate(settings.validation_samples);
+    }
+
+    let mut vm = VarMap::new();
+    let model = GraphTransformer::load(
+        VarBuilder::from_varmap(&vm, DType::F32, device),
+        &config.model,
+    )
+    .map_err(candle_err("building the model"))?;
+    let mut metrics = if resuming {
+        super::load_weights(&weights, &config.model, device)?;
+        vm.load(&weights).map_err(candle_err(weights.display()))?;
+        let path = out.join("metrics.json");
+        let m: Metrics = serde_json::from_str(&read_file(&path)?).map_err(|e| Error::Parse {
+            path: path.clone(),
+            reason: e.to_string(),
+        })?;
+        Metrics {
+            settings: settings.clone(),
+            ..m
+        }
+    } else {
+        Metrics {
+            step: 0,
+            settings: settings.clone(),
+            data: data.to_vec(),
+            train_samples: train_set.len(),
+            validation_samples: validation.len(),
+            parameters: vm.all_vars().iter().map(|v| v.elem_count()).sum(),
+            history: Vec::new(),
+            wall_seconds: 0.0,
+        }
+    };
+    config.save(out)?;
+    let mut opt = AdamW::new(
+        vm.all_vars(),
+        ParamsAdamW {
+            lr: settings.learning_rate(metrics.step),
+            weight_decay: settings.weight_decay,
+            ..Default::default()
+        },
+    )
+    .map_err(candle_err("optimiser"))?;
+    let norm = &config.normalisation;
+    let started = Instant::now();
+    let wall_before = metrics.wall_seconds;
+    let bar = indicatif::ProgressBar::new(settings.steps);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:30} {pos}/{len} steps, {per_sec}, eta {eta} {msg}",
+        )
+        .expect("a valid template"),
+    );
+    bar.set_position(metrics.step);
+    // The epoch's batch order depends on the seed and the epoch only, so a resumed run
+    // sees the batches it would have seen.
+    let per_epoch = train_set.len().div_ceil(settings.batch) as u64;
+    let epoch_batches = |epoch: u64| {
+        let mut r = ChaCha8Rng::seed_from_u64(settings.seed);
+        r.set_stream(epoch + 1);
+        bucketed(&train_set, settings.batch, &mut r)
+    };
+    let mut epoch = metrics.step / per_epoch;
+    let mut batches = epoch_batches(epoch);
+    let (mut loss_sum, mut loss_count) = (0.0, 0u64);
+    let save = |metrics: &Metrics| -> Result<()> {
+        vm.save(&weights).map_err(candle_err(weights.display()))?;
+        write(
+            &out.join("metrics.json"),
+            serde_json::to_string_pretty(metrics).expect("metrics serialise") + "\n",
+        )
+    };
+    while metrics.step < settings.steps {
+        let step = metrics.step;
+        if step / per_epoch != epoch {
+            epoch = step / per_epoch;
+            batches = epoch_batches(epoch);
+        }
+        let b = batch(
+            &train_set,
+            &batches[(step % per_epoch) as usize],
+            norm,
+            device,
+        )?;
+        let lr = settings.learning_rate(step);
+        opt.set_learning_rate(lr);
+        let l = loss(&model, &b).map_err(candle_err("loss"))?;
+        opt.backward_step(&l).map_err(candle_err("backward"))?;
+        let value = l.to_scalar::<f32>().map_err(candle_err("loss"))? as f64;
+        if !value.is_finite() {
+            return Err(Error::invalid(
+                "training",
+                format!("loss became {value} at step {step}"),
+            ));
+        }
+        loss_sum += value;
+        loss_count += 1;
+        metrics.step += 1;
+        bar.set_position(metrics.step);
+        bar.set_message(format!("loss {value:.3e}"));
+        if metrics.step % settings.validate_every == 0 || metrics.step == settings.steps {
+            let v = accuracy(&model, norm, &validation, device)?;
+            metrics.wall_seconds = wall_before + started.elapsed().as_secs_f64();
+            metrics.history.push(Validation {
+                step: metrics.step,
+                train_loss: loss_sum / loss_count.max(1) as f64,
+                learning_rate: lr,
+                validation: v,
+                elapsed_seconds: metrics.wall_seconds,
+            });
+            tracing::info!(
+                "step {}: train loss {:.3e}, validation mse {:.3e}, accuracy mean {:.4} % min {:.3} %",
+                metrics.step,
+                loss_sum / loss_count.max(1) as f64,
+                v.mse,
+                100.0 * v.mean,
+                100.0 * v.min
+            );
+            (loss_sum, loss_count) = (0.0, 0);
+            save(&metrics)?;
+        }
+    }
+    bar.finish();
+    Ok(metrics)
+}

@@ -1,0 +1,281 @@
+//! The graph-transformer surrogate: gradients reach every parameter, permutation equivariance,
+//! padding invariance, a tiny model learns, checkpoints round-trip, bad weights are named, and
+//! the optimisers take it unchanged.
+
+use std::path::{Path, PathBuf};
+
+use candle_core::{DType, Device, Tensor};
+use candle_nn::{VarBuilder, VarMap};
+use wakesteer::dataset::{self, Kind, Shard, Spec};
+use wakesteer::optimise::{optimise_farm, Budget, Optimiser};
+use wakesteer::surrogate::train::{accuracy, batch, load_samples, loss, train, TrainSettings};
+use wakesteer::surrogate::{
+    GraphTransformer, ModelConfig, Normalisation, Surrogate, SurrogateConfig,
+};
+use wakesteer::{FarmModel, WindCondition};
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("wakesteer-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn fresh(cfg: &ModelConfig) -> (VarMap, GraphTransformer) {
+    let vm = VarMap::new();
+    let m = GraphTransformer::load(VarBuilder::from_varmap(&vm, DType::F32, &Device::Cpu), cfg)
+        .unwrap();
+    (vm, m)
+}
+
+fn tiny() -> ModelConfig {
+    ModelConfig {
+        blocks: 2,
+        ..ModelConfig::preset("tiny").unwrap()
+    }
+}
+
+/// A small dataset of small farms, made once per test binary run.
+fn tiny_data() -> PathBuf {
+    let dir = temp_dir("surrogate-data");
+    let spec = Spec {
+        min_turbines: 2,
+        max_turbines: 8,
+        scenarios_per_file: 400,
+        ..Spec::new(Kind::Standard, 800, 5)
+    };
+    dataset::generate(&spec, Shard { index: 0, count: 1 }, &dir, &|_| {}).unwrap();
+    dir
+}
+
+fn features(n: usize, seed: u64) -> Tensor {
+    let v: Vec<f32> = (0..n * 5)
+        .map(|k| ((k as u64 * 2654435761 + seed) % 1000) as f32 / 500.0 - 1.0)
+        .collect();
+    Tensor::from_vec(v, (1, n, 5), &Device::Cpu).unwrap()
+}
+
+#[test]
+fn every_parameter_receives_a_gradient() {
+    let (vm, model) = fresh(&tiny());
+    let x = features(6, 1);
+    let mask = Tensor::from_vec(vec![1f32, 1., 1., 1., 1., 0.], (1, 6), &Device::Cpu).unwrap();
+    let y = model.forward(&x, Some(&mask)).unwrap();
+    let grads = (y.sqr().unwrap().sum_all().unwrap()).backward().unwrap();
+    let data = vm.data().lock().unwrap();
+    for (name, var) in data.iter() {
+        let g = grads
+            .get(var.as_tensor())
+            .unwrap_or_else(|| panic!("{name} has no gradient"));
+        let norm = g
+            .sqr()
+            .unwrap()
+            .sum_all()
+            .unwrap()
+            .to_scalar::<f32>()
+            .unwrap();
+        assert!(norm > 0.0, "{name}: zero gradient");
+    }
+    // encoder 4, per block 14 (three norms, qkv, out, feed-forward), final norm 2, decoder 4
+    assert_eq!(data.len(), 4 + 14 * 2 + 2 + 4);
+}
+
+#[test]
+fn permutation_equivariant_and_padding_free() {
+    let (_, model) = fresh(&tiny());
+    let n = 7;
+    let x = features(n, 3);
+    let y = model.forward(&x, None).unwrap().to_vec2::<f32>().unwrap()[0].clone();
+    let perm = [3usize, 0, 6, 1, 5, 2, 4];
+    let idx = Tensor::from_vec(perm.map(|p| p as u32).to_vec(), n, &Device::Cpu).unwrap();
+    let xp = x.index_select(&idx, 1).unwrap();
+    let yp = model.forward(&xp, None).unwrap().to_vec2::<f32>().unwrap()[0].clone();
+    for (k, &p) in perm.iter().enumerate() {
+        assert!(
+            (yp[k] - y[p]).abs() < 1e-5,
+            "turbine {p}: {} vs {}",
+            yp[k],
+            y[p]
+        );
+    }
+    // The same farm padded to 11 beside a farm of 11: the padding changes nothing.
+    let pad = Tensor::zeros((1, 4, 5), DType::F32, &Device::Cpu).unwrap();
+    let padded = Tensor::cat(&[&x, &pad], 1).unwrap();
+    let both = Tensor::cat(&[&padded, &features(11, 9)], 0).unwrap();
+    let mut m = vec![1f32; 22];
+    m[n..11].fill(0.0);
+    let mask = Tensor::from_vec(m, (2, 11), &Device::Cpu).unwrap();
+    let yb = model
+        .forward(&both, Some(&mask))
+        .unwrap()
+        .to_vec2::<f32>()
+        .unwrap();
+    for t in 0..n {
+        assert!((yb[0][t] - y[t]).abs() < 1e-5, "turbine {t}");
+    }
+}
+
+#[test]
+fn a_tiny_model_learns_round_trips_and_optimises() {
+    let data = tiny_data();
+    let out = temp_dir("surrogate-model");
+    let config = SurrogateConfig {
+        preset: None,
+        model: tiny(),
+        normalisation: Normalisation::v80(),
+        rotor_diameter: 80.0,
+        trained_on: "niayifar gq4x4".into(),
+    };
+    let settings = TrainSettings {
+        steps: 120,
+        batch: 32,
+        lr: 3e-3,
+        warmup: 10,
+        validate_every: 60,
+        validation_samples: 0,
+        ..TrainSettings::default()
+    };
+    let half = TrainSettings {
+        steps: 60,
+        ..settings.clone()
+    };
+    train(
+        std::slice::from_ref(&data),
+        &out,
+        config.clone(),
+        half,
+        &Device::Cpu,
+    )
+    .unwrap();
+    // Resumes from the checkpoint at step 60.
+    let m = train(
+        std::slice::from_ref(&data),
+        &out,
+        config,
+        settings,
+        &Device::Cpu,
+    )
+    .unwrap();
+    assert_eq!(m.history.len(), 2);
+    assert_eq!(m.step, 120);
+    let (first, last) = (&m.history[0], &m.history[1]);
+    assert!(
+        last.validation.mse < first.validation.mse,
+        "validation loss falls: {:?}",
+        m.history
+    );
+
+    // Loading gives the model that was validated, to the last bit.
+    let s = Surrogate::load(&out, &Device::Cpu).unwrap();
+    let validation = load_samples(&[data], 1).unwrap();
+    let again = accuracy(
+        s.model(),
+        &s.config.normalisation,
+        &validation,
+        &Device::Cpu,
+    )
+    .unwrap();
+    // Training batched the validation samples in another order, so f32 sums may differ in
+    // the last bits; loading twice (below) gives identical outputs.
+    assert_eq!(again.samples, last.validation.samples);
+    assert!(
+        (again.mse / last.validation.mse - 1.0).abs() < 1e-6,
+        "{again:?}"
+    );
+    assert!(
+        (again.mean - last.validation.mean).abs() < 1e-6,
+        "{again:?}"
+    );
+    let b = batch(
+        &validation,
+        &[0, 1, 2],
+        &s.config.normalisation,
+        &Device::Cpu,
+    )
+    .unwrap();
+    let l1 = loss(s.model(), &b).unwrap().to_scalar::<f32>().unwrap();
+    let s2 = Surrogate::load(&out, &Device::Cpu).unwrap();
+    assert_eq!(
+        l1,
+        loss(s2.model(), &b).unwrap().to_scalar::<f32>().unwrap()
+    );
+
+    // The optimisers take it through the same trait.
+    let xy = [[0.0, 0.0], [560.0, 0.0], [1120.0, 0.0], [0.0, 560.0]];
+    let r = optimise_farm(
+        &s,
+        &xy,
+        &[true; 4],
+        WindCondition::new(9.0, 270.0, 0.07),
+        (-30.0, 30.0),
+        &Optimiser::Anytime(Default::default()),
+        Budget {
+            evaluations: Some(400),
+            seconds: None,
+        },
+        None,
+    )
+    .unwrap();
+    assert!(r.outcome.farm_power >= r.outcome.baseline_farm_power);
+    assert!(r.yaw.iter().all(|y| (-30.0..=30.0).contains(y)));
+    let p = s
+        .prepare(&xy, WindCondition::new(9.0, 270.0, 0.07))
+        .unwrap();
+    assert!(
+        p.farm_power(&[f64::NAN, 0.0, 0.0, 0.0]).is_err(),
+        "NaN yaw is refused"
+    );
+
+    bad_weights_are_named(&out);
+}
+
+fn bad_weights_are_named(model: &Path) {
+    let dir = temp_dir("surrogate-bad");
+    let copy = |to: &Path| {
+        std::fs::create_dir_all(to).unwrap();
+        for f in ["config.json", "model.safetensors"] {
+            std::fs::copy(model.join(f), to.join(f)).unwrap();
+        }
+    };
+    let err = |d: &Path| Surrogate::load(d, &Device::Cpu).err().unwrap().to_string();
+
+    let corrupt = dir.join("corrupt");
+    copy(&corrupt);
+    std::fs::write(
+        corrupt.join("model.safetensors"),
+        b"\x10\x00\x00\x00garbage",
+    )
+    .unwrap();
+    assert!(
+        err(&corrupt).contains("not readable as safetensors"),
+        "{}",
+        err(&corrupt)
+    );
+
+    let reshaped = dir.join("reshaped");
+    copy(&reshaped);
+    let mut tensors =
+        candle_core::safetensors::load(reshaped.join("model.safetensors"), &Device::Cpu).unwrap();
+    tensors.insert(
+        "encoder.fc1.weight".into(),
+        Tensor::zeros((3, 3), DType::F32, &Device::Cpu).unwrap(),
+    );
+    candle_core::safetensors::save(&tensors, reshaped.join("model.safetensors")).unwrap();
+    let e = err(&reshaped);
+    assert!(
+        e.contains("tensor encoder.fc1.weight has shape [3, 3]"),
+        "{e}"
+    );
+
+    let mismatched = dir.join("mismatched");
+    copy(&mismatched);
+    let text = std::fs::read_to_string(mismatched.join("config.json")).unwrap();
+    std::fs::write(
+        mismatched.join("config.json"),
+        text.replace("\"blocks\": 2", "\"blocks\": 3"),
+    )
+    .unwrap();
+    let e = err(&mismatched);
+    assert!(e.contains("blocks.2") && e.contains("missing"), "{e}");
+    std::fs::remove_dir_all(dir).unwrap();
+}
