@@ -107,6 +107,33 @@ impl Default for ObjectiveConfig {
     }
 }
 
+impl ObjectiveConfig {
+    /// The model the optimiser maximises: the wake simulator, or the surrogate in `model`
+    /// (the shipped one when not named).
+    pub fn load(
+        &self,
+        turbine: &crate::turbine::Turbine,
+    ) -> Result<Box<dyn crate::objective::FarmModel>> {
+        Ok(match self.kind {
+            ObjectiveKind::WakeModel => Box::new(crate::wake::WakeModel::new(
+                turbine.clone(),
+                self.variant,
+                self.rotor_average,
+            )),
+            ObjectiveKind::Surrogate => {
+                let dir = self
+                    .model
+                    .clone()
+                    .unwrap_or_else(|| PathBuf::from(crate::surrogate::Surrogate::DEFAULT_DIR));
+                Box::new(
+                    crate::surrogate::Surrogate::load(&dir, &candle_core::Device::Cpu)
+                        .map_err(|e| e.within("objective.model"))?,
+                )
+            }
+        })
+    }
+}
+
 impl Default for RecordingConfig {
     fn default() -> Self {
         RecordingConfig {
@@ -125,7 +152,11 @@ impl NodeConfig {
             path: path.to_owned(),
             reason: e.to_string(),
         })?;
-        config.layout = path.parent().unwrap_or(Path::new(".")).join(&config.layout);
+        let dir = path.parent().unwrap_or(Path::new("."));
+        config.layout = dir.join(&config.layout);
+        if let Some(model) = &mut config.objective.model {
+            *model = dir.join(&*model);
+        }
         config.validate().map_err(|e| e.within(path.display()))?;
         Ok(config)
     }
@@ -142,12 +173,6 @@ impl NodeConfig {
                 ));
             }
         }
-        if self.objective.kind == ObjectiveKind::Surrogate {
-            return Err(Error::invalid(
-                "objective.kind",
-                "surrogate is not available in this build yet; use wake_model",
-            ));
-        }
         self.control
             .validate()
             .map_err(|e| Error::invalid("control", e))?;
@@ -161,15 +186,17 @@ impl NodeConfig {
         Ok(())
     }
 
-    /// The farm layout and the objective model the configuration names.
-    pub fn load_farm(&self) -> Result<(crate::layout::Layout, crate::wake::WakeModel)> {
+    /// The farm layout, its turbine and the objective model the configuration names.
+    pub fn load_farm(
+        &self,
+    ) -> Result<(
+        crate::layout::Layout,
+        crate::turbine::Turbine,
+        Box<dyn crate::objective::FarmModel>,
+    )> {
         let (layout, turbine) = crate::layout::Layout::load_with_turbine(&self.layout)?;
-        let model = crate::wake::WakeModel::new(
-            turbine,
-            self.objective.variant,
-            self.objective.rotor_average,
-        );
-        Ok((layout, model))
+        let model = self.objective.load(&turbine)?;
+        Ok((layout, turbine, model))
     }
 
     /// The recorded topics with their QoS (ROS2_INTERFACE.md's defaults).
@@ -267,7 +294,6 @@ mod tests {
         for (text, fragment) in [
             ("control_period: -1\n", "control_period"),
             ("control: {yaw_min: 5}\n", "contain 0"),
-            ("objective: {kind: surrogate}\n", "surrogate"),
             ("no_such_key: 1\n", "no_such_key"),
             ("control: {max_step: .nan}\n", "max_step"),
         ] {

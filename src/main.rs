@@ -815,7 +815,7 @@ fn dry_run(args: DryRunArgs) -> Result<()> {
     use wakesteer::record::Recorder;
 
     let config = NodeConfig::load(&args.config)?;
-    let (layout, model) = config.load_farm()?;
+    let (layout, turbine, model) = config.load_farm()?;
     let rows = wakesteer::plant::WindSeries::load(&args.wind)?.0;
     let (first, last) = (rows[0].0, rows[rows.len() - 1].0);
     let ids = layout.ids();
@@ -828,10 +828,10 @@ fn dry_run(args: DryRunArgs) -> Result<()> {
         config.control.clone(),
         ids.clone(),
         layout.positions(),
-        &model,
+        model.as_ref(),
     )
     .map_err(|e| anyhow::anyhow!("controller: {e}"))?;
-    let session = config.session_metadata(&layout, &model.turbine, "dry-run");
+    let session = config.session_metadata(&layout, &turbine, "dry-run");
     let dir = args
         .output
         .clone()

@@ -120,7 +120,7 @@ pub trait FarmPower: Sync {
 }
 
 /// Builds [`FarmPower`] evaluators: the wake simulator or a surrogate.
-pub trait FarmModel: Sync {
+pub trait FarmModel: Send + Sync {
     /// Short name for records and reports, e.g. `wake_model`.
     fn name(&self) -> &str;
 

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::{NodeConfig, ObjectiveKind};
+use crate::config::NodeConfig;
 use crate::control::Controller;
 use crate::error::{Error, Result};
 use crate::layout::Layout;
@@ -216,12 +216,9 @@ pub fn replay(recordings: &[Recording], score: ScoreOptions) -> Result<Report> {
             ),
         ));
     }
-    if config.objective.kind == ObjectiveKind::Surrogate {
-        return Err(Error::invalid(
-            "objective",
-            "the recording used the surrogate, which this build lacks",
-        ));
-    }
+    // The controller's own objective; decisions are scored by the wake simulator with the
+    // recorded variant and rotor average whatever the objective was.
+    let objective = config.objective.load(&first.turbine)?;
     let model = WakeModel::new(
         first.turbine.clone(),
         config.objective.variant,
@@ -229,8 +226,9 @@ pub fn replay(recordings: &[Recording], score: ScoreOptions) -> Result<Report> {
     );
     let ids = first.layout.ids();
     let xy = first.layout.positions();
-    let mut controller = Controller::new(config.control.clone(), ids, xy.clone(), &model)
-        .map_err(|e| Error::invalid("recorded config", e))?;
+    let mut controller =
+        Controller::new(config.control.clone(), ids, xy.clone(), objective.as_ref())
+            .map_err(|e| Error::invalid("recorded config", e))?;
     let topics = &config.topics;
     let mut report = Report {
         recordings: recordings

@@ -178,18 +178,18 @@ impl Schedule {
 /// Runs the controller node until `stop` resolves. With `use_sim_time` its clock is the last
 /// `/clock` message, and the schedule advances only as sim time does.
 pub async fn run(config: NodeConfig, stop: impl Future<Output = ()>) -> Result<NodeReport> {
-    let (layout, model) = config.load_farm()?;
+    let (layout, turbine, model) = config.load_farm()?;
     let mut controller = Controller::new(
         config.control.clone(),
         layout.ids(),
         layout.positions(),
-        &model,
+        model.as_ref(),
     )
     .map_err(|e| anyhow!("controller: {e}"))?;
     let mut recorder = if config.recording.dir.as_os_str().is_empty() {
         None
     } else {
-        let session = config.session_metadata(&layout, &model.turbine, "node");
+        let session = config.session_metadata(&layout, &turbine, "node");
         Some(Recorder::create(
             &config.recording.dir,
             &format!("wakesteer_{}", now_ns() / 1_000_000_000),

@@ -1,6 +1,8 @@
 //! The paper's evaluation of a trained surrogate: accuracy on the test split (layouts never
 //! seen in training), wind-direction sweeps against the wake simulator on Horns Rev 1 and two
-//! unseen generated layouts, and the last block's attention drawn on the farm.
+//! unseen generated layouts, the last block's attention drawn on the farm, and the yaw
+//! quality: the GA on the surrogate, re-scored by the wake simulator, against the GA on the
+//! wake simulator itself.
 
 use std::path::{Path, PathBuf};
 
@@ -14,6 +16,7 @@ use crate::error::{Error, Result};
 use crate::layout::playgen::{self, Limits, Style, TurbineCount};
 use crate::layout::Layout;
 use crate::objective::{FarmModel, WindCondition};
+use crate::optimise::{optimise_farm, Budget, GaSettings, Optimiser};
 use crate::plot::{AttentionFigure, Panel, RGBColor, Series, TimeSeriesFigure};
 use crate::wake::{RotorAverage, Variant, WakeModel};
 
@@ -31,11 +34,28 @@ pub struct Sweep {
     pub attention_plot: PathBuf,
 }
 
+/// The GA on the surrogate against the GA on the wake simulator, both re-scored by the wake
+/// simulator.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct YawQuality {
+    pub farm: String,
+    pub wind: WindCondition,
+    pub ga: String,
+    /// Farm power [W] by the wake simulator: at zero yaw, at the wake GA's best yaw, and at
+    /// the surrogate GA's best yaw.
+    pub zero: f64,
+    pub wake_ga: f64,
+    pub surrogate_ga: f64,
+    /// surrogate_ga / wake_ga.
+    pub ratio: f64,
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Report {
     pub model: PathBuf,
     pub test: Accuracy,
     pub sweeps: Vec<Sweep>,
+    pub yaw_quality: Vec<YawQuality>,
 }
 
 /// The farms of the sweeps: Horns Rev 1 and two generated layouts whose seeds no dataset
@@ -161,10 +181,50 @@ pub fn evaluate(surrogate: &Surrogate, data: &[PathBuf], out: &Path) -> Result<R
             attention_plot,
         });
     }
+    let mut yaw_quality = Vec::new();
+    let ga = GaSettings {
+        population: 100,
+        generations: 50,
+        ..GaSettings::default()
+    };
+    let wind = WindCondition::new(8.0, 270.0, 0.06);
+    for (name, xy) in sweep_farms()? {
+        let n = xy.len();
+        let best = |model: &dyn FarmModel| -> Result<Vec<f64>> {
+            Ok(optimise_farm(
+                model,
+                &xy,
+                &vec![true; n],
+                wind,
+                (-30.0, 30.0),
+                &Optimiser::Ga(ga.clone()),
+                Budget::default(),
+                None,
+            )?
+            .yaw)
+        };
+        let (by_wake, by_surrogate) = (best(&truth)?, best(surrogate)?);
+        let flow = FarmModel::prepare(&truth, &xy, wind)?;
+        let (zero, wake_ga, surrogate_ga) = (
+            flow.farm_power(&vec![0.0; n])?,
+            flow.farm_power(&by_wake)?,
+            flow.farm_power(&by_surrogate)?,
+        );
+        yaw_quality.push(YawQuality {
+            farm: name,
+            wind,
+            ga: format!("{} x {}", ga.population, ga.generations),
+            zero,
+            wake_ga,
+            surrogate_ga,
+            ratio: surrogate_ga / wake_ga,
+        });
+    }
     let report = Report {
         model: surrogate.dir.clone(),
         test,
         sweeps,
+        yaw_quality,
     };
     write(
         &out.join("evaluation.json"),

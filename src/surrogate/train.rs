@@ -338,6 +338,14 @@ pub fn train(
         metrics.step += 1;
         bar.set_position(metrics.step);
         bar.set_message(format!("loss {value:.3e}"));
+        if bar.is_hidden() && metrics.step % 100 == 0 {
+            // No terminal for the bar (a background run): a log line instead.
+            tracing::info!(
+                "step {}/{}: loss {value:.3e}, lr {lr:.2e}",
+                metrics.step,
+                settings.steps
+            );
+        }
         if metrics.step % settings.validate_every == 0 || metrics.step == settings.steps {
             let v = accuracy(&model, norm, &validation, device)?;
             metrics.wall_seconds = wall_before + started.elapsed().as_secs_f64();
