@@ -226,7 +226,69 @@ fn a_tiny_model_learns_round_trips_and_optimises() {
         "NaN yaw is refused"
     );
 
+    same_json_contract_as_the_wake_backend(&out);
     bad_weights_are_named(&out);
+}
+
+fn same_json_contract_as_the_wake_backend(model: &Path) {
+    let run = |extra: &[&str]| -> serde_json::Value {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_wakesteer"))
+            .args([
+                "optimise",
+                "--layout",
+                "config/layouts/grid45.yaml",
+                "--ws",
+                "9",
+                "--wd",
+                "270",
+                "--ti",
+                "0.07",
+            ])
+            .args([
+                "--optimiser",
+                "anytime",
+                "--budget-evaluations",
+                "300",
+                "--json",
+            ])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let wake = run(&[]);
+    let surrogate = run(&["--backend", "surrogate", "--model", model.to_str().unwrap()]);
+    let keys = |v: &serde_json::Value| v.as_object().unwrap().keys().cloned().collect::<Vec<_>>();
+    assert_eq!(keys(&wake), keys(&surrogate));
+    assert_eq!(surrogate["backend"], "surrogate");
+    assert_eq!(wake["turbine_ids"], surrogate["turbine_ids"]);
+
+    let cases = std::process::Command::new(env!("CARGO_BIN_EXE_wakesteer"))
+        .args([
+            "farm-power",
+            "--cases",
+            "tests/golden/pywake_cases_rotoravg.json",
+            "--backend",
+            "surrogate",
+            "--model",
+        ])
+        .arg(model)
+        .output()
+        .unwrap();
+    assert!(
+        cases.status.success(),
+        "{}",
+        String::from_utf8_lossy(&cases.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&cases.stdout).unwrap();
+    let case = &v["cases"][0];
+    assert!(case["farm_power"].as_f64().unwrap() > 0.0);
+    assert!(case["ct"][0].is_null(), "the surrogate predicts power only");
 }
 
 fn bad_weights_are_named(model: &Path) {
