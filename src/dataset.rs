@@ -586,6 +586,13 @@ fn read_part(dir: &Path, entry: &FileEntry) -> Result<Vec<u8>> {
     Ok(bytes)
 }
 
+fn parse_part<'a>(path: &Path, bytes: &'a [u8]) -> Result<SafeTensors<'a>> {
+    SafeTensors::deserialize(bytes).map_err(|e| Error::Parse {
+        path: path.to_owned(),
+        reason: format!("not a safetensors file: {e:?}"),
+    })
+}
+
 /// A tensor of a part, checked for dtype and length.
 fn tensor<'a>(
     st: &'a SafeTensors<'a>,
@@ -633,10 +640,7 @@ pub fn verify(dir: &Path) -> Result<Manifest> {
     for entry in &m.files {
         let path = dir.join(&entry.name);
         let bytes = read_part(dir, entry)?;
-        let st = SafeTensors::deserialize(&bytes).map_err(|e| Error::Parse {
-            path: path.clone(),
-            reason: format!("not a safetensors file: {e:?}"),
-        })?;
+        let st = parse_part(&path, &bytes)?;
         let (s, t) = (entry.samples as usize, entry.turbine_rows as usize);
         let offsets = as_i64(tensor(&st, &path, "offsets", Dtype::I64, s + 1)?);
         if offsets[0] != 0 || offsets[s] as usize != t || offsets.windows(2).any(|w| w[1] <= w[0]) {
@@ -706,10 +710,7 @@ pub fn load_split(dir: &Path, split: u8) -> Result<Vec<Sample>> {
     for entry in &m.files {
         let path = dir.join(&entry.name);
         let bytes = read_part(dir, entry)?;
-        let st = SafeTensors::deserialize(&bytes).map_err(|e| Error::Parse {
-            path: path.clone(),
-            reason: format!("not a safetensors file: {e:?}"),
-        })?;
+        let st = parse_part(&path, &bytes)?;
         let (s, t) = (entry.samples as usize, entry.turbine_rows as usize);
         let offsets = as_i64(tensor(&st, &path, "offsets", Dtype::I64, s + 1)?);
         let rows =

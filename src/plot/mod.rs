@@ -4,6 +4,7 @@
 use std::path::Path;
 use std::sync::Once;
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 pub use plotters::style::RGBColor;
 use plotters::style::{register_font, FontStyle};
@@ -19,6 +20,41 @@ fn ensure_font() {
         register_font("sans-serif", FontStyle::Normal, FONT)
             .unwrap_or_else(|_| panic!("embedded DejaVu Sans is invalid"));
     });
+}
+
+/// Positions in kilometres from the farm's centre (so UTM coordinates plot well), and the
+/// largest |x| or |y| among them.
+fn centred_km(xy: &[[f64; 2]]) -> (Vec<(f64, f64)>, f64) {
+    let n = xy.len().max(1) as f64;
+    let cx = xy.iter().map(|p| p[0]).sum::<f64>() / n;
+    let cy = xy.iter().map(|p| p[1]).sum::<f64>() / n;
+    let pts: Vec<(f64, f64)> = xy
+        .iter()
+        .map(|p| ((p[0] - cx) / 1e3, (p[1] - cy) / 1e3))
+        .collect();
+    let reach = pts
+        .iter()
+        .map(|p| p.0.abs().max(p.1.abs()))
+        .fold(0.0, f64::max);
+    (pts, reach)
+}
+
+type FarmChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The wind arrow on the upwind side of a farm chart spanning ±`half`, pointing downstream,
+/// along (−sin wd, −cos wd).
+fn draw_wind_arrow<DB: DrawingBackend>(
+    chart: &mut FarmChart<'_, DB>,
+    wind_from: f64,
+    half: f64,
+) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let wd = wind_from.to_radians();
+    let (ux, uy) = (-wd.sin(), -wd.cos());
+    let tail = (-0.8 * half * ux, -0.8 * half * uy);
+    let head = (tail.0 + 0.25 * half * ux, tail.1 + 0.25 * half * uy);
+    chart.draw_series(LineSeries::new([tail, head], BLACK.stroke_width(3)))?;
+    chart.draw_series(std::iter::once(Circle::new(head, 5, BLACK.filled())))?;
+    Ok(())
 }
 
 fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
@@ -67,20 +103,8 @@ impl FarmFigure<'_> {
         area: &DrawingArea<DB, plotters::coord::Shift>,
     ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
         let d = self.rotor_diameter;
-        // Centre the farm so UTM coordinates plot in kilometres from the farm centre.
-        let n = self.xy.len().max(1) as f64;
-        let cx = self.xy.iter().map(|p| p[0]).sum::<f64>() / n;
-        let cy = self.xy.iter().map(|p| p[1]).sum::<f64>() / n;
-        let pts: Vec<(f64, f64)> = self
-            .xy
-            .iter()
-            .map(|p| ((p[0] - cx) / 1e3, (p[1] - cy) / 1e3))
-            .collect();
-        let half = pts
-            .iter()
-            .map(|p| p.0.abs().max(p.1.abs()))
-            .fold(0.0, f64::max)
-            + 3.0 * d / 1e3;
+        let (pts, reach) = centred_km(self.xy);
+        let half = reach + 3.0 * d / 1e3;
         let mut chart = ChartBuilder::on(area)
             .caption(self.title, ("sans-serif", 22))
             .margin(15)
@@ -120,13 +144,7 @@ impl FarmFigure<'_> {
                 colour.stroke_width(3),
             ))?;
         }
-        // The wind arrow on the upwind side, pointing downstream, (−sin wd, −cos wd).
-        let wd = wind_from.to_radians();
-        let (ux, uy) = (-wd.sin(), -wd.cos());
-        let tail = (-0.8 * half * ux, -0.8 * half * uy);
-        let head = (tail.0 + 0.25 * half * ux, tail.1 + 0.25 * half * uy);
-        chart.draw_series(LineSeries::new([tail, head], BLACK.stroke_width(3)))?;
-        chart.draw_series(std::iter::once(Circle::new(head, 5, BLACK.filled())))?;
+        draw_wind_arrow(&mut chart, wind_from, half)?;
         chart.draw_series(std::iter::once(Text::new(
             format!(
                 "wind from {:.0}°; bars: rotors (blue −{m:.0}°, red +{m:.0}°)",
@@ -293,20 +311,8 @@ impl AttentionFigure<'_> {
         &self,
         area: &DrawingArea<DB, plotters::coord::Shift>,
     ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-        let n = self.xy.len().max(1) as f64;
-        let cx = self.xy.iter().map(|p| p[0]).sum::<f64>() / n;
-        let cy = self.xy.iter().map(|p| p[1]).sum::<f64>() / n;
-        let pts: Vec<(f64, f64)> = self
-            .xy
-            .iter()
-            .map(|p| ((p[0] - cx) / 1e3, (p[1] - cy) / 1e3))
-            .collect();
-        let half = pts
-            .iter()
-            .map(|p| p.0.abs().max(p.1.abs()))
-            .fold(0.0, f64::max)
-            * 1.15
-            + 0.3;
+        let (pts, reach) = centred_km(self.xy);
+        let half = reach * 1.15 + 0.3;
         let mut chart = ChartBuilder::on(area)
             .caption(self.title, ("sans-serif", 20))
             .margin(15)
@@ -337,12 +343,7 @@ impl AttentionFigure<'_> {
             }
         }
         chart.draw_series(pts.iter().map(|p| Circle::new(*p, 4, BLUE.filled())))?;
-        let wd = self.wd.to_radians();
-        let (ux, uy) = (-wd.sin(), -wd.cos());
-        let tail = (-0.85 * half * ux, -0.85 * half * uy);
-        let head = (tail.0 + 0.2 * half * ux, tail.1 + 0.2 * half * uy);
-        chart.draw_series(LineSeries::new([tail, head], BLACK.stroke_width(3)))?;
-        chart.draw_series(std::iter::once(Circle::new(head, 5, BLACK.filled())))?;
+        draw_wind_arrow(&mut chart, self.wd, half)?;
         Ok(())
     }
 }
