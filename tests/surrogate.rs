@@ -227,7 +227,60 @@ fn a_tiny_model_learns_round_trips_and_optimises() {
     );
 
     same_json_contract_as_the_wake_backend(&out);
+    the_controller_decides_and_replays_with_it(&out);
     bad_weights_are_named(&out);
+}
+
+fn the_controller_decides_and_replays_with_it(model: &Path) {
+    let dir = temp_dir("surrogate-controller");
+    let root = env!("CARGO_MANIFEST_DIR");
+    std::fs::write(
+        dir.join("controller.yaml"),
+        format!(
+            "layout: {root}/config/layouts/grid45.yaml\n\
+             objective: {{kind: surrogate, model: {}}}\n\
+             control: {{budget_evaluations: 300, filter_seconds: 10.0}}\n",
+            model.display()
+        ),
+    )
+    .unwrap();
+    let mut wind = String::from("t,speed,direction,ti\n");
+    for k in 0..60 {
+        wind += &format!("{k},9.0,{},0.07\n", 265 + k / 10);
+    }
+    std::fs::write(dir.join("wind.csv"), wind).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_wakesteer"))
+        .args(["dry-run", "--config"])
+        .arg(dir.join("controller.yaml"))
+        .arg("--wind")
+        .arg(dir.join("wind.csv"))
+        .arg("-o")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rec = wakesteer::replay::Recording::read(&dir.join("dry_run_000.mcap")).unwrap();
+    let decision: wakesteer::msgs::Decision = rec
+        .messages
+        .iter()
+        .find(|m| m.topic == rec.config.topics.decision)
+        .map(|m| wakesteer::record::from_cdr(&m.data).unwrap())
+        .unwrap();
+    assert_eq!(decision.objective, "surrogate");
+    assert!(decision.fallback.is_empty(), "{}", decision.fallback);
+    let report = wakesteer::replay::replay(
+        &[rec],
+        wakesteer::replay::ScoreOptions {
+            bound_evaluations: 0,
+        },
+    )
+    .unwrap();
+    assert!(report.decisions == 5 && report.reproduced(), "{report:?}");
+    std::fs::remove_dir_all(dir).unwrap();
 }
 
 fn same_json_contract_as_the_wake_backend(model: &Path) {
