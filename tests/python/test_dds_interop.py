@@ -96,6 +96,12 @@ class Decision(IdlStruct, typename="wakesteer_msgs::msg::dds_::Decision_"):
     fallback: str
 
 
+@dataclass
+@annotate.final
+class Clock(IdlStruct, typename="rosgraph_msgs::msg::dds_::Clock_"):
+    clock: Time
+
+
 def qos(depth, transient_local=False):
     return Qos(Policy.Reliability.Reliable(1_000_000_000),
                Policy.Durability.TransientLocal if transient_local else Policy.Durability.Volatile,
@@ -180,3 +186,56 @@ def test_cyclone_peer_steers_horns_rev(tmp_path):
         "the peer's inputs are recorded"
     assert any(not t.available for s in recorded["/wind_farm/turbine_states"] for t in s.turbines)
     assert all(-25.0 <= y <= 25.0 for s in recorded["/wind_farm/yaw_setpoints"] for y in s.yaw_offset)
+
+
+def test_cyclone_peer_drives_the_plant(tmp_path):
+    """The plant node against Cyclone: the peer hears /clock, wind and turbine states, and a
+    setpoint it publishes turns WT01's yaw drive at 0.3 deg/s once it passes the deadband."""
+    domain = 40 + (os.getpid() + 77) % 150
+    config = tmp_path / "plant.yaml"
+    config.write_text(
+        f"layout: {ROOT}/config/layouts/hornsrev1.yaml\n"
+        "wind: {kind: generator, direction: 270.0, veer: 0.0, direction_std: 0.0, speed_std: 0.0, ti_std: 0.0}\n"
+        "noise: {direction_std: 0.0, speed_std: 0.0}\n"
+        "outages: [{turbine: WT05, start: 0.0, end: 1000.0}]\n"
+        "duration: 120.0\nspeed: 5.0\nwait_for_controller: 60.0\n")
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_LOCALHOST_ONLY="1", WAKESTEER_LOG="warn")
+    log = open(tmp_path / "plant.log", "w")
+    plant = subprocess.Popen([BIN, "plant", "--config", str(config)], env=env, stdout=log, stderr=subprocess.STDOUT)
+    try:
+        dp = DomainParticipant(domain)
+        clock_r = DataReader(dp, Topic(dp, "rt/clock", Clock), qos=qos(1))
+        states_r = DataReader(dp, Topic(dp, "rt/wind_farm/turbine_states", TurbineStates), qos=qos(10))
+        wind_r = DataReader(dp, Topic(dp, "rt/wind_farm/wind_condition", WindCondition), qos=qos(10))
+        sp_w = DataWriter(dp, Topic(dp, "rt/wind_farm/yaw_setpoints", YawSetpoints), qos=qos(1, True))
+        clocks, states, winds = [], [], []
+        end = time.time() + 60
+        while time.time() < end:
+            now = time.time()
+            h = Header(Time(int(now), int((now % 1) * 1e9)), "")
+            sp_w.write(YawSetpoints(h, 270.0, IDS, [20.0] + [0.0] * 79, [250.0] + [270.0] * 79))
+            clocks += [c.clock.sec + c.clock.nanosec * 1e-9 for c in clock_r.take(N=100)]
+            states += states_r.take(N=100)
+            winds += wind_r.take(N=100)
+            if states and states[-1].header.stamp.sec >= 30:
+                break
+            time.sleep(0.2)
+        assert clocks and max(clocks) > 0, "the plant's /clock advances once a controller speaks"
+        assert winds and all(w.direction == 270.0 and w.speed == 8.0 for w in winds)
+        last = states[-1]
+        t = last.header.stamp.sec + last.header.stamp.nanosec * 1e-9
+        ids = [s.turbine_id for s in last.turbines]
+        assert ids == IDS
+        wt01 = last.turbines[0]
+        assert 0 < wt01.yaw_offset <= min(20.0, 0.3 * t + 1e-9), (wt01.yaw_offset, t)
+        assert not last.turbines[4].available and last.turbines[4].power == 0.0, "WT05 is out"
+        assert all(s.yaw_offset == 0.0 for s in last.turbines[1:]), "the others stay aligned"
+    finally:
+        plant.send_signal(signal.SIGINT)
+        try:
+            plant.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            plant.kill()
+            plant.wait()
+        log.close()
+    assert plant.returncode == 0, (tmp_path / "plant.log").read_text()[-3000:]
