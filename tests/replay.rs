@@ -54,26 +54,33 @@ fn committed_recordings_replay_to_their_golden_summaries() {
         .collect();
     goldens.sort();
     assert!(goldens.len() >= 2, "{goldens:?}");
-    for golden in goldens {
-        let want: Value = serde_json::from_str(&std::fs::read_to_string(&golden).unwrap()).unwrap();
-        let mcap = golden.to_string_lossy().replace(".replay.json", ".mcap");
-        let recording = Recording::read(Path::new(&mcap)).unwrap();
-        assert!(recording.truncated.is_none(), "{mcap}");
-        let report = replay(
-            &[recording],
-            ScoreOptions {
-                bound_evaluations: want["bound_evaluations"].as_u64().unwrap(),
-            },
-        )
-        .unwrap();
-        assert!(report.reproduced(), "{mcap}: {report:?}");
-        assert!(report.decisions > 20, "{mcap}");
-        assert_json_close(
-            &serde_json::to_value(&report).unwrap(),
-            &want,
-            &golden.display().to_string(),
-        );
-    }
+    // One thread per recording: each replay is single-threaded.
+    std::thread::scope(|scope| {
+        for golden in &goldens {
+            scope.spawn(move || replays_to(golden));
+        }
+    });
+}
+
+fn replays_to(golden: &Path) {
+    let want: Value = serde_json::from_str(&std::fs::read_to_string(golden).unwrap()).unwrap();
+    let mcap = golden.to_string_lossy().replace(".replay.json", ".mcap");
+    let recording = Recording::read(Path::new(&mcap)).unwrap();
+    assert!(recording.truncated.is_none(), "{mcap}");
+    let report = replay(
+        &[recording],
+        ScoreOptions {
+            bound_evaluations: want["bound_evaluations"].as_u64().unwrap(),
+        },
+    )
+    .unwrap();
+    assert!(report.reproduced(), "{mcap}: {report:?}");
+    assert!(report.decisions > 20, "{mcap}");
+    assert_json_close(
+        &serde_json::to_value(&report).unwrap(),
+        &want,
+        &golden.display().to_string(),
+    );
 }
 
 fn wind_csv(path: &Path) {
