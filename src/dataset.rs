@@ -627,6 +627,15 @@ fn as_i64(bytes: &[u8]) -> Vec<i64> {
 /// Checks a dataset: checksums, shapes and counts against the manifest, every scenario in
 /// its file's range, and the split of every sample. Returns the manifest.
 pub fn verify(dir: &Path) -> Result<Manifest> {
+    verify_each(dir, &mut |_, _, _| Ok(()))
+}
+
+/// [`verify`], handing each checked part to `visit` (entry, path, tensors), so that a reader
+/// reads and hashes every file once.
+fn verify_each(
+    dir: &Path,
+    visit: &mut dyn FnMut(&FileEntry, &Path, &SafeTensors) -> Result<()>,
+) -> Result<Manifest> {
     let m = Manifest::load(dir)?;
     m.spec.validate()?;
     let split = splits(&m.spec);
@@ -691,6 +700,7 @@ pub fn verify(dir: &Path) -> Result<Manifest> {
                 ),
             });
         }
+        visit(entry, &path, &st)?;
     }
     Ok(m)
 }
@@ -705,18 +715,13 @@ fn as_f64(bytes: &[u8]) -> Vec<f64> {
 /// Reads the samples of one split (0 train, 1 validation, 2 test) from a dataset, after
 /// [`verify`] has checked every file.
 pub fn load_split(dir: &Path, split: u8) -> Result<Vec<Sample>> {
-    let m = verify(dir)?;
     let mut out = Vec::new();
-    for entry in &m.files {
-        let path = dir.join(&entry.name);
-        let bytes = read_part(dir, entry)?;
-        let st = parse_part(&path, &bytes)?;
+    verify_each(dir, &mut |entry, path, st| {
         let (s, t) = (entry.samples as usize, entry.turbine_rows as usize);
-        let offsets = as_i64(tensor(&st, &path, "offsets", Dtype::I64, s + 1)?);
+        let offsets = as_i64(tensor(st, path, "offsets", Dtype::I64, s + 1)?);
         let rows =
-            |name| -> Result<Vec<f64>> { Ok(as_f64(tensor(&st, &path, name, Dtype::F64, t)?)) };
-        let per =
-            |name| -> Result<Vec<f64>> { Ok(as_f64(tensor(&st, &path, name, Dtype::F64, s)?)) };
+            |name| -> Result<Vec<f64>> { Ok(as_f64(tensor(st, path, name, Dtype::F64, t)?)) };
+        let per = |name| -> Result<Vec<f64>> { Ok(as_f64(tensor(st, path, name, Dtype::F64, s)?)) };
         let (x, y, yaw, power, ws_eff) = (
             rows("x")?,
             rows("y")?,
@@ -725,9 +730,9 @@ pub fn load_split(dir: &Path, split: u8) -> Result<Vec<Sample>> {
             rows("ws_eff")?,
         );
         let (ws, wd, ti, farm) = (per("ws")?, per("wd")?, per("ti")?, per("farm_power")?);
-        let ids = as_i64(tensor(&st, &path, "scenario", Dtype::I64, s)?);
-        let styles = tensor(&st, &path, "style", Dtype::U8, s)?;
-        let splits_here = tensor(&st, &path, "split", Dtype::U8, s)?;
+        let ids = as_i64(tensor(st, path, "scenario", Dtype::I64, s)?);
+        let styles = tensor(st, path, "style", Dtype::U8, s)?;
+        let splits_here = tensor(st, path, "split", Dtype::U8, s)?;
         for k in (0..s).filter(|&k| splits_here[k] == split) {
             let span = offsets[k] as usize..offsets[k + 1] as usize;
             out.push(Sample {
@@ -735,7 +740,7 @@ pub fn load_split(dir: &Path, split: u8) -> Result<Vec<Sample>> {
                 style: *Style::ALL
                     .get(styles[k] as usize)
                     .ok_or_else(|| Error::Parse {
-                        path: path.clone(),
+                        path: path.to_owned(),
                         reason: format!("sample {k}: style {} unknown", styles[k]),
                     })?,
                 wind: WindCondition::new(ws[k], wd[k], ti[k]),
@@ -746,6 +751,7 @@ pub fn load_split(dir: &Path, split: u8) -> Result<Vec<Sample>> {
                 farm_power: farm[k],
             });
         }
-    }
+        Ok(())
+    })?;
     Ok(out)
 }
