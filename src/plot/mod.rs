@@ -41,6 +41,28 @@ fn centred_km(xy: &[[f64; 2]]) -> (Vec<(f64, f64)>, f64) {
 
 type FarmChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
+/// A farm plan spanning ±`half` km east and north, with its caption and mesh.
+fn farm_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    caption_size: u32,
+    half: f64,
+) -> std::result::Result<FarmChart<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", caption_size))
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(-half..half, -half..half)?;
+    chart
+        .configure_mesh()
+        .x_desc("east [km]")
+        .y_desc("north [km]")
+        .label_style(("sans-serif", 14))
+        .draw()?;
+    Ok(chart)
+}
+
 /// The wind arrow on the upwind side of a farm chart spanning ±`half`, pointing downstream,
 /// along (−sin wd, −cos wd).
 fn draw_wind_arrow<DB: DrawingBackend>(
@@ -105,18 +127,7 @@ impl FarmFigure<'_> {
         let d = self.rotor_diameter;
         let (pts, reach) = centred_km(self.xy);
         let half = reach + 3.0 * d / 1e3;
-        let mut chart = ChartBuilder::on(area)
-            .caption(self.title, ("sans-serif", 22))
-            .margin(15)
-            .x_label_area_size(40)
-            .y_label_area_size(50)
-            .build_cartesian_2d(-half..half, -half..half)?;
-        chart
-            .configure_mesh()
-            .x_desc("east [km]")
-            .y_desc("north [km]")
-            .label_style(("sans-serif", 14))
-            .draw()?;
+        let mut chart = farm_chart(area, self.title, 22, half)?;
         let max_yaw = self
             .yaw
             .iter()
@@ -313,18 +324,7 @@ impl AttentionFigure<'_> {
     ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
         let (pts, reach) = centred_km(self.xy);
         let half = reach * 1.15 + 0.3;
-        let mut chart = ChartBuilder::on(area)
-            .caption(self.title, ("sans-serif", 20))
-            .margin(15)
-            .x_label_area_size(40)
-            .y_label_area_size(50)
-            .build_cartesian_2d(-half..half, -half..half)?;
-        chart
-            .configure_mesh()
-            .x_desc("east [km]")
-            .y_desc("north [km]")
-            .label_style(("sans-serif", 14))
-            .draw()?;
+        let mut chart = farm_chart(area, self.title, 20, half)?;
         for (i, row) in self.attention.iter().enumerate() {
             for (j, &a) in row.iter().enumerate() {
                 if i == j || a <= self.threshold {
