@@ -2,6 +2,7 @@
 loopback (shared/reference/cyclone_lo.xml, XCDR1) publishes wind and turbine states for Horns
 Rev 1 and checks the setpoints and decisions that come back, then reads the node's own
 recording with Python's MCAP reader."""
+import contextlib
 import os
 import signal
 import subprocess
@@ -111,6 +112,24 @@ def qos(depth, transient_local=False):
 IDS = [f"WT{i:02d}" for i in range(1, 81)]
 
 
+@contextlib.contextmanager
+def wakesteer_node(log_path, args, env):
+    """Runs `wakesteer ARGS` (a node) with its log in a file, then stops it with Ctrl-C and
+    asserts a clean exit."""
+    with open(log_path, "w") as log:
+        node = subprocess.Popen([BIN, *args], env=env, stdout=log, stderr=subprocess.STDOUT)
+        try:
+            yield node
+        finally:
+            node.send_signal(signal.SIGINT)
+            try:
+                node.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                node.kill()
+                node.wait()
+    assert node.returncode == 0, log_path.read_text()[-3000:]
+
+
 def test_cyclone_peer_steers_horns_rev(tmp_path):
     assert os.path.exists(CYCLONE_XML), CYCLONE_XML
     domain = 40 + os.getpid() % 150
@@ -122,9 +141,7 @@ def test_cyclone_peer_steers_horns_rev(tmp_path):
         "control: {budget_evaluations: 3000, wind_timeout: 4.0, filter_seconds: 5.0, max_step: 25.0}\n"
         f"recording: {{dir: {tmp_path}/rec}}\n")
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_LOCALHOST_ONLY="1", WAKESTEER_LOG="warn,rustdds=error")
-    log = open(tmp_path / "node.log", "w")
-    node = subprocess.Popen([BIN, "run", "--config", str(config)], env=env, stdout=log, stderr=subprocess.STDOUT)
-    try:
+    with wakesteer_node(tmp_path / "node.log", ["run", "--config", str(config)], env):
         dp = DomainParticipant(domain)
         wind_w = DataWriter(dp, Topic(dp, "rt/wind_farm/wind_condition", WindCondition), qos=qos(10))
         states_w = DataWriter(dp, Topic(dp, "rt/wind_farm/turbine_states", TurbineStates), qos=qos(10))
@@ -166,15 +183,6 @@ def test_cyclone_peer_steers_horns_rev(tmp_path):
         stale = [d for d in decisions if "stale wind" in d.fallback]
         assert stale, [d.fallback for d in decisions]
         assert all(y == 0.0 for y in setpoints[-1].yaw_offset), "no wind: zero offsets"
-    finally:
-        node.send_signal(signal.SIGINT)
-        try:
-            node.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            node.kill()
-            node.wait()
-        log.close()
-    assert node.returncode == 0, (tmp_path / "node.log").read_text()[-3000:]
     recorded = {}
     for path in sorted((tmp_path / "rec").glob("*.mcap")):
         with open(path, "rb") as f:
@@ -200,9 +208,7 @@ def test_cyclone_peer_drives_the_plant(tmp_path):
         "outages: [{turbine: WT05, start: 0.0, end: 1000.0}]\n"
         "duration: 120.0\nspeed: 5.0\nwait_for_controller: 60.0\n")
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_LOCALHOST_ONLY="1", WAKESTEER_LOG="warn")
-    log = open(tmp_path / "plant.log", "w")
-    plant = subprocess.Popen([BIN, "plant", "--config", str(config)], env=env, stdout=log, stderr=subprocess.STDOUT)
-    try:
+    with wakesteer_node(tmp_path / "plant.log", ["plant", "--config", str(config)], env):
         dp = DomainParticipant(domain)
         clock_r = DataReader(dp, Topic(dp, "rt/clock", Clock), qos=qos(1))
         states_r = DataReader(dp, Topic(dp, "rt/wind_farm/turbine_states", TurbineStates), qos=qos(10))
@@ -230,12 +236,3 @@ def test_cyclone_peer_drives_the_plant(tmp_path):
         assert 0 < wt01.yaw_offset <= min(20.0, 0.3 * t + 1e-9), (wt01.yaw_offset, t)
         assert not last.turbines[4].available and last.turbines[4].power == 0.0, "WT05 is out"
         assert all(s.yaw_offset == 0.0 for s in last.turbines[1:]), "the others stay aligned"
-    finally:
-        plant.send_signal(signal.SIGINT)
-        try:
-            plant.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            plant.kill()
-            plant.wait()
-        log.close()
-    assert plant.returncode == 0, (tmp_path / "plant.log").read_text()[-3000:]
