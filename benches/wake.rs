@@ -13,6 +13,7 @@ use wakesteer::layout::Layout;
 use wakesteer::surrogate::{
     GraphTransformer, ModelConfig, Normalisation, Surrogate, SurrogateConfig,
 };
+use wakesteer::turbine::Turbine;
 use wakesteer::{FarmModel, FarmPower, RotorAverage, Variant, WakeModel, WindCondition};
 
 fn bench(c: &mut Criterion) {
@@ -56,7 +57,7 @@ fn bench(c: &mut Criterion) {
         preset: Some("cpu".into()),
         model: ModelConfig::preset("cpu").unwrap(),
         normalisation: Normalisation::v80(),
-        rotor_diameter: 80.0,
+        turbine: Turbine::v80(),
         trained_on: "nothing (benchmark)".into(),
     };
     config.save(&dir).unwrap();

@@ -1278,7 +1278,7 @@ fn train(args: TrainArgs) -> Result<()> {
         preset: Some(args.preset.clone()),
         model,
         normalisation: Normalisation::v80(),
-        rotor_diameter: Turbine::v80().diameter,
+        turbine: Turbine::v80(),
         trained_on: "niayifar gq4x4".into(),
     };
     let m = wakesteer::surrogate::train::train(

@@ -6,13 +6,16 @@ use std::path::{Path, PathBuf};
 
 use candle_core::{DType, Device, Tensor};
 use candle_nn::{VarBuilder, VarMap};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use wakesteer::dataset::{self, Kind, Shard, Spec};
 use wakesteer::optimise::{optimise_farm, Budget, Optimiser};
 use wakesteer::surrogate::train::{accuracy, batch, load_samples, loss, train, TrainSettings};
 use wakesteer::surrogate::{
     GraphTransformer, ModelConfig, Normalisation, Surrogate, SurrogateConfig,
 };
-use wakesteer::{FarmModel, WindCondition};
+use wakesteer::turbine::Turbine;
+use wakesteer::{FarmModel, RotorAverage, Variant, WakeModel, WindCondition};
 
 fn temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("wakesteer-{name}-{}", std::process::id()));
@@ -21,10 +24,20 @@ fn temp_dir(name: &str) -> PathBuf {
     dir
 }
 
+/// A fresh model with every parameter perturbed, so that no layer sits at its neat initial
+/// values (unit norms, zero biases) in what the tests check.
 fn fresh(cfg: &ModelConfig) -> (VarMap, GraphTransformer) {
     let vm = VarMap::new();
     let m = GraphTransformer::load(VarBuilder::from_varmap(&vm, DType::F32, &Device::Cpu), cfg)
         .unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    for v in vm.all_vars() {
+        let noise: Vec<f32> = (0..v.elem_count())
+            .map(|_| rng.gen_range(-0.3..0.3))
+            .collect();
+        let noise = Tensor::from_vec(noise, v.shape(), &Device::Cpu).unwrap();
+        v.set(&(v.as_tensor() + noise).unwrap()).unwrap();
+    }
     (vm, m)
 }
 
@@ -57,7 +70,23 @@ fn features(n: usize, seed: u64) -> Tensor {
 
 #[test]
 fn every_parameter_receives_a_gradient() {
-    let (vm, model) = fresh(&tiny());
+    // With edge features (the cpu preset's kind) and without (the paper's presets).
+    let plain = ModelConfig {
+        pair_hidden: 0,
+        ..tiny()
+    };
+    // encoder 4, per block 14 (three norms, qkv, out, feed-forward), final norm 2, decoder 4,
+    // the pair MLP 4
+    for (cfg, tensors) in [
+        (tiny(), 4 + 14 * 2 + 2 + 4 + 4),
+        (plain, 4 + 14 * 2 + 2 + 4),
+    ] {
+        all_parameters_learn(&cfg, tensors);
+    }
+}
+
+fn all_parameters_learn(cfg: &ModelConfig, tensors: usize) {
+    let (vm, model) = fresh(cfg);
     let x = features(6, 1);
     let mask = Tensor::from_vec(vec![1f32, 1., 1., 1., 1., 0.], (1, 6), &Device::Cpu).unwrap();
     let y = model.forward(&x, Some(&mask)).unwrap();
@@ -76,8 +105,7 @@ fn every_parameter_receives_a_gradient() {
             .unwrap();
         assert!(norm > 0.0, "{name}: zero gradient");
     }
-    // encoder 4, per block 14 (three norms, qkv, out, feed-forward), final norm 2, decoder 4
-    assert_eq!(data.len(), 4 + 14 * 2 + 2 + 4);
+    assert_eq!(data.len(), tensors);
 }
 
 #[test]
@@ -123,7 +151,7 @@ fn a_tiny_model_learns_round_trips_and_optimises() {
         preset: None,
         model: tiny(),
         normalisation: Normalisation::v80(),
-        rotor_diameter: 80.0,
+        turbine: Turbine::v80(),
         trained_on: "niayifar gq4x4".into(),
     };
     let settings = TrainSettings {
@@ -168,13 +196,7 @@ fn a_tiny_model_learns_round_trips_and_optimises() {
     // Loading gives the model that was validated, to the last bit.
     let s = Surrogate::load(&out, &Device::Cpu).unwrap();
     let validation = load_samples(&[data], 1).unwrap();
-    let again = accuracy(
-        s.model(),
-        &s.config.normalisation,
-        &validation,
-        &Device::Cpu,
-    )
-    .unwrap();
+    let again = accuracy(s.model(), &s.config, &validation, &Device::Cpu).unwrap();
     // Training batched the validation samples in another order, so f32 sums may differ in
     // the last bits; loading twice (below) gives identical outputs.
     assert_eq!(again.samples, last.validation.samples);
@@ -186,13 +208,7 @@ fn a_tiny_model_learns_round_trips_and_optimises() {
         (again.mean - last.validation.mean).abs() < 1e-6,
         "{again:?}"
     );
-    let b = batch(
-        &validation,
-        &[0, 1, 2],
-        &s.config.normalisation,
-        &Device::Cpu,
-    )
-    .unwrap();
+    let b = batch(&validation, &[0, 1, 2], &s.config, &Device::Cpu).unwrap();
     let l1 = loss(s.model(), &b).unwrap().to_scalar::<f32>().unwrap();
     let s2 = Surrogate::load(&out, &Device::Cpu).unwrap();
     assert_eq!(
@@ -394,3 +410,66 @@ fn bad_weights_are_named(model: &Path) {
     assert!(e.contains("blocks.2") && e.contains("missing"), "{e}");
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+/// The shipped model against the wake simulator it learned, on the evaluation's three farms
+/// (none in any dataset): every 10° at zero yaw, and at the yaw the wake simulator's own
+/// optimiser picks at 270°. The bounds sit a little below what `wakesteer evaluate` measured
+/// (README), so this catches a broken or regressed model, not noise.
+#[test]
+fn the_shipped_model_loads_and_keeps_its_measured_accuracy() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(Surrogate::DEFAULT_DIR);
+    let s = Surrogate::load(&dir, &Device::Cpu).unwrap();
+    let truth = WakeModel::new(Turbine::v80(), Variant::Niayifar, RotorAverage::Gq4x4);
+    let accuracy = |xy: &[[f64; 2]], wind: WindCondition, yaw: &[f64]| {
+        let p = s.prepare(xy, wind).unwrap().farm_power(yaw).unwrap();
+        let t = FarmModel::prepare(&truth, xy, wind)
+            .unwrap()
+            .farm_power(yaw)
+            .unwrap();
+        1.0 - (p - t).abs() / t
+    };
+    for (name, xy) in wakesteer::surrogate::evaluate::sweep_farms().unwrap() {
+        let n = xy.len();
+        let sweep: Vec<f64> = (0..360)
+            .step_by(10)
+            .map(|wd| {
+                accuracy(
+                    &xy,
+                    WindCondition::new(10.0, wd as f64, 0.05),
+                    &vec![0.0; n],
+                )
+            })
+            .collect();
+        let mean = sweep.iter().sum::<f64>() / sweep.len() as f64;
+        let min = sweep.iter().copied().fold(f64::INFINITY, f64::min);
+        assert!(
+            mean >= SHIPPED_MEAN && min >= SHIPPED_MIN,
+            "{name}: sweep accuracy mean {mean}, min {min}"
+        );
+        let wind = WindCondition::new(8.0, 270.0, 0.06);
+        let steered = optimise_farm(
+            &truth,
+            &xy,
+            &vec![true; n],
+            wind,
+            (-30.0, 30.0),
+            &Optimiser::Anytime(Default::default()),
+            Budget {
+                evaluations: Some(2000),
+                seconds: None,
+            },
+            None,
+        )
+        .unwrap()
+        .yaw;
+        let a = accuracy(&xy, wind, &steered);
+        assert!(a >= SHIPPED_MIN, "{name}: steered accuracy {a}");
+    }
+}
+
+/// Accuracy bounds for the shipped model, a little below its measured sweeps (README: mean
+/// 81 %, 67 % and 84 %, minimum −26 %, 56 % and −19 %). They are far below the issue's
+/// targets, which this model does not meet; they guard against a model that no longer loads
+/// or has lost what it learned.
+const SHIPPED_MEAN: f64 = 0.6;
+const SHIPPED_MIN: f64 = -0.5;

@@ -94,7 +94,7 @@ pub fn evaluate(surrogate: &Surrogate, data: &[PathBuf], out: &Path) -> Result<R
     }
     let test = accuracy(
         surrogate.model(),
-        &surrogate.config.normalisation,
+        &surrogate.config,
         &test,
         surrogate.device(),
     )?;

@@ -10,8 +10,12 @@
 //! - (ws − `ws_mean`) / `ws_scale` and (TI − `ti_mean`) / `ti_scale`, the farm's wind on every
 //!   turbine.
 //!
-//! The output is power / `power_scale` (the rated power). A model directory holds
-//! `model.safetensors`, `config.json` (architecture plus normalisation) and `metrics.json`.
+//! The output is each turbine's power as a fraction of the free-stream power: what the
+//! same turbine, unyawed and unwaked, makes at the farm's ws (its power curve, which the
+//! config carries). The model then learns only the wake and yaw losses, not the power curve,
+//! and its errors are relative ones, as the accuracy metric is. A model directory holds
+//! `model.safetensors`, `config.json` (architecture, normalisation, turbine) and
+//! `metrics.json`.
 
 pub mod evaluate;
 pub mod model;
@@ -26,6 +30,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{read_file, Error, Result};
 use crate::objective::{check_yaw_batch, FarmModel, FarmPower, WindCondition, WindFrame};
+use crate::turbine::Turbine;
 pub use model::{GraphTransformer, ModelConfig};
 
 /// How raw quantities become features and targets.
@@ -38,11 +43,10 @@ pub struct Normalisation {
     pub ws_scale: f64,
     pub ti_mean: f64,
     pub ti_scale: f64,
-    pub power_scale: f64,
 }
 
 impl Normalisation {
-    /// For the datasets' ranges (ws 8–15 m/s, TI 0.05–0.15, yaw ±30°) and the V80.
+    /// For the datasets' ranges (ws 8–15 m/s, TI 0.05–0.15, yaw ±30°) and the V80's 80 m.
     pub fn v80() -> Self {
         Normalisation {
             coordinate_scale: 20.0 * 80.0,
@@ -51,7 +55,6 @@ impl Normalisation {
             ws_scale: 3.5,
             ti_mean: 0.1,
             ti_scale: 0.05,
-            power_scale: 2.0e6,
         }
     }
 
@@ -87,12 +90,18 @@ pub struct SurrogateConfig {
     pub preset: Option<String>,
     pub model: ModelConfig,
     pub normalisation: Normalisation,
-    pub rotor_diameter: f64,
+    /// The turbine type of every training farm: its power curve scales the output.
+    pub turbine: Turbine,
     /// The wake model the training data came from, e.g. "niayifar gq4x4".
     pub trained_on: String,
 }
 
 impl SurrogateConfig {
+    /// The power the model's output is a fraction of: the turbine unyawed in free stream ws.
+    pub fn reference_power(&self, ws: f64) -> f64 {
+        self.turbine.operating_point(ws, 1.0).power
+    }
+
     pub fn load(dir: &Path) -> Result<Self> {
         let path = dir.join("config.json");
         let config: SurrogateConfig =
@@ -100,10 +109,14 @@ impl SurrogateConfig {
                 path: path.clone(),
                 reason: e.to_string(),
             })?;
+        config.model.validate().map_err(|e| Error::Parse {
+            path: path.clone(),
+            reason: e,
+        })?;
         config
-            .model
+            .turbine
             .validate()
-            .map_err(|e| Error::Parse { path, reason: e })?;
+            .map_err(|e| e.within(path.display()))?;
         Ok(config)
     }
 
@@ -270,6 +283,7 @@ pub struct SurrogateFarm<'a> {
     surrogate: &'a Surrogate,
     n: usize,
     base: Vec<f32>,
+    reference_power: f64,
 }
 
 impl FarmModel for Surrogate {
@@ -278,7 +292,7 @@ impl FarmModel for Surrogate {
     }
 
     fn rotor_diameter(&self) -> f64 {
-        self.config.rotor_diameter
+        self.config.turbine.diameter
     }
 
     fn prepare<'a>(
@@ -292,6 +306,7 @@ impl FarmModel for Surrogate {
             surrogate: self,
             n: xy.len(),
             base: self.config.normalisation.farm_features(xy, wind),
+            reference_power: self.config.reference_power(wind.ws),
         }))
     }
 }
@@ -310,7 +325,7 @@ impl FarmPower for SurrogateFarm<'_> {
                 "needs one value per turbine and configuration",
             ));
         }
-        let scale = self.surrogate.config.normalisation.power_scale;
+        let scale = self.reference_power;
         for (rows, out) in yaw.chunks(CHUNK * n).zip(power.chunks_mut(CHUNK * n)) {
             let x = self.surrogate.features(&self.base, n, rows)?;
             let y = self

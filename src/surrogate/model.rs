@@ -3,6 +3,13 @@
 //! positional encoding, so the model is permutation-equivariant; farms of different sizes
 //! share a batch through a key-padding mask.
 //!
+//! Optionally (`pair_hidden` > 0; off in the paper's presets) the edges carry features too,
+//! as in Graphormer's spatial encoding ([`PairBias`]): a pair MLP maps each ordered pair's
+//! offset (query's position less the key's) and the key's yaw, ws and TI to one attention
+//! bias per head and block. A wake is a function of exactly that pair geometry, which plain
+//! dot-product attention over absolute coordinates must otherwise learn to compute; the bias
+//! depends on pairs only, so the model stays permutation-equivariant.
+//!
 //! Layer norms and the softmax use candle's unfused ops: the fused ones have no backward pass
 //! and would silently leave most parameters without a gradient (CANDLE_NOTES.md).
 
@@ -25,6 +32,17 @@ pub struct ModelConfig {
     /// Width of each block's feed-forward layer.
     pub ffn: usize,
     pub layer_norm_eps: f64,
+    /// Width of the pair MLP's hidden layer; 0: no edge features (the paper's model).
+    #[serde(default)]
+    pub pair_hidden: usize,
+    /// Pair offsets are multiplied by this before the pair MLP, so that a rotor diameter is
+    /// a step its first layer resolves.
+    #[serde(default = "one")]
+    pub pair_offset_scale: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 impl ModelConfig {
@@ -38,6 +56,8 @@ impl ModelConfig {
             mlp: 512,
             ffn: 2048,
             layer_norm_eps: 1e-5,
+            pair_hidden: 0,
+            pair_offset_scale: 1.0,
         };
         Some(match name {
             "paper-small" => paper(5),
@@ -50,6 +70,9 @@ impl ModelConfig {
                 mlp: 128,
                 ffn: 256,
                 layer_norm_eps: 1e-5,
+                pair_hidden: 32,
+                // Features are in units of 20 D (Normalisation::v80): pairs in units of 4 D.
+                pair_offset_scale: 5.0,
             },
             "tiny" => ModelConfig {
                 features: 5,
@@ -59,6 +82,8 @@ impl ModelConfig {
                 mlp: 16,
                 ffn: 32,
                 layer_norm_eps: 1e-5,
+                pair_hidden: 8,
+                pair_offset_scale: 5.0,
             },
             _ => return None,
         })
@@ -74,6 +99,18 @@ impl ModelConfig {
             || self.ffn == 0
         {
             return Err("every width must be > 0".into());
+        }
+        if self.features < 3 {
+            return Err(format!(
+                "features {} < 3: the model reads coordinates and yaw from the first three",
+                self.features
+            ));
+        }
+        if !(self.pair_offset_scale.is_finite() && self.pair_offset_scale > 0.0) {
+            return Err(format!(
+                "pair_offset_scale {} must be > 0",
+                self.pair_offset_scale
+            ));
         }
         if !self.hidden.is_multiple_of(self.heads) {
             return Err(format!(
@@ -145,9 +182,9 @@ impl Attention {
         })
     }
 
-    /// x (B, N, d), key_mask (B, 1, 1, N) additive (0 or −1e9) → (B, N, d) and the attention
-    /// weights (B, H, N, N).
-    pub fn forward(&self, x: &Tensor, key_mask: Option<&Tensor>) -> Result<(Tensor, Tensor)> {
+    /// x (B, N, d), bias added to the scores (broadcast to (B, H, N, N): the key-padding
+    /// mask, the pair biases) → (B, N, d) and the attention weights (B, H, N, N).
+    pub fn forward(&self, x: &Tensor, bias: Option<&Tensor>) -> Result<(Tensor, Tensor)> {
         let (b, n, d) = x.dims3()?;
         let hd = d / self.heads;
         // (B, N, 3d) → 3 × (B, H, N, hd)
@@ -161,8 +198,8 @@ impl Attention {
         let (q, k, v) = (part(0)?, part(1)?, part(2)?);
         // (B, H, N, N)
         let mut scores = (q.matmul(&k.transpose(2, 3)?.contiguous()?)? / (hd as f64).sqrt())?;
-        if let Some(mask) = key_mask {
-            scores = scores.broadcast_add(mask)?;
+        if let Some(bias) = bias {
+            scores = scores.broadcast_add(bias)?;
         }
         let weights = candle_nn::ops::softmax(&scores, D::Minus1)?;
         // (B, H, N, hd) → (B, N, d)
@@ -197,19 +234,64 @@ impl Block {
         })
     }
 
-    /// (B, N, d) → (B, N, d) and the attention weights (B, H, N, N).
-    pub fn forward(&self, x: &Tensor, key_mask: Option<&Tensor>) -> Result<(Tensor, Tensor)> {
-        let (a, weights) = self.attn.forward(&self.ln_attn.forward(x)?, key_mask)?;
+    /// (B, N, d) and the scores' bias (see [`Attention::forward`]) → (B, N, d) and the
+    /// attention weights (B, H, N, N).
+    pub fn forward(&self, x: &Tensor, bias: Option<&Tensor>) -> Result<(Tensor, Tensor)> {
+        let (a, weights) = self.attn.forward(&self.ln_attn.forward(x)?, bias)?;
         let h = (x + self.ln_post_attn.forward(&a)?)?;
         let out = (&h + self.ffn.forward(&self.ln_ffn.forward(&h)?)?)?;
         Ok((out, weights))
     }
 }
 
-/// The whole model: features (B, N, F) → normalised power (B, N).
+/// The edge features: one attention bias per head and block for every ordered pair.
+#[derive(Debug, Clone)]
+pub struct PairBias {
+    mlp: Mlp,
+    heads: usize,
+    offset_scale: f64,
+}
+
+impl PairBias {
+    pub fn load(vb: VarBuilder, cfg: &ModelConfig) -> Result<Self> {
+        Ok(PairBias {
+            // Input: the 2 offsets and the key's features after its coordinates.
+            mlp: Mlp::load(vb, cfg.features, cfg.pair_hidden, cfg.heads * cfg.blocks)?,
+            heads: cfg.heads,
+            offset_scale: cfg.pair_offset_scale,
+        })
+    }
+
+    /// x (B, N, F), features 0 and 1 the coordinates → one (B, H, N, N) bias per block.
+    pub fn forward(&self, x: &Tensor) -> Result<Vec<Tensor>> {
+        let (b, n, f) = x.dims3()?;
+        let xy = x.narrow(2, 0, 2)?;
+        // (B, N, N, 2): row i, column j holds position i less position j.
+        let offset = (xy.unsqueeze(2)?.broadcast_sub(&xy.unsqueeze(1)?)? * self.offset_scale)?;
+        // (B, N, N, F − 2): the key's yaw, ws, TI.
+        let key = x
+            .narrow(2, 2, f - 2)?
+            .unsqueeze(1)?
+            .broadcast_as((b, n, n, f - 2))?;
+        let pair = Tensor::cat(&[&offset, &key.contiguous()?], 3)?;
+        // (B·N·N, F) → (B·N·N, L·H): one matrix product per layer → (B, L·H, N, N)
+        let bias = self
+            .mlp
+            .forward(&pair.reshape((b * n * n, f))?)?
+            .reshape((b, n, n, ()))?
+            .permute((0, 3, 1, 2))?;
+        let blocks = bias.dim(1)? / self.heads;
+        (0..blocks)
+            .map(|l| bias.narrow(1, l * self.heads, self.heads)?.contiguous())
+            .collect()
+    }
+}
+
+/// The whole model: features (B, N, F) → power as a fraction of the free stream's (B, N).
 #[derive(Debug, Clone)]
 pub struct GraphTransformer {
     encoder: Mlp,
+    pair_bias: Option<PairBias>,
     blocks: Vec<Block>,
     ln_out: LayerNorm,
     decoder: Mlp,
@@ -219,6 +301,10 @@ impl GraphTransformer {
     pub fn load(vb: VarBuilder, cfg: &ModelConfig) -> Result<Self> {
         Ok(GraphTransformer {
             encoder: Mlp::load(vb.pp("encoder"), cfg.features, cfg.mlp, cfg.hidden)?,
+            pair_bias: match cfg.pair_hidden {
+                0 => None,
+                _ => Some(PairBias::load(vb.pp("pair_bias"), cfg)?),
+            },
             blocks: (0..cfg.blocks)
                 .map(|i| Block::load(vb.pp(format!("blocks.{i}")), cfg))
                 .collect::<Result<_>>()?,
@@ -239,10 +325,19 @@ impl GraphTransformer {
             Some(m) => Some(((m - 1.0)? * 1e9)?.unsqueeze(1)?.unsqueeze(1)?),
             None => None,
         };
+        let pair_bias = match &self.pair_bias {
+            Some(p) => Some(p.forward(x)?),
+            None => None,
+        };
         let mut h = self.encoder.forward(x)?;
         let mut last = None;
-        for block in &self.blocks {
-            let (next, weights) = block.forward(&h, key_mask.as_ref())?;
+        for (l, block) in self.blocks.iter().enumerate() {
+            let bias = match (&pair_bias, &key_mask) {
+                (Some(p), Some(m)) => Some(p[l].broadcast_add(m)?),
+                (Some(p), None) => Some(p[l].clone()),
+                (None, m) => m.clone(),
+            };
+            let (next, weights) = block.forward(&h, bias.as_ref())?;
             h = next;
             last = Some(weights);
         }

@@ -1,6 +1,7 @@
 //! Training and evaluation of the surrogate on wakesteer datasets: AdamW on the masked MSE of
-//! per-turbine normalised power, a linear warm-up then a cosine learning rate, batches
-//! bucketed by turbine count (little padding), validation and a checkpoint every K steps.
+//! per-turbine power as a fraction of the free stream's, a linear warm-up then a cosine
+//! learning rate, batches bucketed by turbine count (little padding), validation and a
+//! checkpoint every K steps.
 //! A run resumes from its checkpoint: weights and step (AdamW's moments start afresh).
 
 use std::path::{Path, PathBuf};
@@ -13,7 +14,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::{candle_err, write, GraphTransformer, Normalisation, SurrogateConfig};
+use super::{candle_err, write, GraphTransformer, SurrogateConfig};
 use crate::dataset::{load_split, Sample};
 use crate::error::{read_file, Error, Result};
 
@@ -68,7 +69,7 @@ impl TrainSettings {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Accuracy {
     pub samples: usize,
-    /// Per-turbine MSE of normalised power.
+    /// Per-turbine MSE of power as a fraction of the free stream's.
     pub mse: f64,
     /// 1 − |P̂ − P| / P of farm power: mean and minimum.
     pub mean: f64,
@@ -109,9 +110,10 @@ pub struct Batch {
 pub fn batch(
     samples: &[Sample],
     idx: &[usize],
-    norm: &Normalisation,
+    config: &SurrogateConfig,
     device: &Device,
 ) -> Result<Batch> {
+    let norm = &config.normalisation;
     let n = idx.iter().map(|&i| samples[i].xy.len()).max().unwrap_or(1);
     let b = idx.len();
     let (mut x, mut mask, mut target) =
@@ -119,12 +121,13 @@ pub fn batch(
     for (k, &i) in idx.iter().enumerate() {
         let s = &samples[i];
         let base = norm.farm_features(&s.xy, s.wind);
+        let reference = config.reference_power(s.wind.ws);
         for t in 0..s.xy.len() {
             let row = (k * n + t) * 5;
             x[row..row + 5].copy_from_slice(&base[5 * t..5 * t + 5]);
             x[row + 2] = (s.yaw[t] / norm.yaw_scale) as f32;
             mask[k * n + t] = 1.0;
-            target[k * n + t] = (s.power[t] / norm.power_scale) as f32;
+            target[k * n + t] = fraction(s.power[t], reference) as f32;
         }
     }
     let err = candle_err("batch");
@@ -133,6 +136,15 @@ pub fn batch(
         mask: Tensor::from_vec(mask, (b, n), device).map_err(&err)?,
         target: Tensor::from_vec(target, (b, n), device).map_err(&err)?,
     })
+}
+
+/// `power` as a fraction of `reference`; 0 where the reference is 0 (below cut-in).
+fn fraction(power: f64, reference: f64) -> f64 {
+    if reference > 0.0 {
+        power / reference
+    } else {
+        0.0
+    }
 }
 
 /// Batches of similar turbine counts: a seeded shuffle, a stable sort by count, chunks of
@@ -156,25 +168,26 @@ pub fn loss(model: &GraphTransformer, b: &Batch) -> candle_core::Result<Tensor> 
 /// The paper's metrics of `model` on `samples`.
 pub fn accuracy(
     model: &GraphTransformer,
-    norm: &Normalisation,
+    config: &SurrogateConfig,
     samples: &[Sample],
     device: &Device,
 ) -> Result<Accuracy> {
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let (mut se, mut count, mut sum, mut min) = (0.0, 0usize, 0.0, f64::INFINITY);
     for idx in bucketed(samples, 64, &mut rng) {
-        let b = batch(samples, &idx, norm, device)?;
+        let b = batch(samples, &idx, config, device)?;
         let y = model
             .forward(&b.x, Some(&b.mask))
             .and_then(|y| y.to_vec2::<f32>())
             .map_err(candle_err("forward"))?;
         for (row, &i) in y.iter().zip(&idx) {
             let s = &samples[i];
+            let reference = config.reference_power(s.wind.ws);
             let mut predicted = 0.0;
             for (t, p) in s.power.iter().enumerate() {
                 let v = row[t] as f64;
-                se += (v - p / norm.power_scale).powi(2);
-                predicted += v.max(0.0) * norm.power_scale;
+                se += (v - fraction(*p, reference)).powi(2);
+                predicted += v.max(0.0) * reference;
             }
             count += s.power.len();
             let acc = 1.0 - (predicted - s.farm_power).abs() / s.farm_power;
@@ -281,7 +294,6 @@ pub fn train(
         },
     )
     .map_err(candle_err("optimiser"))?;
-    let norm = &config.normalisation;
     let started = Instant::now();
     let wall_before = metrics.wall_seconds;
     let bar = indicatif::ProgressBar::new(settings.steps);
@@ -319,7 +331,7 @@ pub fn train(
         let b = batch(
             &train_set,
             &batches[(step % per_epoch) as usize],
-            norm,
+            &config,
             device,
         )?;
         let lr = settings.learning_rate(step);
@@ -347,7 +359,7 @@ pub fn train(
             );
         }
         if metrics.step % settings.validate_every == 0 || metrics.step == settings.steps {
-            let v = accuracy(&model, norm, &validation, device)?;
+            let v = accuracy(&model, &config, &validation, device)?;
             metrics.wall_seconds = wall_before + started.elapsed().as_secs_f64();
             metrics.history.push(Validation {
                 step: metrics.step,
