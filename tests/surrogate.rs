@@ -413,8 +413,8 @@ fn bad_weights_are_named(model: &Path) {
 
 /// The shipped model against the wake simulator it learned, on the evaluation's three farms
 /// (none in any dataset): every 10° at zero yaw, and at the yaw the wake simulator's own
-/// optimiser picks at 270°. The bounds sit a little below what `wakesteer evaluate` measured
-/// (README), so this catches a broken or regressed model, not noise.
+/// optimiser picks at 270°. The bounds sit below what `wakesteer evaluate` measured (README),
+/// so this catches a broken or badly regressed model, not noise.
 #[test]
 fn the_shipped_model_loads_and_keeps_its_measured_accuracy() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(Surrogate::DEFAULT_DIR);
@@ -467,7 +467,7 @@ fn the_shipped_model_loads_and_keeps_its_measured_accuracy() {
     }
 }
 
-/// Accuracy bounds for the shipped model, a little below its measured sweeps (README: mean
+/// Accuracy bounds for the shipped model, below its measured sweeps (README: mean
 /// 81 %, 67 % and 84 %, minimum −26 %, 56 % and −19 %). They are far below the issue's
 /// targets, which this model does not meet; they guard against a model that no longer loads
 /// or has lost what it learned.

@@ -33,16 +33,10 @@ pub struct ModelConfig {
     pub ffn: usize,
     pub layer_norm_eps: f64,
     /// Width of the pair MLP's hidden layer; 0: no edge features (the paper's model).
-    #[serde(default)]
     pub pair_hidden: usize,
     /// Pair offsets are multiplied by this before the pair MLP, so that a rotor diameter is
     /// a step its first layer resolves.
-    #[serde(default = "one")]
     pub pair_offset_scale: f64,
-}
-
-fn one() -> f64 {
-    1.0
 }
 
 impl ModelConfig {
