@@ -56,6 +56,21 @@ pub enum Kind {
     Enhanced,
 }
 
+/// How a scenario draws its wind direction and (standard kind) its yaws.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Sampling {
+    /// The paper's: wd uniform, every yaw uniform in ±30°. Random directions over PLayGen
+    /// farms are mostly unwaked (median farm ws_eff/ws 0.987), and no configuration is
+    /// near zero yaw, where sweeps and the optimiser's search start.
+    #[default]
+    Paper,
+    /// Deep wakes: half the scenarios blow along a row (from a random turbine's nearest
+    /// neighbour to it, ±3°), and the yaws of a standard scenario spread uniformly in ±a,
+    /// with a = 0 (all unyawed) for a quarter of them and a uniform in (0, 30]° otherwise.
+    DeepWakes,
+}
+
 /// Everything that determines a dataset's contents (and nothing that does not: shard,
 /// thread count and output directory are not part of it).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -74,6 +89,9 @@ pub struct Spec {
     pub ga: GaSettings,
     pub scenarios_per_file: u64,
     pub turbine: Turbine,
+    /// Absent in datasets made before it existed, which used the paper's.
+    #[serde(default)]
+    pub sampling: Sampling,
 }
 
 impl Spec {
@@ -103,6 +121,7 @@ impl Spec {
                 Kind::Enhanced => 50,
             },
             turbine: Turbine::v80(),
+            sampling: Sampling::Paper,
         }
     }
 
@@ -209,16 +228,35 @@ pub fn scenario(spec: &Spec, model: &WakeModel, id: u64) -> Result<Vec<Sample>> 
         &Limits::default(),
     )
     .map_err(|e| e.within(format!("scenario {id}")))?;
-    let wind = WindCondition::new(
+    let mut wind = WindCondition::new(
         rng.gen_range(8.0..15.0),
         rng.gen_range(0.0..360.0),
         rng.gen_range(0.05..0.15),
     );
+    let deep = spec.sampling == Sampling::DeepWakes;
+    if deep && rng.gen_bool(0.5) {
+        wind.wd = along_a_row(&xy, &mut rng);
+    }
     let n = xy.len();
     let flow = model.prepare(&xy, wind)?;
     let yaw: Vec<f64> = match spec.kind {
-        Kind::Standard => (0..spec.samples_per_scenario * n)
-            .map(|_| rng.gen_range(-30.0..30.0))
+        Kind::Standard => (0..spec.samples_per_scenario)
+            .flat_map(|_| {
+                let spread = match deep {
+                    false => 30.0,
+                    true if rng.gen_bool(0.25) => 0.0,
+                    true => 30.0 * (1.0 - rng.gen::<f64>()),
+                };
+                (0..n)
+                    .map(|_| {
+                        if spread > 0.0 {
+                            rng.gen_range(-spread..spread)
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect::<Vec<_>>()
+            })
             .collect(),
         Kind::Enhanced => {
             let all = vec![true; n];
@@ -262,6 +300,20 @@ pub fn scenario(spec: &Spec, model: &WakeModel, id: u64) -> Result<Vec<Sample>> 
             }
         })
         .collect())
+}
+
+/// A wind direction [deg] blowing from a random turbine's nearest neighbour onto it, ±3°.
+fn along_a_row(xy: &[[f64; 2]], rng: &mut ChaCha8Rng) -> f64 {
+    let a = xy[rng.gen_range(0..xy.len())];
+    let dist = |p: &[f64; 2]| (p[0] - a[0]).hypot(p[1] - a[1]);
+    let b = xy
+        .iter()
+        .filter(|p| dist(p) > 0.0)
+        .min_by(|p, q| dist(p).total_cmp(&dist(q)))
+        .expect("a farm has at least two turbines");
+    // The wind comes from b: its bearing seen from a, clockwise from north.
+    let bearing = (b[0] - a[0]).atan2(b[1] - a[1]).to_degrees();
+    (bearing + rng.gen_range(-3.0..3.0)).rem_euclid(360.0)
 }
 
 /// One part file as listed in the manifest.

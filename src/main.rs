@@ -117,6 +117,10 @@ struct TrainArgs {
     device: DeviceKind,
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Start a new run from this model's weights and config (fine-tuning) instead of
+    /// fresh ones; `--preset` is then ignored.
+    #[arg(long)]
+    init: Option<PathBuf>,
     /// Model directory; an existing checkpoint there is resumed.
     #[arg(short, long)]
     output: PathBuf,
@@ -220,6 +224,9 @@ struct DatagenArgs {
     /// Write only part files I, I+N, ... (`I/N`), for a cluster's job array.
     #[arg(long, default_value = "0/1")]
     shard: wakesteer::dataset::Shard,
+    /// How wind directions and (standard) yaws are drawn: the paper's, or rich in deep wakes.
+    #[arg(long, value_enum, default_value = "paper")]
+    sampling: wakesteer::dataset::Sampling,
     /// Worker threads (default: all cores). The output does not depend on it.
     #[arg(long)]
     threads: Option<usize>,
@@ -708,6 +715,7 @@ fn datagen(args: DatagenArgs) -> Result<()> {
     spec.rotor_average = args.rotor_average;
     spec.min_turbines = args.min_turbines;
     spec.max_turbines = args.max_turbines;
+    spec.sampling = args.sampling;
     if let Some(k) = args.samples_per_scenario {
         spec.samples_per_scenario = k;
     }
@@ -1285,6 +1293,7 @@ fn train(args: TrainArgs) -> Result<()> {
         &args.data,
         &args.output,
         config,
+        args.init.as_deref(),
         settings,
         &device(args.device)?,
     )?;

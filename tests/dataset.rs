@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use wakesteer::dataset::{self, Kind, Shard, Spec};
+use wakesteer::dataset::{self, Kind, Sampling, Shard, Spec};
 
 fn tmp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("wakesteer-ds-{}-{name}", std::process::id()));
@@ -113,6 +113,60 @@ fn samples_are_what_the_wake_model_computes() {
             "distinct GA individuals"
         );
     }
+}
+
+/// Mean over scenarios of the farm's mean ws_eff / ws, and the share of unyawed samples.
+fn depth_and_unyawed(spec: &Spec) -> (f64, f64) {
+    let model = wakesteer::WakeModel::new(spec.turbine.clone(), spec.variant, spec.rotor_average);
+    let samples: Vec<_> = (0..spec.scenarios)
+        .flat_map(|id| dataset::scenario(spec, &model, id).unwrap())
+        .collect();
+    for s in &samples {
+        assert!(s.yaw.iter().all(|y| (-30.0..=30.0).contains(y)));
+    }
+    let depth = samples
+        .iter()
+        .map(|s| s.ws_eff.iter().sum::<f64>() / s.ws_eff.len() as f64 / s.wind.ws)
+        .sum::<f64>()
+        / samples.len() as f64;
+    let unyawed = samples
+        .iter()
+        .filter(|s| s.yaw.iter().all(|y| *y == 0.0))
+        .count() as f64
+        / samples.len() as f64;
+    (depth, unyawed)
+}
+
+#[test]
+fn deep_wake_sampling_gives_deeper_wakes_and_unyawed_farms() {
+    let mut spec = small(Kind::Standard);
+    (spec.scenarios, spec.min_turbines, spec.max_turbines) = (200, 8, 20);
+    let (paper_depth, paper_unyawed) = depth_and_unyawed(&spec);
+    spec.sampling = Sampling::DeepWakes;
+    let (deep_depth, deep_unyawed) = depth_and_unyawed(&spec);
+    assert_eq!(paper_unyawed, 0.0);
+    // A quarter of the scenarios, binomial over 200: well inside 0.15..0.35.
+    assert!((0.15..0.35).contains(&deep_unyawed), "{deep_unyawed}");
+    // Rows blown along and unyawed rotors take more of the wind.
+    assert!(
+        deep_depth < paper_depth - 0.02,
+        "deep {deep_depth:.4} vs paper {paper_depth:.4}"
+    );
+}
+
+#[test]
+fn a_manifest_from_before_sampling_existed_reads_as_the_papers() {
+    let dir = tmp("old-manifest");
+    let spec = small(Kind::Standard);
+    dataset::generate(&spec, Shard { index: 0, count: 1 }, &dir, &|_| {}).unwrap();
+    let path = dir.join("manifest.json");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let old = text.replace(",\n    \"sampling\": \"paper\"", "");
+    assert_ne!(old, text, "the manifest records its sampling");
+    std::fs::write(&path, old).unwrap();
+    let m = dataset::verify(&dir).unwrap();
+    assert_eq!(m.spec.sampling, Sampling::Paper);
+    std::fs::remove_dir_all(dir).unwrap();
 }
 
 fn wakesteer(args: &[&str]) -> std::process::Output {

@@ -10,7 +10,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use wakesteer::dataset::{self, Kind, Shard, Spec};
 use wakesteer::optimise::{optimise_farm, Budget, Optimiser};
-use wakesteer::surrogate::train::{accuracy, batch, load_samples, loss, train, TrainSettings};
+use wakesteer::surrogate::train::{
+    accuracy, batch, load_samples, loss, train, Accuracy, TrainSettings,
+};
 use wakesteer::surrogate::{
     GraphTransformer, ModelConfig, Normalisation, Surrogate, SurrogateConfig,
 };
@@ -171,6 +173,7 @@ fn a_tiny_model_learns_round_trips_and_optimises() {
         std::slice::from_ref(&data),
         &out,
         config.clone(),
+        None,
         half,
         &Device::Cpu,
     )
@@ -179,8 +182,9 @@ fn a_tiny_model_learns_round_trips_and_optimises() {
     let m = train(
         std::slice::from_ref(&data),
         &out,
-        config,
-        settings,
+        config.clone(),
+        None,
+        settings.clone(),
         &Device::Cpu,
     )
     .unwrap();
@@ -195,7 +199,7 @@ fn a_tiny_model_learns_round_trips_and_optimises() {
 
     // Loading gives the model that was validated, to the last bit.
     let s = Surrogate::load(&out, &Device::Cpu).unwrap();
-    let validation = load_samples(&[data], 1).unwrap();
+    let validation = load_samples(std::slice::from_ref(&data), 1).unwrap();
     let again = accuracy(s.model(), &s.config, &validation, &Device::Cpu).unwrap();
     // Training batched the validation samples in another order, so f32 sums may differ in
     // the last bits; loading twice (below) gives identical outputs.
@@ -242,9 +246,57 @@ fn a_tiny_model_learns_round_trips_and_optimises() {
         "NaN yaw is refused"
     );
 
+    fine_tuning_starts_from_the_given_model(&data, &out, &last.validation, settings);
     same_json_contract_as_the_wake_backend(&out);
     the_controller_decides_and_replays_with_it(&out);
     bad_weights_are_named(&out);
+}
+
+fn fine_tuning_starts_from_the_given_model(
+    data: &Path,
+    init: &Path,
+    at_init: &Accuracy,
+    settings: TrainSettings,
+) {
+    let out = temp_dir("surrogate-fine-tuned");
+    // One step at a learning rate too small to move the weights: the validation it reports
+    // is the starting model's, which fresh weights would be far from.
+    let one = TrainSettings {
+        steps: 1,
+        lr: 1e-12,
+        min_lr: 1e-12,
+        warmup: 0,
+        ..settings
+    };
+    let unused = SurrogateConfig::load(init).unwrap();
+    let m = train(
+        &[data.to_owned()],
+        &out,
+        SurrogateConfig {
+            model: ModelConfig::preset("tiny").unwrap(),
+            ..unused.clone()
+        },
+        Some(init),
+        one,
+        &Device::Cpu,
+    )
+    .unwrap();
+    let v = m.history[0].validation;
+    assert!(
+        (v.mse / at_init.mse - 1.0).abs() < 1e-3,
+        "{v:?} vs {at_init:?}"
+    );
+    let from = m
+        .init
+        .as_ref()
+        .expect("the metrics name the starting model");
+    assert_eq!((from.model.as_path(), from.step), (init, 120));
+    assert_eq!(
+        SurrogateConfig::load(&out).unwrap(),
+        unused,
+        "its config, not the preset"
+    );
+    std::fs::remove_dir_all(out).unwrap();
 }
 
 fn the_controller_decides_and_replays_with_it(model: &Path) {

@@ -3,6 +3,8 @@
 //! learning rate, batches bucketed by turbine count (little padding), validation and a
 //! checkpoint every K steps.
 //! A run resumes from its checkpoint: weights and step (AdamW's moments start afresh).
+//! A new run can instead start from another model's weights and config (fine-tuning, e.g.
+//! on new data), with a schedule of its own; its metrics name that model.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -96,6 +98,18 @@ pub struct Metrics {
     pub parameters: usize,
     pub history: Vec<Validation>,
     /// Wall time over all sittings [s].
+    pub wall_seconds: f64,
+    /// The model this run started from, when it was fine-tuned.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub init: Option<Init>,
+}
+
+/// Where a fine-tuned run's starting weights came from: that model's own record.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Init {
+    pub model: PathBuf,
+    pub step: u64,
+    pub data: Vec<PathBuf>,
     pub wall_seconds: f64,
 }
 
@@ -212,12 +226,21 @@ pub fn load_samples(dirs: &[PathBuf], split: u8) -> Result<Vec<Sample>> {
     Ok(out)
 }
 
-/// Trains (or resumes) the model in `out`. `config` is used for a new run; a resumed run
-/// keeps the one in `out`.
+fn read_metrics(dir: &Path) -> Result<Metrics> {
+    let path = dir.join("metrics.json");
+    serde_json::from_str(&read_file(&path)?).map_err(|e| Error::Parse {
+        path: path.clone(),
+        reason: e.to_string(),
+    })
+}
+
+/// Trains (or resumes) the model in `out`. A new run uses `config` and fresh weights, or,
+/// with `init`, that model's config and weights; a resumed run keeps what is in `out`.
 pub fn train(
     data: &[PathBuf],
     out: &Path,
     config: SurrogateConfig,
+    init: Option<&Path>,
     settings: TrainSettings,
     device: &Device,
 ) -> Result<Metrics> {
@@ -231,10 +254,11 @@ pub fn train(
     std::fs::create_dir_all(out).map_err(io(out))?;
     let weights = out.join("model.safetensors");
     let resuming = weights.exists();
-    let config = if resuming {
-        SurrogateConfig::load(out)?
-    } else {
-        config
+    let init = if resuming { None } else { init };
+    let config = match (resuming, init) {
+        (true, _) => SurrogateConfig::load(out)?,
+        (false, Some(dir)) => SurrogateConfig::load(dir)?,
+        (false, None) => config,
     };
     config
         .model
@@ -260,17 +284,16 @@ pub fn train(
         &config.model,
     )
     .map_err(candle_err("building the model"))?;
+    let start_from = if resuming { Some(out) } else { init };
+    if let Some(dir) = start_from {
+        let w = dir.join("model.safetensors");
+        super::load_weights(&w, &config.model, device)?;
+        vm.load(&w).map_err(candle_err(w.display()))?;
+    }
     let mut metrics = if resuming {
-        super::load_weights(&weights, &config.model, device)?;
-        vm.load(&weights).map_err(candle_err(weights.display()))?;
-        let path = out.join("metrics.json");
-        let m: Metrics = serde_json::from_str(&read_file(&path)?).map_err(|e| Error::Parse {
-            path: path.clone(),
-            reason: e.to_string(),
-        })?;
         Metrics {
             settings: settings.clone(),
-            ..m
+            ..read_metrics(out)?
         }
     } else {
         Metrics {
@@ -282,6 +305,17 @@ pub fn train(
             parameters: vm.all_vars().iter().map(|v| v.elem_count()).sum(),
             history: Vec::new(),
             wall_seconds: 0.0,
+            init: init
+                .map(|dir| -> Result<Init> {
+                    let m = read_metrics(dir)?;
+                    Ok(Init {
+                        model: dir.to_owned(),
+                        step: m.step,
+                        data: m.data,
+                        wall_seconds: m.wall_seconds,
+                    })
+                })
+                .transpose()?,
         }
     };
     config.save(out)?;
