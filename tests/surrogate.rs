@@ -520,8 +520,8 @@ fn the_shipped_model_loads_and_keeps_its_measured_accuracy() {
 }
 
 /// Accuracy bounds for the shipped model, below its measured sweeps (README: mean
-/// 81 %, 67 % and 84 %, minimum −26 %, 56 % and −19 %). They are far below the issue's
+/// 97.2 %, 97.9 % and 98.1 %, minimum 90.8 %, 92.1 % and 87.3 %). They are below the issue's
 /// targets, which this model does not meet; they guard against a model that no longer loads
-/// or has lost what it learned.
-const SHIPPED_MEAN: f64 = 0.6;
-const SHIPPED_MIN: f64 = -0.5;
+/// or has lost what it learned (the previous model, blind to deep wakes, fails them).
+const SHIPPED_MEAN: f64 = 0.95;
+const SHIPPED_MIN: f64 = 0.8;
