@@ -254,11 +254,12 @@ pub fn train(
     std::fs::create_dir_all(out).map_err(io(out))?;
     let weights = out.join("model.safetensors");
     let resuming = weights.exists();
+    // A resumed run starts from its own checkpoint; `init` only seeds a new one.
     let init = if resuming { None } else { init };
-    let config = match (resuming, init) {
-        (true, _) => SurrogateConfig::load(out)?,
-        (false, Some(dir)) => SurrogateConfig::load(dir)?,
-        (false, None) => config,
+    let start_from = if resuming { Some(out) } else { init };
+    let config = match start_from {
+        Some(dir) => SurrogateConfig::load(dir)?,
+        None => config,
     };
     config
         .model
@@ -284,7 +285,6 @@ pub fn train(
         &config.model,
     )
     .map_err(candle_err("building the model"))?;
-    let start_from = if resuming { Some(out) } else { init };
     if let Some(dir) = start_from {
         let w = dir.join("model.safetensors");
         super::load_weights(&w, &config.model, device)?;
