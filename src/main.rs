@@ -118,9 +118,13 @@ struct TrainArgs {
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Start a new run from this model's weights and config (fine-tuning) instead of
-    /// fresh ones; `--preset` is then ignored.
+    /// fresh ones; `--preset` is then ignored, unless `--grow`.
     #[arg(long)]
     init: Option<PathBuf>,
+    /// With `--init`: take `--preset`'s architecture, a superset of the model's (more pair
+    /// inputs, a message path), starting from the model's outputs.
+    #[arg(long, requires = "init")]
+    grow: bool,
     /// Model directory; an existing checkpoint there is resumed.
     #[arg(short, long)]
     output: PathBuf,
@@ -1264,7 +1268,8 @@ fn replay(args: ReplayArgs) -> Result<()> {
 }
 
 fn train(args: TrainArgs) -> Result<()> {
-    use wakesteer::surrogate::{train::TrainSettings, ModelConfig, Normalisation, SurrogateConfig};
+    use wakesteer::surrogate::train::{InitFrom, TrainSettings};
+    use wakesteer::surrogate::{ModelConfig, Normalisation, SurrogateConfig};
     let model = ModelConfig::preset(&args.preset).with_context(|| {
         format!(
             "unknown preset {:?}; presets: {}",
@@ -1293,7 +1298,10 @@ fn train(args: TrainArgs) -> Result<()> {
         &args.data,
         &args.output,
         config,
-        args.init.as_deref(),
+        args.init.as_deref().map(|model| InitFrom {
+            model,
+            grow: args.grow,
+        }),
         settings,
         &device(args.device)?,
     )?;

@@ -11,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use wakesteer::dataset::{self, Kind, Shard, Spec};
 use wakesteer::optimise::{optimise_farm, Budget, Optimiser};
 use wakesteer::surrogate::train::{
-    accuracy, batch, load_samples, loss, train, Accuracy, TrainSettings,
+    accuracy, batch, load_samples, loss, train, Accuracy, InitFrom, TrainSettings,
 };
 use wakesteer::surrogate::{
     GraphTransformer, ModelConfig, Normalisation, Surrogate, SurrogateConfig,
@@ -75,12 +75,14 @@ fn every_parameter_receives_a_gradient() {
     // With edge features (the cpu preset's kind) and without (the paper's presets).
     let plain = ModelConfig {
         pair_hidden: 0,
+        wake_cone: None,
+        messages: false,
         ..tiny()
     };
     // encoder 4, per block 14 (three norms, qkv, out, feed-forward), final norm 2, decoder 4,
-    // the pair MLP 4
+    // the pair MLP 4, the messages 2
     for (cfg, tensors) in [
-        (tiny(), 4 + 14 * 2 + 2 + 4 + 4),
+        (tiny(), 4 + 14 * 2 + 2 + 4 + 4 + 2),
         (plain, 4 + 14 * 2 + 2 + 4),
     ] {
         all_parameters_learn(&cfg, tensors);
@@ -246,7 +248,8 @@ fn a_tiny_model_learns_round_trips_and_optimises() {
         "NaN yaw is refused"
     );
 
-    fine_tuning_starts_from_the_given_model(&data, &out, &last.validation, settings);
+    fine_tuning_starts_from_the_given_model(&data, &out, &last.validation, settings.clone());
+    growing_starts_from_the_models_outputs(&data, &config, settings);
     same_json_contract_as_the_wake_backend(&out);
     the_controller_decides_and_replays_with_it(&out);
     bad_weights_are_named(&out);
@@ -276,7 +279,10 @@ fn fine_tuning_starts_from_the_given_model(
             model: ModelConfig::preset("tiny").unwrap(),
             ..unused.clone()
         },
-        Some(init),
+        Some(InitFrom {
+            model: init,
+            grow: false,
+        }),
         one,
         &Device::Cpu,
     )
@@ -297,6 +303,91 @@ fn fine_tuning_starts_from_the_given_model(
         "its config, not the preset"
     );
     std::fs::remove_dir_all(out).unwrap();
+}
+
+fn growing_starts_from_the_models_outputs(
+    data: &Path,
+    config: &SurrogateConfig,
+    settings: TrainSettings,
+) {
+    let data = [data.to_owned()];
+    let with = |model: ModelConfig| SurrogateConfig {
+        model,
+        ..config.clone()
+    };
+    // A model without wake cones or messages, one step trained.
+    let before = temp_dir("surrogate-before-growth");
+    let plain = ModelConfig {
+        wake_cone: None,
+        messages: false,
+        ..tiny()
+    };
+    let one = TrainSettings {
+        steps: 1,
+        ..settings
+    };
+    let m0 = train(
+        &data,
+        &before,
+        with(plain.clone()),
+        None,
+        one.clone(),
+        &Device::Cpu,
+    )
+    .unwrap();
+    // Grown into the tiny preset (new pair inputs, a message path): a step too small to move
+    // the weights validates as the model it grew from.
+    let still = TrainSettings {
+        lr: 1e-12,
+        min_lr: 1e-12,
+        warmup: 0,
+        ..one
+    };
+    let from = Some(InitFrom {
+        model: &before,
+        grow: true,
+    });
+    let grown = temp_dir("surrogate-grown");
+    let m1 = train(
+        &data,
+        &grown,
+        with(tiny()),
+        from,
+        still.clone(),
+        &Device::Cpu,
+    )
+    .unwrap();
+    assert!(m1.parameters > m0.parameters);
+    let predict = |dir: &Path| {
+        let s = Surrogate::load(dir, &Device::Cpu).unwrap();
+        let validation = load_samples(&data, 1).unwrap();
+        let b = batch(&validation, &[0, 1, 2, 3], &s.config, &Device::Cpu).unwrap();
+        let y = s.model().forward(&b.x, Some(&b.mask)).unwrap();
+        y.flatten_all().unwrap().to_vec1::<f32>().unwrap()
+    };
+    for (a, b) in predict(&before).iter().zip(predict(&grown)) {
+        assert!((a - b).abs() < 1e-6, "{a} grew into {b}");
+    }
+    assert_eq!(SurrogateConfig::load(&grown).unwrap().model, tiny());
+    // Narrowing is not growth, and the tensor is named.
+    let narrow = temp_dir("surrogate-narrowed");
+    let err = train(
+        &data,
+        &narrow,
+        with(ModelConfig {
+            pair_hidden: 4,
+            ..plain
+        }),
+        from,
+        still,
+        &Device::Cpu,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("tensor pair_bias.fc1"), "{err}");
+    for dir in [before, grown, narrow] {
+        std::fs::remove_dir_all(dir).unwrap();
+    }
 }
 
 fn the_controller_decides_and_replays_with_it(model: &Path) {
@@ -460,6 +551,15 @@ fn bad_weights_are_named(model: &Path) {
     .unwrap();
     let e = err(&mismatched);
     assert!(e.contains("blocks.2") && e.contains("missing"), "{e}");
+
+    // Wake cones and messages are read by the pair MLP: a config without one is refused.
+    std::fs::write(
+        mismatched.join("config.json"),
+        text.replace("\"pair_hidden\": 8", "\"pair_hidden\": 0"),
+    )
+    .unwrap();
+    let e = err(&mismatched);
+    assert!(e.contains("need the pair MLP"), "{e}");
     std::fs::remove_dir_all(dir).unwrap();
 }
 

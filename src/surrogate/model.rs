@@ -10,6 +10,15 @@
 //! dot-product attention over absolute coordinates must otherwise learn to compute; the bias
 //! depends on pairs only, so the model stays permutation-equivariant.
 //!
+//! Two more edge options (in the `cpu` preset, not the paper's):
+//! - [`WakeCone`] appends engineered pair inputs: how deep the query sits in a Gaussian cone
+//!   behind the key, for a few spread rates. A distant wake is a narrow dip in the cross-wind
+//!   offset (about a rotor at 15 D), which an MLP on raw offsets resolves only slowly.
+//! - [`Message`] sums the pair MLP's hidden layer over the keys and maps it to each query's
+//!   encoding: the squared-sum superposition adds deficits, which a softmax, whose weights sum
+//!   to one, can only express indirectly. It starts at zero, so a model grown with it
+//!   computes what it did before.
+//!
 //! Layer norms and the softmax use candle's unfused ops: the fused ones have no backward pass
 //! and would silently leave most parameters without a gradient (CANDLE_NOTES.md).
 
@@ -37,6 +46,44 @@ pub struct ModelConfig {
     /// Pair offsets are multiplied by this before the pair MLP, so that a rotor diameter is
     /// a step its first layer resolves.
     pub pair_offset_scale: f64,
+    /// Engineered pair inputs; `None`: only offsets and the key's features.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wake_cone: Option<WakeCone>,
+    /// Add [`Message`]s to the encoding (needs the pair MLP).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub messages: bool,
+}
+
+/// Wake-cone pair inputs: for each spread rate k, exp(−½ (dy/σ)²) with σ = 0.25 D + k·dx,
+/// where dx > 0 is how far the query stands downwind of the key and dy across (0 when the
+/// query is not downwind). 0.25 D is Bastankhah's initial width at the V80's thrust; the
+/// learned layers correct for yaw, deflection and the true spread.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WakeCone {
+    /// Rotor diameters per unit of the coordinate features (`coordinate_scale` / diameter).
+    pub diameters_per_unit: f64,
+    pub spreads: Vec<f64>,
+}
+
+impl WakeCone {
+    /// offset (B, N, N, 2), coordinate units, (downwind, crosswind) → (B, N, N, spreads).
+    fn forward(&self, offset: &Tensor) -> Result<Tensor> {
+        let d = (offset * self.diameters_per_unit)?;
+        let dx = d.narrow(3, 0, 1)?;
+        let dy2 = d.narrow(3, 1, 1)?.sqr()?;
+        let downwind = dx.gt(0.0)?.to_dtype(dx.dtype())?;
+        let dx = dx.relu()?;
+        let cones = self
+            .spreads
+            .iter()
+            .map(|k| {
+                let sigma2 = ((&dx * *k)? + 0.25)?.sqr()?;
+                (dy2.div(&sigma2)? * -0.5)?.exp()?.mul(&downwind)
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Tensor::cat(&cones, 3)
+    }
 }
 
 impl ModelConfig {
@@ -52,6 +99,8 @@ impl ModelConfig {
             layer_norm_eps: 1e-5,
             pair_hidden: 0,
             pair_offset_scale: 1.0,
+            wake_cone: None,
+            messages: false,
         };
         Some(match name {
             "paper-small" => paper(5),
@@ -67,6 +116,12 @@ impl ModelConfig {
                 pair_hidden: 32,
                 // Features are in units of 20 D (Normalisation::v80): pairs in units of 4 D.
                 pair_offset_scale: 5.0,
+                // Niayifar's k = 0.38 TI + 0.004 spans 0.023–0.061 over TI 0.05–0.15.
+                wake_cone: Some(WakeCone {
+                    diameters_per_unit: 20.0,
+                    spreads: vec![0.025, 0.06],
+                }),
+                messages: true,
             },
             "tiny" => ModelConfig {
                 features: 5,
@@ -78,9 +133,20 @@ impl ModelConfig {
                 layer_norm_eps: 1e-5,
                 pair_hidden: 8,
                 pair_offset_scale: 5.0,
+                wake_cone: Some(WakeCone {
+                    diameters_per_unit: 20.0,
+                    spreads: vec![0.04],
+                }),
+                messages: true,
             },
             _ => return None,
         })
+    }
+
+    /// Inputs per ordered pair: the 2 offsets, the key's features after its coordinates,
+    /// the wake cones.
+    pub fn pair_inputs(&self) -> usize {
+        self.features + self.wake_cone.as_ref().map_or(0, |c| c.spreads.len())
     }
 
     pub const PRESETS: [&'static str; 4] = ["paper-small", "paper-final", "cpu", "tiny"];
@@ -105,6 +171,24 @@ impl ModelConfig {
                 "pair_offset_scale {} must be > 0",
                 self.pair_offset_scale
             ));
+        }
+        if let Some(cone) = &self.wake_cone {
+            if !(cone.diameters_per_unit.is_finite() && cone.diameters_per_unit > 0.0) {
+                return Err(format!(
+                    "wake_cone.diameters_per_unit {} must be > 0",
+                    cone.diameters_per_unit
+                ));
+            }
+            if cone.spreads.is_empty() || cone.spreads.iter().any(|k| !(k.is_finite() && *k >= 0.0))
+            {
+                return Err(format!(
+                    "wake_cone.spreads {:?} must be one or more rates ≥ 0",
+                    cone.spreads
+                ));
+            }
+        }
+        if self.pair_hidden == 0 && (self.wake_cone.is_some() || self.messages) {
+            return Err("wake_cone and messages need the pair MLP (pair_hidden > 0)".into());
         }
         if !self.hidden.is_multiple_of(self.heads) {
             return Err(format!(
@@ -238,46 +322,106 @@ impl Block {
     }
 }
 
+/// What every ordered pair (query i, key j) feeds the pair MLPs.
+#[derive(Debug, Clone)]
+pub struct PairInputs {
+    offset_scale: f64,
+    wake_cone: Option<WakeCone>,
+}
+
+impl PairInputs {
+    pub fn new(cfg: &ModelConfig) -> Self {
+        PairInputs {
+            offset_scale: cfg.pair_offset_scale,
+            wake_cone: cfg.wake_cone.clone(),
+        }
+    }
+
+    /// x (B, N, F), features 0 and 1 the coordinates → (B, N, N, P): row i, column j holds
+    /// position i less position j (scaled), key j's features after its coordinates, and the
+    /// wake cones.
+    pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
+        let (b, n, f) = x.dims3()?;
+        let xy = x.narrow(2, 0, 2)?;
+        let offset = xy.unsqueeze(2)?.broadcast_sub(&xy.unsqueeze(1)?)?;
+        let key = x
+            .narrow(2, 2, f - 2)?
+            .unsqueeze(1)?
+            .broadcast_as((b, n, n, f - 2))?
+            .contiguous()?;
+        let mut parts = vec![(&offset * self.offset_scale)?, key];
+        if let Some(cone) = &self.wake_cone {
+            parts.push(cone.forward(&offset)?);
+        }
+        Tensor::cat(&parts, 3)
+    }
+}
+
 /// The edge features: one attention bias per head and block for every ordered pair.
 #[derive(Debug, Clone)]
 pub struct PairBias {
-    mlp: Mlp,
+    fc1: Linear,
+    fc2: Linear,
     heads: usize,
-    offset_scale: f64,
 }
 
 impl PairBias {
     pub fn load(vb: VarBuilder, cfg: &ModelConfig) -> Result<Self> {
         Ok(PairBias {
-            // Input: the 2 offsets and the key's features after its coordinates.
-            mlp: Mlp::load(vb, cfg.features, cfg.pair_hidden, cfg.heads * cfg.blocks)?,
+            fc1: candle_nn::linear(cfg.pair_inputs(), cfg.pair_hidden, vb.pp("fc1"))?,
+            fc2: candle_nn::linear(cfg.pair_hidden, cfg.heads * cfg.blocks, vb.pp("fc2"))?,
             heads: cfg.heads,
-            offset_scale: cfg.pair_offset_scale,
         })
     }
 
-    /// x (B, N, F), features 0 and 1 the coordinates → one (B, H, N, N) bias per block.
-    pub fn forward(&self, x: &Tensor) -> Result<Vec<Tensor>> {
-        let (b, n, f) = x.dims3()?;
-        let xy = x.narrow(2, 0, 2)?;
-        // (B, N, N, 2): row i, column j holds position i less position j.
-        let offset = (xy.unsqueeze(2)?.broadcast_sub(&xy.unsqueeze(1)?)? * self.offset_scale)?;
-        // (B, N, N, F − 2): the key's yaw, ws, TI.
-        let key = x
-            .narrow(2, 2, f - 2)?
-            .unsqueeze(1)?
-            .broadcast_as((b, n, n, f - 2))?;
-        let pair = Tensor::cat(&[&offset, &key.contiguous()?], 3)?;
-        // (B·N·N, F) → (B·N·N, L·H): one matrix product per layer → (B, L·H, N, N)
+    /// pair inputs (B, N, N, P) → one (B, H, N, N) bias per block, and the hidden layer
+    /// (B, N, N, pair_hidden) for the [`Message`]s.
+    pub fn forward(&self, pair: &Tensor) -> Result<(Vec<Tensor>, Tensor)> {
+        let (b, n, _, p) = pair.dims4()?;
+        let hidden = self
+            .fc1
+            .forward(&pair.reshape((b * n * n, p))?)?
+            .gelu_erf()?;
+        // (B·N·N, L·H): one matrix product for every block → (B, L·H, N, N)
         let bias = self
-            .mlp
-            .forward(&pair.reshape((b * n * n, f))?)?
+            .fc2
+            .forward(&hidden)?
             .reshape((b, n, n, ()))?
             .permute((0, 3, 1, 2))?;
         let blocks = bias.dim(1)? / self.heads;
-        (0..blocks)
+        let biases = (0..blocks)
             .map(|l| bias.narrow(1, l * self.heads, self.heads)?.contiguous())
-            .collect()
+            .collect::<Result<_>>()?;
+        Ok((biases, hidden.reshape((b, n, n, ()))?))
+    }
+}
+
+/// Messages: W · Σ over keys j of the pair MLP's hidden layer h_ij, + b, added to each
+/// query's encoding. Sharing the pair MLP's hidden layer keeps them nearly free: an MLP of
+/// their own over the N² pairs tripled the training step.
+#[derive(Debug, Clone)]
+pub struct Message {
+    out: Linear,
+}
+
+impl Message {
+    pub fn load(vb: VarBuilder, cfg: &ModelConfig) -> Result<Self> {
+        // Zero at the start: a model grown with messages computes what it did without.
+        let out = Linear::new(
+            vb.get_with_hints((cfg.hidden, cfg.pair_hidden), "weight", Init::Const(0.0))?,
+            Some(vb.get_with_hints(cfg.hidden, "bias", Init::Const(0.0))?),
+        );
+        Ok(Message { out })
+    }
+
+    /// pair hidden layer (B, N, N, pair_hidden), key mask (B, N) of 1 and 0 → (B, N, d).
+    pub fn forward(&self, hidden: &Tensor, mask: Option<&Tensor>) -> Result<Tensor> {
+        let (b, n, _, _) = hidden.dims4()?;
+        let sum = match mask {
+            Some(m) => hidden.broadcast_mul(&m.reshape((b, 1, n, 1))?)?.sum(2)?,
+            None => hidden.sum(2)?,
+        };
+        self.out.forward(&sum)
     }
 }
 
@@ -285,7 +429,9 @@ impl PairBias {
 #[derive(Debug, Clone)]
 pub struct GraphTransformer {
     encoder: Mlp,
+    pairs: PairInputs,
     pair_bias: Option<PairBias>,
+    message: Option<Message>,
     blocks: Vec<Block>,
     ln_out: LayerNorm,
     decoder: Mlp,
@@ -295,9 +441,14 @@ impl GraphTransformer {
     pub fn load(vb: VarBuilder, cfg: &ModelConfig) -> Result<Self> {
         Ok(GraphTransformer {
             encoder: Mlp::load(vb.pp("encoder"), cfg.features, cfg.mlp, cfg.hidden)?,
+            pairs: PairInputs::new(cfg),
             pair_bias: match cfg.pair_hidden {
                 0 => None,
                 _ => Some(PairBias::load(vb.pp("pair_bias"), cfg)?),
+            },
+            message: match cfg.messages {
+                false => None,
+                true => Some(Message::load(vb.pp("message"), cfg)?),
             },
             blocks: (0..cfg.blocks)
                 .map(|i| Block::load(vb.pp(format!("blocks.{i}")), cfg))
@@ -319,11 +470,17 @@ impl GraphTransformer {
             Some(m) => Some(((m - 1.0)? * 1e9)?.unsqueeze(1)?.unsqueeze(1)?),
             None => None,
         };
-        let pair_bias = match &self.pair_bias {
-            Some(p) => Some(p.forward(x)?),
-            None => None,
+        let (pair_bias, pair_hidden) = match &self.pair_bias {
+            Some(p) => {
+                let (bias, hidden) = p.forward(&self.pairs.forward(x)?)?;
+                (Some(bias), Some(hidden))
+            }
+            None => (None, None),
         };
         let mut h = self.encoder.forward(x)?;
+        if let (Some(message), Some(hidden)) = (&self.message, &pair_hidden) {
+            h = (h + message.forward(hidden, mask)?)?;
+        }
         let mut last = None;
         for (l, block) in self.blocks.iter().enumerate() {
             let bias = match (&pair_bias, &key_mask) {

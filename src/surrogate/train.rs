@@ -4,7 +4,9 @@
 //! checkpoint every K steps.
 //! A run resumes from its checkpoint: weights and step (AdamW's moments start afresh).
 //! A new run can instead start from another model's weights and config (fine-tuning, e.g.
-//! on new data), with a schedule of its own; its metrics name that model.
+//! on new data), with a schedule of its own; its metrics name that model. Growing it instead
+//! takes a wider architecture (more pair inputs, a message path) and keeps the model's
+//! outputs at the start ([`grow`]).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -226,6 +228,40 @@ pub fn load_samples(dirs: &[PathBuf], split: u8) -> Result<Vec<Sample>> {
     Ok(out)
 }
 
+/// Copies a model's weights into a grown architecture's fresh ones, so that it starts by
+/// computing what the model did: a tensor of the same shape is copied; a weight with more
+/// input columns (new pair inputs) gets the model's columns first and zeros after; a tensor
+/// the model lacks keeps its initialisation (the message path's output layer starts at zero).
+/// A model tensor that the architecture drops or narrows is not growth, and is named.
+pub fn grow(
+    vm: &VarMap,
+    from: &std::collections::HashMap<String, Tensor>,
+) -> std::result::Result<(), String> {
+    let vars = vm.data().lock().expect("not poisoned");
+    let mut names: Vec<&String> = from.keys().collect();
+    names.sort();
+    for name in names {
+        let old = &from[name];
+        let var = vars
+            .get(name)
+            .ok_or_else(|| format!("tensor {name}: the grown architecture has no such tensor"))?;
+        let (o, n) = (old.dims(), var.dims());
+        let value = if o == n {
+            old.clone()
+        } else if o.len() == 2 && n.len() == 2 && o[0] == n[0] && o[1] < n[1] {
+            let zeros = Tensor::zeros((n[0], n[1] - o[1]), old.dtype(), old.device())
+                .map_err(|e| e.to_string())?;
+            Tensor::cat(&[old, &zeros], 1).map_err(|e| e.to_string())?
+        } else {
+            return Err(format!(
+                "tensor {name} has shape {o:?}; growing to {n:?} only adds input columns"
+            ));
+        };
+        var.set(&value).map_err(|e| format!("tensor {name}: {e}"))?;
+    }
+    Ok(())
+}
+
 fn read_metrics(dir: &Path) -> Result<Metrics> {
     let path = dir.join("metrics.json");
     serde_json::from_str(&read_file(&path)?).map_err(|e| Error::Parse {
@@ -234,13 +270,24 @@ fn read_metrics(dir: &Path) -> Result<Metrics> {
     })
 }
 
+/// Where a new run's weights come from, when not fresh.
+#[derive(Debug, Clone, Copy)]
+pub struct InitFrom<'a> {
+    /// A model directory.
+    pub model: &'a Path,
+    /// Use the architecture of the config passed to [`train`], a superset of the model's,
+    /// instead of the model's own (see [`grow`]).
+    pub grow: bool,
+}
+
 /// Trains (or resumes) the model in `out`. A new run uses `config` and fresh weights, or,
-/// with `init`, that model's config and weights; a resumed run keeps what is in `out`.
+/// with `init`, that model's weights and config (its normalisation and turbine always; its
+/// architecture unless growing); a resumed run keeps what is in `out`.
 pub fn train(
     data: &[PathBuf],
     out: &Path,
     config: SurrogateConfig,
-    init: Option<&Path>,
+    init: Option<InitFrom>,
     settings: TrainSettings,
     device: &Device,
 ) -> Result<Metrics> {
@@ -256,9 +303,21 @@ pub fn train(
     let resuming = weights.exists();
     // A resumed run starts from its own checkpoint; `init` only seeds a new one.
     let init = if resuming { None } else { init };
-    let start_from = if resuming { Some(out) } else { init };
+    let start_from = if resuming {
+        Some(InitFrom {
+            model: out,
+            grow: false,
+        })
+    } else {
+        init
+    };
     let config = match start_from {
-        Some(dir) => SurrogateConfig::load(dir)?,
+        Some(InitFrom { model, grow: true }) => SurrogateConfig {
+            preset: config.preset,
+            model: config.model,
+            ..SurrogateConfig::load(model)?
+        },
+        Some(InitFrom { model, .. }) => SurrogateConfig::load(model)?,
         None => config,
     };
     config
@@ -285,10 +344,18 @@ pub fn train(
         &config.model,
     )
     .map_err(candle_err("building the model"))?;
-    if let Some(dir) = start_from {
-        let w = dir.join("model.safetensors");
-        super::load_weights(&w, &config.model, device)?;
-        vm.load(&w).map_err(candle_err(w.display()))?;
+    if let Some(from) = start_from {
+        let w = from.model.join("model.safetensors");
+        let own = SurrogateConfig::load(from.model)?.model;
+        let tensors = super::load_weights(&w, &own, device)?;
+        if from.grow {
+            grow(&vm, &tensors).map_err(|reason| Error::Parse {
+                path: w.clone(),
+                reason,
+            })?;
+        } else {
+            vm.load(&w).map_err(candle_err(w.display()))?;
+        }
     }
     let mut metrics = if resuming {
         Metrics {
@@ -306,10 +373,10 @@ pub fn train(
             history: Vec::new(),
             wall_seconds: 0.0,
             init: init
-                .map(|dir| -> Result<Init> {
-                    let m = read_metrics(dir)?;
+                .map(|from| -> Result<Init> {
+                    let m = read_metrics(from.model)?;
                     Ok(Init {
-                        model: dir.to_owned(),
+                        model: from.model.to_owned(),
                         step: m.step,
                         data: m.data,
                         wall_seconds: m.wall_seconds,
