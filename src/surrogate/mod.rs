@@ -26,6 +26,7 @@ use std::path::{Path, PathBuf};
 
 use candle_core::{DType, Device, Tensor};
 use candle_nn::{VarBuilder, VarMap};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{read_file, Error, Result};
@@ -211,8 +212,10 @@ pub struct Surrogate {
     device: Device,
 }
 
-/// Configurations per forward pass: bounds the (B, H, N, N) attention tensors.
-const CHUNK: usize = 256;
+/// Configurations per forward pass. The chunks run in parallel, since candle's elementwise
+/// ops (the pair MLP's GELU over B·N² pairs is most of the work) use one thread each; the
+/// size is fixed, so that outputs do not depend on the number of threads.
+const CHUNK: usize = 32;
 
 impl Surrogate {
     /// The model shipped in `models/` (used when none is named).
@@ -326,20 +329,22 @@ impl FarmPower for SurrogateFarm<'_> {
             ));
         }
         let scale = self.reference_power;
-        for (rows, out) in yaw.chunks(CHUNK * n).zip(power.chunks_mut(CHUNK * n)) {
-            let x = self.surrogate.features(&self.base, n, rows)?;
-            let y = self
-                .surrogate
-                .model
-                .forward(&x, None)
-                .and_then(|y| y.flatten_all())
-                .and_then(|y| y.to_vec1::<f32>())
-                .map_err(candle_err("forward"))?;
-            for (o, v) in out.iter_mut().zip(y) {
-                // Power is never negative; the model's raw output can be, slightly.
-                *o = (v as f64).max(0.0) * scale;
-            }
-        }
-        Ok(())
+        yaw.par_chunks(CHUNK * n)
+            .zip(power.par_chunks_mut(CHUNK * n))
+            .try_for_each(|(rows, out)| {
+                let x = self.surrogate.features(&self.base, n, rows)?;
+                let y = self
+                    .surrogate
+                    .model
+                    .forward(&x, None)
+                    .and_then(|y| y.flatten_all())
+                    .and_then(|y| y.to_vec1::<f32>())
+                    .map_err(candle_err("forward"))?;
+                for (o, v) in out.iter_mut().zip(y) {
+                    // Power is never negative; the model's raw output can be, slightly.
+                    *o = (v as f64).max(0.0) * scale;
+                }
+                Ok(())
+            })
     }
 }

@@ -396,7 +396,10 @@ impl PairBias {
     }
 }
 
-/// Messages: W · Σ over keys j of the pair MLP's hidden layer h_ij, + b, added to each
+/// The messages' sum over keys is multiplied by this.
+pub const MESSAGE_SCALE: f64 = 1.0 / 16.0;
+
+/// Messages: W · (Σ over keys j of the pair MLP's hidden layer h_ij) / 16 + b, added to each
 /// query's encoding. Sharing the pair MLP's hidden layer keeps them nearly free: an MLP of
 /// their own over the N² pairs tripled the training step.
 #[derive(Debug, Clone)]
@@ -421,7 +424,9 @@ impl Message {
             Some(m) => hidden.broadcast_mul(&m.reshape((b, 1, n, 1))?)?.sum(2)?,
             None => hidden.sum(2)?,
         };
-        self.out.forward(&sum)
+        // A sum over up to ~100 keys: scaled so that the map's inputs are O(1), as other
+        // layers' are, and Adam's steps on it move the output no more than theirs.
+        self.out.forward(&(sum * MESSAGE_SCALE)?)
     }
 }
 
