@@ -1267,7 +1267,21 @@ fn replay(args: ReplayArgs) -> Result<()> {
     Ok(())
 }
 
+/// candle allocates a fresh buffer for every op's output, and glibc serves the large ones
+/// with mmap and unmaps them on free, so every training step page-faulted its tensors in
+/// anew: three quarters of the CPU time went to the kernel. Serving everything from the heap,
+/// and keeping what is freed, cut a step's system time by 90 %.
+fn keep_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only sets allocator parameters; any value is valid to pass.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_MAX, 0);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, libc::c_int::MAX);
+    }
+}
+
 fn train(args: TrainArgs) -> Result<()> {
+    keep_freed_memory();
     use wakesteer::surrogate::train::{InitFrom, TrainSettings};
     use wakesteer::surrogate::{ModelConfig, Normalisation, SurrogateConfig};
     let model = ModelConfig::preset(&args.preset).with_context(|| {
@@ -1320,6 +1334,7 @@ fn train(args: TrainArgs) -> Result<()> {
 }
 
 fn evaluate(args: EvaluateArgs) -> Result<()> {
+    keep_freed_memory();
     let surrogate = wakesteer::surrogate::Surrogate::load(&args.model, &device(args.device)?)?;
     let report = wakesteer::surrogate::evaluate::evaluate(&surrogate, &args.data, &args.plots)?;
     println!("{}", serde_json::to_string_pretty(&report)?);
