@@ -322,7 +322,7 @@ impl Block {
     }
 }
 
-/// What every ordered pair (query i, key j) feeds the pair MLPs.
+/// What every ordered pair (query i, key j) feeds the pair MLP.
 #[derive(Debug, Clone)]
 pub struct PairInputs {
     offset_scale: f64,
