@@ -1269,8 +1269,8 @@ fn replay(args: ReplayArgs) -> Result<()> {
 
 /// candle allocates a fresh buffer for every op's output, and glibc serves the large ones
 /// with mmap and unmaps them on free, so every training step page-faulted its tensors in
-/// anew: three quarters of the CPU time went to the kernel. Serving everything from the heap,
-/// and keeping what is freed, cut a step's system time by 90 %.
+/// anew: 25 s of 83 s CPU time over 40 steps went to the kernel. Serving everything from the
+/// heap, and keeping what is freed, cut that to 5 s.
 fn keep_freed_memory() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     // SAFETY: mallopt only sets allocator parameters; any value is valid to pass.

@@ -213,8 +213,8 @@ pub struct Surrogate {
 }
 
 /// Configurations per forward pass. The chunks run in parallel, since candle's elementwise
-/// ops (the pair MLP's GELU over B·N² pairs is most of the work) use one thread each; the
-/// size is fixed, so that outputs do not depend on the number of threads.
+/// ops (among them the pair MLP's GELU over B·N² pairs) use one thread each; the size is
+/// fixed, so that outputs do not depend on the number of threads.
 const CHUNK: usize = 32;
 
 impl Surrogate {
