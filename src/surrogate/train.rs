@@ -228,8 +228,8 @@ pub fn load_samples(dirs: &[PathBuf], split: u8) -> Result<Vec<Sample>> {
     Ok(out)
 }
 
-/// Copies a model's weights into a grown architecture's fresh ones, so that it starts by
-/// computing what the model did: a tensor of the same shape is copied; a weight with more
+/// Copies a model's weights into fresh ones, of its own architecture (every tensor as is)
+/// or of a grown one, so that the run starts by computing what the model did: a tensor of the same shape is copied; a weight with more
 /// input columns (new pair inputs) gets the model's columns first and zeros after; a tensor
 /// the model lacks keeps its initialisation (the message path's output layer starts at zero).
 /// A model tensor that the architecture drops or narrows is not growth, and is named.
@@ -311,14 +311,18 @@ pub fn train(
     } else {
         init
     };
-    let config = match start_from {
-        Some(InitFrom { model, grow: true }) => SurrogateConfig {
+    // The starting model's own config: its architecture is what its weights have.
+    let start_config = start_from
+        .map(|from| SurrogateConfig::load(from.model))
+        .transpose()?;
+    let config = match (start_from, &start_config) {
+        (Some(InitFrom { grow: true, .. }), Some(own)) => SurrogateConfig {
             preset: config.preset,
             model: config.model,
-            ..SurrogateConfig::load(model)?
+            ..own.clone()
         },
-        Some(InitFrom { model, .. }) => SurrogateConfig::load(model)?,
-        None => config,
+        (_, Some(own)) => own.clone(),
+        (_, None) => config,
     };
     config
         .model
@@ -338,24 +342,17 @@ pub fn train(
         validation.truncate(settings.validation_samples);
     }
 
-    let mut vm = VarMap::new();
+    let vm = VarMap::new();
     let model = GraphTransformer::load(
         VarBuilder::from_varmap(&vm, DType::F32, device),
         &config.model,
     )
     .map_err(candle_err("building the model"))?;
-    if let Some(from) = start_from {
+    if let (Some(from), Some(own)) = (start_from, &start_config) {
         let w = from.model.join("model.safetensors");
-        let own = SurrogateConfig::load(from.model)?.model;
-        let tensors = super::load_weights(&w, &own, device)?;
-        if from.grow {
-            grow(&vm, &tensors).map_err(|reason| Error::Parse {
-                path: w.clone(),
-                reason,
-            })?;
-        } else {
-            vm.load(&w).map_err(candle_err(w.display()))?;
-        }
+        let tensors = super::load_weights(&w, &own.model, device)?;
+        // Into the model's own architecture this is a plain copy of every tensor.
+        grow(&vm, &tensors).map_err(|reason| Error::Parse { path: w, reason })?;
     }
     let mut metrics = if resuming {
         Metrics {
