@@ -39,7 +39,7 @@ use sha2::{Digest, Sha256};
 
 use crate::error::{Error, Result};
 use crate::layout::playgen::{self, Limits, Style, TurbineCount};
-use crate::objective::WindCondition;
+use crate::objective::{FarmModel, WindCondition};
 use crate::optimise::{Budget, GaSettings, Optimiser, Problem};
 use crate::turbine::Turbine;
 use crate::wake::{RotorAverage, Variant, WakeModel};
@@ -92,6 +92,12 @@ pub struct Spec {
     /// Absent in datasets made before it existed, which used the paper's.
     #[serde(default)]
     pub sampling: Sampling,
+    /// Enhanced: the model the GA optimised, when it is not the wake model that labels every
+    /// sample, e.g. `surrogate sha256:…`. A surrogate's own optima are where it is most
+    /// wrong (it promises gains the wake model does not give), so its GA runs, labelled by
+    /// the wake model, are the data that teach it there. Absent: the wake model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ga_objective: Option<String>,
 }
 
 impl Spec {
@@ -122,6 +128,7 @@ impl Spec {
             },
             turbine: Turbine::v80(),
             sampling: Sampling::Paper,
+            ga_objective: None,
         }
     }
 
@@ -139,6 +146,12 @@ impl Spec {
             return Err(Error::invalid(
                 "samples_per_scenario",
                 "counts must be at least 1",
+            ));
+        }
+        if self.kind == Kind::Standard && self.ga_objective.is_some() {
+            return Err(Error::invalid(
+                "ga_objective",
+                "only the enhanced kind runs a GA",
             ));
         }
         self.ga.validate()?;
@@ -215,7 +228,13 @@ pub struct Sample {
 }
 
 /// Simulates one scenario: a random style, farm and wind, then its yaw configurations.
-pub fn scenario(spec: &Spec, model: &WakeModel, id: u64) -> Result<Vec<Sample>> {
+/// `ga_model` is the enhanced kind's GA objective when not `model` (see [`Spec::ga_objective`]).
+pub fn scenario(
+    spec: &Spec,
+    model: &WakeModel,
+    ga_model: Option<&dyn FarmModel>,
+    id: u64,
+) -> Result<Vec<Sample>> {
     let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
     rng.set_stream(id);
     let style = Style::ALL[rng.gen_range(0..Style::ALL.len())];
@@ -260,8 +279,9 @@ pub fn scenario(spec: &Spec, model: &WakeModel, id: u64) -> Result<Vec<Sample>> 
             .collect(),
         Kind::Enhanced => {
             let all = vec![true; n];
+            let ga_flow = ga_model.map(|m| m.prepare(&xy, wind)).transpose()?;
             let problem = Problem {
-                objective: &flow,
+                objective: ga_flow.as_deref().unwrap_or(&flow),
                 xy: &xy,
                 wd: wind.wd,
                 rotor_diameter: spec.turbine.diameter,
@@ -409,7 +429,7 @@ fn part_name(file: u64) -> String {
     format!("part-{file:05}.safetensors")
 }
 
-fn sha256(bytes: &[u8]) -> String {
+pub(crate) fn sha256(bytes: &[u8]) -> String {
     Sha256::digest(bytes)
         .iter()
         .map(|b| format!("{b:02x}"))
@@ -540,9 +560,27 @@ pub fn generate(
     spec: &Spec,
     shard: Shard,
     dir: &Path,
+    ga_model: Option<&dyn FarmModel>,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<RunReport> {
     spec.validate()?;
+    if spec.ga_objective.is_some() != ga_model.is_some() {
+        return Err(Error::invalid(
+            "ga_objective",
+            "give the GA's model exactly when the spec names one",
+        ));
+    }
+    if let Some(m) = ga_model.filter(|m| m.rotor_diameter() != spec.turbine.diameter) {
+        return Err(Error::invalid(
+            "ga_objective",
+            format!(
+                "the {} describes a {} m rotor, the dataset's turbine has {} m",
+                m.name(),
+                m.rotor_diameter(),
+                spec.turbine.diameter
+            ),
+        ));
+    }
     std::fs::create_dir_all(dir).map_err(|source| Error::Io {
         path: dir.to_owned(),
         source,
@@ -559,7 +597,7 @@ pub fn generate(
             .clone()
             .into_par_iter()
             .map(|id| {
-                let s = scenario(spec, &model, id);
+                let s = scenario(spec, &model, ga_model, id);
                 progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
                 s
             })

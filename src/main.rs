@@ -231,6 +231,13 @@ struct DatagenArgs {
     /// How wind directions and (standard) yaws are drawn: the paper's, or rich in deep wakes.
     #[arg(long, value_enum, default_value = "paper")]
     sampling: wakesteer::dataset::Sampling,
+    /// Enhanced: the model the GA optimises. With `surrogate`, the GA searches the
+    /// surrogate's optima and the wake model labels them: data where the surrogate is wrong.
+    #[arg(long, value_enum, default_value = "wake")]
+    ga_backend: Backend,
+    /// Surrogate model directory (with `--ga-backend surrogate`).
+    #[arg(long)]
+    model: Option<PathBuf>,
     /// Worker threads (default: all cores). The output does not depend on it.
     #[arg(long)]
     threads: Option<usize>,
@@ -732,6 +739,11 @@ fn datagen(args: DatagenArgs) -> Result<()> {
     if let Some(f) = args.scenarios_per_file {
         spec.scenarios_per_file = f;
     }
+    let ga_model = match args.ga_backend {
+        Backend::Wake => None,
+        Backend::Surrogate => Some(load_surrogate(&args.model)?),
+    };
+    spec.ga_objective = ga_model.as_ref().map(|m| m.identity.clone());
     let files = spec.n_files();
     let mine = (args.shard.index..files)
         .step_by(args.shard.count as usize)
@@ -746,7 +758,12 @@ fn datagen(args: DatagenArgs) -> Result<()> {
         )?
         .progress_chars("=> "),
     );
-    let run = || dataset::generate(&spec, args.shard, &args.output, &|n| bar.set_position(n));
+    let run = || {
+        let ga_model = ga_model.as_ref().map(|m| m as &dyn FarmModel);
+        dataset::generate(&spec, args.shard, &args.output, ga_model, &|n| {
+            bar.set_position(n)
+        })
+    };
     let report = match args.threads {
         Some(t) => rayon::ThreadPoolBuilder::new()
             .num_threads(t)

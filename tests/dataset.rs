@@ -41,7 +41,7 @@ fn generate(spec: &Spec, shard: Shard, dir: &Path, threads: usize) {
         .num_threads(threads)
         .build()
         .unwrap()
-        .install(|| dataset::generate(spec, shard, dir, &|_| {}).unwrap());
+        .install(|| dataset::generate(spec, shard, dir, None, &|_| {}).unwrap());
 }
 
 #[test]
@@ -94,7 +94,7 @@ fn samples_are_what_the_wake_model_computes() {
     let spec = small(Kind::Enhanced);
     let model = wakesteer::WakeModel::new(spec.turbine.clone(), spec.variant, spec.rotor_average);
     for id in [0, 7] {
-        let samples = dataset::scenario(&spec, &model, id).unwrap();
+        let samples = dataset::scenario(&spec, &model, None, id).unwrap();
         assert_eq!(samples.len(), 6);
         for s in &samples {
             assert!(s.yaw.iter().all(|y| (-30.0..=30.0).contains(y)));
@@ -119,7 +119,7 @@ fn samples_are_what_the_wake_model_computes() {
 fn depth_and_unyawed(spec: &Spec) -> (f64, f64) {
     let model = wakesteer::WakeModel::new(spec.turbine.clone(), spec.variant, spec.rotor_average);
     let samples: Vec<_> = (0..spec.scenarios)
-        .flat_map(|id| dataset::scenario(spec, &model, id).unwrap())
+        .flat_map(|id| dataset::scenario(spec, &model, None, id).unwrap())
         .collect();
     for s in &samples {
         assert!(s.yaw.iter().all(|y| (-30.0..=30.0).contains(y)));
@@ -158,7 +158,7 @@ fn deep_wake_sampling_gives_deeper_wakes_and_unyawed_farms() {
 fn a_manifest_from_before_sampling_existed_reads_as_the_papers() {
     let dir = tmp("old-manifest");
     let spec = small(Kind::Standard);
-    dataset::generate(&spec, Shard { index: 0, count: 1 }, &dir, &|_| {}).unwrap();
+    dataset::generate(&spec, Shard { index: 0, count: 1 }, &dir, None, &|_| {}).unwrap();
     let path = dir.join("manifest.json");
     let text = std::fs::read_to_string(&path).unwrap();
     let old = text.replace(",\n    \"sampling\": \"paper\"", "");
@@ -239,9 +239,9 @@ fn verify_catches_corruption_and_missing_parts() {
 fn merge_refuses_shards_of_different_datasets() {
     let (a, b, out) = (tmp("ma"), tmp("mb"), tmp("mo"));
     let mut spec = small(Kind::Standard);
-    dataset::generate(&spec, Shard { index: 0, count: 2 }, &a, &|_| {}).unwrap();
+    dataset::generate(&spec, Shard { index: 0, count: 2 }, &a, None, &|_| {}).unwrap();
     spec.seed += 1;
-    dataset::generate(&spec, Shard { index: 1, count: 2 }, &b, &|_| {}).unwrap();
+    dataset::generate(&spec, Shard { index: 1, count: 2 }, &b, None, &|_| {}).unwrap();
     let e = dataset::merge(&[a.clone(), b.clone()], &out).unwrap_err();
     assert!(e.to_string().contains("different arguments"), "{e}");
     for d in [a, b, out] {

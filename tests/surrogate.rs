@@ -59,7 +59,7 @@ fn tiny_data() -> PathBuf {
         scenarios_per_file: 400,
         ..Spec::new(Kind::Standard, 800, 5)
     };
-    dataset::generate(&spec, Shard { index: 0, count: 1 }, &dir, &|_| {}).unwrap();
+    dataset::generate(&spec, Shard { index: 0, count: 1 }, &dir, None, &|_| {}).unwrap();
     dir
 }
 
@@ -251,8 +251,60 @@ fn a_tiny_model_learns_round_trips_and_optimises() {
     fine_tuning_starts_from_the_given_model(&data, &out, &last.validation, settings.clone());
     growing_starts_from_the_models_outputs(&data, &config, settings);
     same_json_contract_as_the_wake_backend(&out);
+    enhanced_data_can_search_its_optima(&s);
     the_controller_decides_and_replays_with_it(&out);
     bad_weights_are_named(&out);
+}
+
+/// `datagen --kind enhanced --ga-backend surrogate`: the GA runs on the surrogate, the wake
+/// model labels what it found, and the manifest names the surrogate.
+fn enhanced_data_can_search_its_optima(s: &Surrogate) {
+    let spec = Spec {
+        min_turbines: 3,
+        max_turbines: 6,
+        // Every individual: the first generation is random, the same for either objective.
+        samples_per_scenario: 1000,
+        scenarios_per_file: 2,
+        ga: wakesteer::optimise::GaSettings {
+            population: 8,
+            generations: 3,
+            ..Spec::new(Kind::Enhanced, 2, 9).ga
+        },
+        ga_objective: Some(s.identity.clone()),
+        ..Spec::new(Kind::Enhanced, 2, 9)
+    };
+    let truth = WakeModel::new(spec.turbine.clone(), spec.variant, spec.rotor_average);
+    for id in 0..spec.scenarios {
+        let on_surrogate = dataset::scenario(&spec, &truth, Some(s), id).unwrap();
+        let on_truth = dataset::scenario(&spec, &truth, None, id).unwrap();
+        // Same farm, wind and GA seed: only the objective differs.
+        assert_eq!(on_surrogate[0].xy, on_truth[0].xy);
+        assert_eq!(on_surrogate[0].wind, on_truth[0].wind);
+        let yaws = |v: &[dataset::Sample]| v.iter().map(|x| x.yaw.clone()).collect::<Vec<_>>();
+        assert_ne!(yaws(&on_surrogate), yaws(&on_truth), "scenario {id}");
+        for x in &on_surrogate {
+            let r = truth
+                .prepare(&x.xy, x.wind)
+                .unwrap()
+                .evaluate(&x.yaw)
+                .unwrap();
+            assert_eq!(r.power, x.power, "labelled by the wake model");
+        }
+    }
+    let dir = temp_dir("surrogate-enhanced");
+    let all = Shard { index: 0, count: 1 };
+    dataset::generate(&spec, all, &dir, Some(s), &|_| {}).unwrap();
+    let named = dataset::verify(&dir).unwrap().spec.ga_objective.unwrap();
+    assert!(named.starts_with("surrogate sha256:"), "{named}");
+    let e = dataset::generate(&spec, all, &dir, None, &|_| {}).unwrap_err();
+    assert!(e.to_string().contains("ga_objective"), "{e}");
+    let standard = Spec {
+        kind: Kind::Standard,
+        ..spec
+    };
+    let e = dataset::generate(&standard, all, &dir, Some(s), &|_| {}).unwrap_err();
+    assert!(e.to_string().contains("only the enhanced kind"), "{e}");
+    std::fs::remove_dir_all(dir).unwrap();
 }
 
 fn fine_tuning_starts_from_the_given_model(

@@ -208,6 +208,8 @@ pub fn load_weights(
 pub struct Surrogate {
     pub config: SurrogateConfig,
     pub dir: PathBuf,
+    /// `surrogate sha256:…` of the weights file as loaded: names the model in what it made.
+    pub identity: String,
     model: GraphTransformer,
     device: Device,
 }
@@ -223,12 +225,19 @@ impl Surrogate {
 
     pub fn load(dir: &Path, device: &Device) -> Result<Self> {
         let config = SurrogateConfig::load(dir)?;
-        let tensors = load_weights(&dir.join("model.safetensors"), &config.model, device)?;
+        let weights = dir.join("model.safetensors");
+        let bytes = std::fs::read(&weights).map_err(|source| Error::Io {
+            path: weights.clone(),
+            source,
+        })?;
+        let identity = format!("surrogate sha256:{}", crate::dataset::sha256(&bytes));
+        let tensors = load_weights(&weights, &config.model, device)?;
         let vb = VarBuilder::from_tensors(tensors, DType::F32, device);
         let model = GraphTransformer::load(vb, &config.model).map_err(candle_err(dir.display()))?;
         Ok(Surrogate {
             config,
             dir: dir.to_owned(),
+            identity,
             model,
             device: device.clone(),
         })
