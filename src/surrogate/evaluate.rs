@@ -50,10 +50,21 @@ pub struct YawQuality {
     pub ratio: f64,
 }
 
+/// The test split of one dataset directory.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DataTest {
+    pub data: PathBuf,
+    pub test: Accuracy,
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Report {
     pub model: PathBuf,
+    /// All the datasets' test splits together, then each one's (when there are several):
+    /// the model can be accurate on random yaws and wrong on its own optima.
     pub test: Accuracy,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub test_by_data: Vec<DataTest>,
     pub sweeps: Vec<Sweep>,
     pub yaw_quality: Vec<YawQuality>,
 }
@@ -88,16 +99,37 @@ pub fn evaluate(surrogate: &Surrogate, data: &[PathBuf], out: &Path) -> Result<R
         path: out.to_owned(),
         source,
     })?;
-    let test = load_samples(data, 2)?;
-    if test.is_empty() {
-        return Err(Error::invalid("data", "no test samples"));
+    let test_of = |dirs: &[PathBuf]| {
+        let samples = load_samples(dirs, 2)?;
+        if samples.is_empty() {
+            return Err(Error::invalid("data", "no test samples"));
+        }
+        accuracy(
+            surrogate.model(),
+            &surrogate.config,
+            &samples,
+            surrogate.device(),
+        )
+    };
+    let test = test_of(data)?;
+    let mut distinct: Vec<&PathBuf> = Vec::new();
+    for d in data {
+        if !distinct.contains(&d) {
+            distinct.push(d);
+        }
     }
-    let test = accuracy(
-        surrogate.model(),
-        &surrogate.config,
-        &test,
-        surrogate.device(),
-    )?;
+    let test_by_data = match distinct.len() {
+        1 => Vec::new(),
+        _ => distinct
+            .into_iter()
+            .map(|d| {
+                Ok(DataTest {
+                    data: d.clone(),
+                    test: test_of(std::slice::from_ref(d))?,
+                })
+            })
+            .collect::<Result<_>>()?,
+    };
     let truth = WakeModel::new(
         crate::turbine::Turbine::v80(),
         Variant::Niayifar,
@@ -223,6 +255,7 @@ pub fn evaluate(surrogate: &Surrogate, data: &[PathBuf], out: &Path) -> Result<R
     let report = Report {
         model: surrogate.dir.clone(),
         test,
+        test_by_data,
         sweeps,
         yaw_quality,
     };

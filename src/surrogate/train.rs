@@ -302,6 +302,13 @@ pub fn train(
     let weights = out.join("model.safetensors");
     let resuming = weights.exists();
     // A resumed run starts from its own checkpoint; `init` only seeds a new one.
+    if let (true, Some(from)) = (resuming, &init) {
+        tracing::warn!(
+            "{} holds a checkpoint, so the run resumes it and ignores the model to start from, {}",
+            out.display(),
+            from.model.display()
+        );
+    }
     let init = if resuming { None } else { init };
     let start_from = if resuming {
         Some(InitFrom {
