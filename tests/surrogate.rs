@@ -298,6 +298,10 @@ fn enhanced_data_can_search_its_optima(s: &Surrogate) {
     assert!(named.starts_with("surrogate sha256:"), "{named}");
     let e = dataset::generate(&spec, all, &dir, None, &|_| {}).unwrap_err();
     assert!(e.to_string().contains("ga_objective"), "{e}");
+    let mut larger = spec.clone();
+    larger.turbine.diameter = 120.0;
+    let e = dataset::generate(&larger, all, &dir, Some(s), &|_| {}).unwrap_err();
+    assert!(e.to_string().contains("80 m rotor"), "{e}");
     let standard = Spec {
         kind: Kind::Standard,
         ..spec
