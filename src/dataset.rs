@@ -663,10 +663,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Manifest> {
 
 fn read_part(dir: &Path, entry: &FileEntry) -> Result<Vec<u8>> {
     let path = dir.join(&entry.name);
-    let bytes = std::fs::read(&path).map_err(|source| Error::Io {
-        path: path.clone(),
-        source,
-    })?;
+    let bytes = crate::error::read_bytes(&path)?;
     if sha256(&bytes) != entry.sha256 {
         return Err(Error::Parse {
             path,

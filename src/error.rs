@@ -56,6 +56,14 @@ pub fn ensure_finite(name: &str, values: &[f64]) -> Result<()> {
     }
 }
 
+/// Reads a whole file's bytes, mapping the failure to [`Error::Io`] with its path.
+pub fn read_bytes(path: &std::path::Path) -> Result<Vec<u8>> {
+    std::fs::read(path).map_err(|source| Error::Io {
+        path: path.to_owned(),
+        source,
+    })
+}
+
 /// Reads a whole file, mapping the failure to [`Error::Io`] with its path.
 pub fn read_file(path: &std::path::Path) -> Result<String> {
     std::fs::read_to_string(path).map_err(|source| Error::Io {

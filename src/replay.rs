@@ -47,10 +47,7 @@ impl Recording {
     /// Reads a recording. A file that is not a wakesteer recording, or one of another format
     /// version, is refused with the reason; a truncated one is read as far as it goes.
     pub fn read(path: &Path) -> Result<Self> {
-        let bytes = std::fs::read(path).map_err(|source| Error::Io {
-            path: path.to_owned(),
-            source,
-        })?;
+        let bytes = crate::error::read_bytes(path)?;
         let bad = |reason: String| Error::Parse {
             path: path.to_owned(),
             reason,

@@ -29,7 +29,7 @@ use candle_nn::{VarBuilder, VarMap};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{read_file, Error, Result};
+use crate::error::{read_bytes, read_file, Error, Result};
 use crate::objective::{check_yaw_batch, FarmModel, FarmPower, WindCondition, WindFrame};
 use crate::turbine::Turbine;
 pub use model::{GraphTransformer, ModelConfig};
@@ -152,10 +152,11 @@ pub fn expected_shapes(cfg: &ModelConfig) -> Result<HashMap<String, Vec<usize>>>
         .collect())
 }
 
-/// Reads weights and checks them against the architecture: a missing, extra or wrong-shaped
-/// tensor is named.
+/// Parses weights (`bytes`, read from `path`) and checks them against the architecture: a
+/// missing, extra or wrong-shaped tensor is named.
 pub fn load_weights(
     path: &Path,
+    bytes: &[u8],
     cfg: &ModelConfig,
     device: &Device,
 ) -> Result<HashMap<String, Tensor>> {
@@ -163,7 +164,7 @@ pub fn load_weights(
         path: path.to_owned(),
         reason,
     };
-    let tensors = candle_core::safetensors::load(path, device)
+    let tensors = candle_core::safetensors::load_buffer(bytes, device)
         .map_err(|e| bad(format!("not readable as safetensors: {e}")))?;
     let expected = expected_shapes(cfg)?;
     let mut names: Vec<&String> = expected.keys().collect();
@@ -226,12 +227,10 @@ impl Surrogate {
     pub fn load(dir: &Path, device: &Device) -> Result<Self> {
         let config = SurrogateConfig::load(dir)?;
         let weights = dir.join("model.safetensors");
-        let bytes = std::fs::read(&weights).map_err(|source| Error::Io {
-            path: weights.clone(),
-            source,
-        })?;
+        // Read once: the identity names exactly the weights that were loaded.
+        let bytes = read_bytes(&weights)?;
         let identity = format!("surrogate sha256:{}", crate::dataset::sha256(&bytes));
-        let tensors = load_weights(&weights, &config.model, device)?;
+        let tensors = load_weights(&weights, &bytes, &config.model, device)?;
         let vb = VarBuilder::from_tensors(tensors, DType::F32, device);
         let model = GraphTransformer::load(vb, &config.model).map_err(candle_err(dir.display()))?;
         Ok(Surrogate {

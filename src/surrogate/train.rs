@@ -229,9 +229,10 @@ pub fn load_samples(dirs: &[PathBuf], split: u8) -> Result<Vec<Sample>> {
 }
 
 /// Copies a model's weights into fresh ones, of its own architecture (every tensor as is)
-/// or of a grown one, so that the run starts by computing what the model did: a tensor of the same shape is copied; a weight with more
-/// input columns (new pair inputs) gets the model's columns first and zeros after; a tensor
-/// the model lacks keeps its initialisation (the message path's output layer starts at zero).
+/// or of a grown one, so that the run starts by computing what the model did: a tensor of
+/// the same shape is copied; a weight with more input columns (new pair inputs) gets the
+/// model's columns first and zeros after; a tensor the model lacks keeps its
+/// initialisation (the message path's output layer starts at zero).
 /// A model tensor that the architecture drops or narrows is not growth, and is named.
 pub fn grow(
     vm: &VarMap,
@@ -357,7 +358,8 @@ pub fn train(
     .map_err(candle_err("building the model"))?;
     if let (Some(from), Some(own)) = (start_from, &start_config) {
         let w = from.model.join("model.safetensors");
-        let tensors = super::load_weights(&w, &own.model, device)?;
+        let bytes = crate::error::read_bytes(&w)?;
+        let tensors = super::load_weights(&w, &bytes, &own.model, device)?;
         // Into the model's own architecture this is a plain copy of every tensor.
         grow(&vm, &tensors).map_err(|reason| Error::Parse { path: w, reason })?;
     }
