@@ -69,6 +69,22 @@ pub enum Sampling {
     /// neighbour to it, ±3°), and the yaws of a standard scenario spread uniformly in ±a,
     /// with a = 0 (all unyawed) for a quarter of them and a uniform in (0, 30]° otherwise.
     DeepWakes,
+    /// As deep wakes, but the row is from a random turbine to any of its 12 nearest
+    /// neighbours: diagonals and longer lines of a grid too, whose narrow distant wakes
+    /// nearest-neighbour rows never show (Horns Rev 1's dips at 40°, 130°, 220°, 310°).
+    Alignments,
+}
+
+impl Sampling {
+    /// How many of a turbine's nearest neighbours a scenario's wind may blow from; 0: wd
+    /// uniform.
+    fn row_neighbours(self) -> usize {
+        match self {
+            Sampling::Paper => 0,
+            Sampling::DeepWakes => 1,
+            Sampling::Alignments => 12,
+        }
+    }
 }
 
 /// Everything that determines a dataset's contents (and nothing that does not: shard,
@@ -252,9 +268,10 @@ pub fn scenario(
         rng.gen_range(0.0..360.0),
         rng.gen_range(0.05..0.15),
     );
-    let deep = spec.sampling == Sampling::DeepWakes;
+    let neighbours = spec.sampling.row_neighbours();
+    let deep = neighbours > 0;
     if deep && rng.gen_bool(0.5) {
-        wind.wd = along_a_row(&xy, &mut rng);
+        wind.wd = along_a_row(&xy, neighbours, &mut rng);
     }
     let n = xy.len();
     let flow = model.prepare(&xy, wind)?;
@@ -322,15 +339,20 @@ pub fn scenario(
         .collect())
 }
 
-/// A wind direction [deg] blowing from a random turbine's nearest neighbour onto it, ±3°.
-fn along_a_row(xy: &[[f64; 2]], rng: &mut ChaCha8Rng) -> f64 {
+/// A wind direction [deg] blowing onto a random turbine from one of its `neighbours` nearest
+/// (drawn uniformly), ±3°.
+fn along_a_row(xy: &[[f64; 2]], neighbours: usize, rng: &mut ChaCha8Rng) -> f64 {
     let a = xy[rng.gen_range(0..xy.len())];
     let dist = |p: &[f64; 2]| (p[0] - a[0]).hypot(p[1] - a[1]);
-    let b = xy
-        .iter()
-        .filter(|p| dist(p) > 0.0)
-        .min_by(|p, q| dist(p).total_cmp(&dist(q)))
-        .expect("a farm has at least two turbines");
+    let mut others: Vec<_> = xy.iter().filter(|p| dist(p) > 0.0).collect();
+    assert!(!others.is_empty(), "a farm has at least two turbines");
+    // Stable, so that ties keep the layout's order (and DeepWakes its datasets).
+    others.sort_by(|p, q| dist(p).total_cmp(&dist(q)));
+    let k = match neighbours.min(others.len()) {
+        1 => 0,
+        n => rng.gen_range(0..n),
+    };
+    let b = others[k];
     // The wind comes from b: its bearing seen from a, clockwise from north.
     let bearing = (b[0] - a[0]).atan2(b[1] - a[1]).to_degrees();
     (bearing + rng.gen_range(-3.0..3.0)).rem_euclid(360.0)

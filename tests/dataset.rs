@@ -154,6 +154,60 @@ fn deep_wake_sampling_gives_deeper_wakes_and_unyawed_farms() {
     );
 }
 
+/// The share of scenarios whose wind blows, within 3°, onto some turbine from its nearest
+/// neighbour.
+fn share_along_nearest_rows(spec: &Spec) -> f64 {
+    let model = wakesteer::WakeModel::new(spec.turbine.clone(), spec.variant, spec.rotor_average);
+    let along = (0..spec.scenarios)
+        .filter(|&id| {
+            let s = &dataset::scenario(spec, &model, None, id).unwrap()[0];
+            s.xy.iter().any(|a| {
+                let dist = |p: &[f64; 2]| (p[0] - a[0]).hypot(p[1] - a[1]);
+                let b =
+                    s.xy.iter()
+                        .filter(|p| dist(p) > 0.0)
+                        .min_by(|p, q| dist(p).total_cmp(&dist(q)))
+                        .unwrap();
+                let bearing = (b[0] - a[0]).atan2(b[1] - a[1]).to_degrees();
+                let off = (s.wind.wd - bearing).rem_euclid(360.0);
+                off.min(360.0 - off) <= 3.0 + 1e-9
+            })
+        })
+        .count();
+    along as f64 / spec.scenarios as f64
+}
+
+#[test]
+fn alignment_sampling_blows_along_more_than_nearest_neighbour_rows() {
+    let mut spec = small(Kind::Standard);
+    (spec.scenarios, spec.min_turbines, spec.max_turbines) = (300, 6, 10);
+    spec.sampling = Sampling::Paper;
+    let paper = share_along_nearest_rows(&spec);
+    spec.sampling = Sampling::DeepWakes;
+    let deep = share_along_nearest_rows(&spec);
+    spec.sampling = Sampling::Alignments;
+    let aligned = share_along_nearest_rows(&spec);
+    // Deep wakes: the aligned half always, plus the random half's chance hits (the paper's
+    // share; 0.07, 0.57 and 0.31 at this seed). Alignments: the aligned half picks the
+    // nearest neighbour only a twelfth of the time, though in a farm this small another
+    // turbine's nearest row often runs the same way.
+    assert!(deep > paper + 0.35, "deep {deep:.3} vs paper {paper:.3}");
+    assert!(
+        aligned < deep - 0.15,
+        "alignments {aligned:.3} vs deep {deep:.3}"
+    );
+    let (paper_depth, _) = depth_and_unyawed(&Spec {
+        sampling: Sampling::Paper,
+        ..spec.clone()
+    });
+    let (aligned_depth, aligned_unyawed) = depth_and_unyawed(&spec);
+    assert!((0.15..0.35).contains(&aligned_unyawed), "{aligned_unyawed}");
+    assert!(
+        aligned_depth < paper_depth - 0.01,
+        "alignments {aligned_depth:.4} vs paper {paper_depth:.4}"
+    );
+}
+
 #[test]
 fn a_manifest_from_before_sampling_existed_reads_as_the_papers() {
     let dir = tmp("old-manifest");
