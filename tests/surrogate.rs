@@ -77,6 +77,7 @@ fn every_parameter_receives_a_gradient() {
         pair_hidden: 0,
         wake_cone: None,
         messages: false,
+        mirror_average: false,
         ..tiny()
     };
     // encoder 4, per block 14 (three norms, qkv, out, feed-forward), final norm 2, decoder 4,
@@ -145,6 +146,64 @@ fn permutation_equivariant_and_padding_free() {
     for t in 0..n {
         assert!((yb[0][t] - y[t]).abs() < 1e-5, "turbine {t}");
     }
+}
+
+/// The farm mirrored in the wind axis: cross-wind coordinate and yaw negated.
+fn mirrored(x: &Tensor) -> Tensor {
+    let flip = Tensor::new(&[1f32, -1.0, -1.0, 1.0, 1.0], &Device::Cpu).unwrap();
+    x.broadcast_mul(&flip).unwrap()
+}
+
+#[test]
+fn mirror_average_is_symmetric_and_the_mean_of_both_passes() {
+    let cfg = ModelConfig {
+        mirror_average: true,
+        ..tiny()
+    };
+    let (vm, model) = fresh(&cfg);
+    let plain = GraphTransformer::load(
+        VarBuilder::from_varmap(&vm, DType::F32, &Device::Cpu),
+        &ModelConfig {
+            mirror_average: false,
+            ..cfg
+        },
+    )
+    .unwrap();
+    let run = |m: &GraphTransformer, x: &Tensor, mask: Option<&Tensor>| {
+        m.forward(x, mask).unwrap().to_vec2::<f32>().unwrap()
+    };
+    // A farm of 6 padded to 9 beside a farm of 9.
+    let pad = Tensor::zeros((1, 3, 5), DType::F32, &Device::Cpu).unwrap();
+    let x = Tensor::cat(
+        &[
+            &Tensor::cat(&[&features(6, 5), &pad], 1).unwrap(),
+            &features(9, 8),
+        ],
+        0,
+    )
+    .unwrap();
+    let mut m = vec![1f32; 18];
+    m[6..9].fill(0.0);
+    let mask = Tensor::from_vec(m, (2, 9), &Device::Cpu).unwrap();
+    let (y, ym) = (
+        run(&model, &x, Some(&mask)),
+        run(&model, &mirrored(&x), Some(&mask)),
+    );
+    let (p, pm) = (
+        run(&plain, &x, Some(&mask)),
+        run(&plain, &mirrored(&x), Some(&mask)),
+    );
+    let mut asymmetry = 0f32;
+    for (f, n) in [(0, 6), (1, 9)] {
+        for t in 0..n {
+            assert!((y[f][t] - ym[f][t]).abs() < 1e-5, "farm {f} turbine {t}");
+            let mean = 0.5 * (p[f][t] + pm[f][t]);
+            assert!((y[f][t] - mean).abs() < 1e-5, "farm {f} turbine {t}");
+            asymmetry = asymmetry.max((p[f][t] - pm[f][t]).abs());
+        }
+    }
+    // Without the average the perturbed model is not symmetric: the check above can fail.
+    assert!(asymmetry > 1e-3, "{asymmetry}");
 }
 
 #[test]
@@ -376,6 +435,7 @@ fn growing_starts_from_the_models_outputs(
     let plain = ModelConfig {
         wake_cone: None,
         messages: false,
+        mirror_average: false,
         ..tiny()
     };
     let one = TrainSettings {

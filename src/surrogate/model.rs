@@ -52,6 +52,10 @@ pub struct ModelConfig {
     /// Add [`Message`]s to the encoding (needs the pair MLP).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub messages: bool,
+    /// Average every prediction with that for the farm mirrored in the wind axis, yaws
+    /// negated (see [`GraphTransformer::forward_with_attention`]); twice the compute.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub mirror_average: bool,
 }
 
 /// Wake-cone pair inputs: for each spread rate k, exp(−½ (dy/σ)²) with σ = 0.25 D + k·dx,
@@ -101,6 +105,7 @@ impl ModelConfig {
             pair_offset_scale: 1.0,
             wake_cone: None,
             messages: false,
+            mirror_average: false,
         };
         Some(match name {
             "paper-small" => paper(5),
@@ -122,6 +127,7 @@ impl ModelConfig {
                     spreads: vec![0.025, 0.06],
                 }),
                 messages: true,
+                mirror_average: false,
             },
             "tiny" => ModelConfig {
                 features: 5,
@@ -138,6 +144,7 @@ impl ModelConfig {
                     spreads: vec![0.04],
                 }),
                 messages: true,
+                mirror_average: false,
             },
             _ => return None,
         })
@@ -444,6 +451,7 @@ pub struct GraphTransformer {
     blocks: Vec<Block>,
     ln_out: LayerNorm,
     decoder: Mlp,
+    mirror_average: bool,
 }
 
 impl GraphTransformer {
@@ -464,16 +472,41 @@ impl GraphTransformer {
                 .collect::<Result<_>>()?,
             ln_out: LayerNorm::load(vb.pp("ln_out"), cfg.hidden, cfg.layer_norm_eps)?,
             decoder: Mlp::load(vb.pp("decoder"), cfg.hidden, cfg.mlp, 1)?,
+            mirror_average: cfg.mirror_average,
         })
     }
 
     /// x (B, N, F); mask (B, N), 1 for a turbine and 0 for padding. Returns (B, N) and, when
     /// asked, the last block's attention weights (B, H, N, N).
+    ///
+    /// With `mirror_average`, the prediction is the mean of the farm's and its mirror
+    /// image's: the cross-wind coordinate (feature 1, centred on the farm) and the yaw
+    /// (feature 2) negated. The wake model gives a mirrored farm exactly the same powers,
+    /// so the average is exactly as symmetric as the physics, and its error is smaller than
+    /// either pass's. The attention weights are the unmirrored pass's.
     pub fn forward_with_attention(
         &self,
         x: &Tensor,
         mask: Option<&Tensor>,
     ) -> Result<(Tensor, Option<Tensor>)> {
+        if !self.mirror_average {
+            return self.forward_once(x, mask);
+        }
+        let (b, _, f) = x.dims3()?;
+        let flip: Vec<f32> = (0..f)
+            .map(|i| if i == 1 || i == 2 { -1.0 } else { 1.0 })
+            .collect();
+        let flip = Tensor::new(flip, x.device())?.to_dtype(x.dtype())?;
+        // (2B, N, F): the farm, then its mirror image.
+        let both = Tensor::cat(&[x, &x.broadcast_mul(&flip)?], 0)?;
+        let mask = mask.map(|m| Tensor::cat(&[m, m], 0)).transpose()?;
+        let (y, weights) = self.forward_once(&both, mask.as_ref())?;
+        let y = ((y.narrow(0, 0, b)? + y.narrow(0, b, b)?)? * 0.5)?;
+        Ok((y, weights.map(|w| w.narrow(0, 0, b)).transpose()?))
+    }
+
+    /// One pass of [`Self::forward_with_attention`], without the mirror average.
+    fn forward_once(&self, x: &Tensor, mask: Option<&Tensor>) -> Result<(Tensor, Option<Tensor>)> {
         let key_mask = match mask {
             // (B, N) → (B, 1, 1, N): 0 where a turbine stands, −1e9 on padding.
             Some(m) => Some(((m - 1.0)? * 1e9)?.unsqueeze(1)?.unsqueeze(1)?),
