@@ -87,6 +87,32 @@ impl Sampling {
     }
 }
 
+/// The ranges a scenario's free-stream wind speed [m/s] and TI are drawn from, uniformly.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WindRanges {
+    pub ws: [f64; 2],
+    pub ti: [f64; 2],
+}
+
+impl WindRanges {
+    /// The paper's: 8–15 m/s, TI 5–15 %.
+    pub const PAPER: WindRanges = WindRanges {
+        ws: [8.0, 15.0],
+        ti: [0.05, 0.15],
+    };
+
+    fn is_paper(&self) -> bool {
+        *self == Self::PAPER
+    }
+}
+
+impl Default for WindRanges {
+    fn default() -> Self {
+        Self::PAPER
+    }
+}
+
 /// Everything that determines a dataset's contents (and nothing that does not: shard,
 /// thread count and output directory are not part of it).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -114,6 +140,10 @@ pub struct Spec {
     /// the wake model, are the data that teach it there. Absent: the wake model.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ga_objective: Option<String>,
+    /// Absent: the paper's. Narrower ranges (low TI: narrow, deep wakes) make a set that
+    /// teaches where the model is least accurate.
+    #[serde(default, skip_serializing_if = "WindRanges::is_paper")]
+    pub wind: WindRanges,
 }
 
 impl Spec {
@@ -145,6 +175,7 @@ impl Spec {
             turbine: Turbine::v80(),
             sampling: Sampling::Paper,
             ga_objective: None,
+            wind: WindRanges::PAPER,
         }
     }
 
@@ -170,8 +201,26 @@ impl Spec {
                 "only the enhanced kind runs a GA",
             ));
         }
-        self.ga.validate()?;
-        self.turbine.validate()
+        self.turbine.validate()?;
+        let [ws0, ws1] = self.wind.ws;
+        let (cut_in, cut_out) = (
+            self.turbine.ws[0],
+            self.turbine.ws[self.turbine.ws.len() - 1],
+        );
+        if !(cut_in <= ws0 && ws0 < ws1 && ws1 <= cut_out) {
+            return Err(Error::invalid(
+                "wind.ws",
+                format!("[{ws0}, {ws1}] must be LO < HI within the power curve's {cut_in}–{cut_out} m/s"),
+            ));
+        }
+        let [ti0, ti1] = self.wind.ti;
+        if !(0.0 < ti0 && ti0 < ti1 && ti1 <= 1.0) {
+            return Err(Error::invalid(
+                "wind.ti",
+                format!("[{ti0}, {ti1}] must be LO < HI within (0, 1]"),
+            ));
+        }
+        self.ga.validate()
     }
 
     pub fn n_files(&self) -> u64 {
@@ -263,10 +312,12 @@ pub fn scenario(
         &Limits::default(),
     )
     .map_err(|e| e.within(format!("scenario {id}")))?;
+    let [ws0, ws1] = spec.wind.ws;
+    let [ti0, ti1] = spec.wind.ti;
     let mut wind = WindCondition::new(
-        rng.gen_range(8.0..15.0),
+        rng.gen_range(ws0..ws1),
         rng.gen_range(0.0..360.0),
-        rng.gen_range(0.05..0.15),
+        rng.gen_range(ti0..ti1),
     );
     let neighbours = spec.sampling.row_neighbours();
     let deep = neighbours > 0;

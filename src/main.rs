@@ -231,6 +231,12 @@ struct DatagenArgs {
     /// How wind directions and (standard) yaws are drawn: the paper's, or rich in deep wakes.
     #[arg(long, value_enum, default_value = "paper")]
     sampling: wakesteer::dataset::Sampling,
+    /// Free-stream wind speeds [m/s] drawn uniformly from LO..HI (the paper's 8 15).
+    #[arg(long, num_args = 2, value_names = ["LO", "HI"], default_values_t = [8.0, 15.0])]
+    ws_range: Vec<f64>,
+    /// Turbulence intensities drawn uniformly from LO..HI (the paper's 0.05 0.15).
+    #[arg(long, num_args = 2, value_names = ["LO", "HI"], default_values_t = [0.05, 0.15])]
+    ti_range: Vec<f64>,
     /// Enhanced: the model the GA optimises. With `surrogate`, the GA searches the
     /// surrogate's optima and the wake model labels them: data where the surrogate is wrong.
     #[arg(long, value_enum, default_value = "wake")]
@@ -727,6 +733,10 @@ fn datagen(args: DatagenArgs) -> Result<()> {
     spec.min_turbines = args.min_turbines;
     spec.max_turbines = args.max_turbines;
     spec.sampling = args.sampling;
+    spec.wind = wakesteer::dataset::WindRanges {
+        ws: [args.ws_range[0], args.ws_range[1]],
+        ti: [args.ti_range[0], args.ti_range[1]],
+    };
     if let Some(k) = args.samples_per_scenario {
         spec.samples_per_scenario = k;
     }

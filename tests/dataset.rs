@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use wakesteer::dataset::{self, Kind, Sampling, Shard, Spec};
+use wakesteer::dataset::{self, Kind, Sampling, Shard, Spec, WindRanges};
 
 fn tmp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("wakesteer-ds-{}-{name}", std::process::id()));
@@ -206,6 +206,52 @@ fn alignment_sampling_blows_along_more_than_nearest_neighbour_rows() {
         aligned_depth < paper_depth - 0.01,
         "alignments {aligned_depth:.4} vs paper {paper_depth:.4}"
     );
+}
+
+#[test]
+fn wind_ranges_bound_every_scenario_and_bad_ones_are_refused() {
+    let model = |spec: &Spec| {
+        wakesteer::WakeModel::new(spec.turbine.clone(), spec.variant, spec.rotor_average)
+    };
+    let mut spec = small(Kind::Standard);
+    spec.scenarios = 40;
+    spec.wind = WindRanges {
+        ws: [8.0, 9.0],
+        ti: [0.05, 0.06],
+    };
+    let m = model(&spec);
+    for id in 0..spec.scenarios {
+        let w = dataset::scenario(&spec, &m, None, id).unwrap()[0].wind;
+        assert!(
+            (8.0..9.0).contains(&w.ws) && (0.05..0.06).contains(&w.ti),
+            "{w:?}"
+        );
+    }
+    for (ws, ti, field) in [
+        ([9.0, 8.0], [0.05, 0.15], "wind.ws"),
+        ([2.0, 10.0], [0.05, 0.15], "wind.ws"),
+        ([f64::NAN, 10.0], [0.05, 0.15], "wind.ws"),
+        ([8.0, 15.0], [0.0, 0.15], "wind.ti"),
+        ([8.0, 15.0], [0.1, 0.1], "wind.ti"),
+    ] {
+        spec.wind = WindRanges { ws, ti };
+        let e = spec.validate().unwrap_err().to_string();
+        assert!(e.contains(field), "{ws:?} {ti:?}: {e}");
+    }
+    // The paper's ranges are not written, so older manifests read the same.
+    let dir = tmp("wind-ranges");
+    dataset::generate(
+        &small(Kind::Standard),
+        Shard { index: 0, count: 1 },
+        &dir,
+        None,
+        &|_| {},
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(dir.join("manifest.json")).unwrap();
+    assert!(!text.contains("\"wind\""), "{text}");
+    assert_eq!(dataset::verify(&dir).unwrap().spec.wind, WindRanges::PAPER);
+    std::fs::remove_dir_all(dir).unwrap();
 }
 
 #[test]
