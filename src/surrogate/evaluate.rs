@@ -35,20 +35,27 @@ pub struct Sweep {
 }
 
 /// The GA on the surrogate against the GA on the wake simulator, both re-scored by the wake
-/// simulator.
+/// simulator, over [`YAW_QUALITY_SEEDS`]: one GA run's result moves by a percent or so with
+/// its seed, as much as two models differ.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct YawQuality {
     pub farm: String,
     pub wind: WindCondition,
     pub ga: String,
-    /// Farm power [W] by the wake simulator: at zero yaw, at the wake GA's best yaw, and at
-    /// the surrogate GA's best yaw.
+    pub seeds: Vec<u64>,
+    /// Farm power [W] by the wake simulator: at zero yaw, and the mean over the seeds at the
+    /// wake GA's best yaw and at the surrogate GA's best yaw.
     pub zero: f64,
     pub wake_ga: f64,
     pub surrogate_ga: f64,
     /// surrogate_ga / wake_ga.
     pub ratio: f64,
+    /// Each seed's surrogate-GA power over its wake-GA power.
+    pub ratio_by_seed: Vec<f64>,
 }
+
+/// The GA seeds of the yaw-quality runs.
+pub const YAW_QUALITY_SEEDS: [u64; 3] = [1, 2, 3];
 
 /// The test split of one dataset directory.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -214,42 +221,48 @@ pub fn evaluate(surrogate: &Surrogate, data: &[PathBuf], out: &Path) -> Result<R
         });
     }
     let mut yaw_quality = Vec::new();
-    let ga = GaSettings {
-        population: 100,
-        generations: 50,
-        ..GaSettings::default()
-    };
     let wind = WindCondition::new(8.0, 270.0, 0.06);
+    let (population, generations) = (100, 50);
     for (name, xy) in sweep_farms()? {
         let n = xy.len();
-        let best = |model: &dyn FarmModel| -> Result<Vec<f64>> {
-            Ok(optimise_farm(
+        let flow = FarmModel::prepare(&truth, &xy, wind)?;
+        // The wake simulator's power at the GA's best yaw on `model`, with `seed`.
+        let scored = |model: &dyn FarmModel, seed: u64| -> Result<f64> {
+            let ga = GaSettings {
+                population,
+                generations,
+                seed,
+                ..GaSettings::default()
+            };
+            let yaw = optimise_farm(
                 model,
                 &xy,
                 &vec![true; n],
                 wind,
                 (-30.0, 30.0),
-                &Optimiser::Ga(ga.clone()),
+                &Optimiser::Ga(ga),
                 Budget::default(),
                 None,
             )?
-            .yaw)
+            .yaw;
+            flow.farm_power(&yaw)
         };
-        let (by_wake, by_surrogate) = (best(&truth)?, best(surrogate)?);
-        let flow = FarmModel::prepare(&truth, &xy, wind)?;
-        let (zero, wake_ga, surrogate_ga) = (
-            flow.farm_power(&vec![0.0; n])?,
-            flow.farm_power(&by_wake)?,
-            flow.farm_power(&by_surrogate)?,
-        );
+        let mut runs = Vec::new();
+        for seed in YAW_QUALITY_SEEDS {
+            runs.push((scored(&truth, seed)?, scored(surrogate, seed)?));
+        }
+        let mean = |f: fn(&(f64, f64)) -> f64| runs.iter().map(f).sum::<f64>() / runs.len() as f64;
+        let (wake_ga, surrogate_ga) = (mean(|r| r.0), mean(|r| r.1));
         yaw_quality.push(YawQuality {
             farm: name,
             wind,
-            ga: format!("{} x {}", ga.population, ga.generations),
-            zero,
+            ga: format!("{population} x {generations}"),
+            seeds: YAW_QUALITY_SEEDS.to_vec(),
+            zero: flow.farm_power(&vec![0.0; n])?,
             wake_ga,
             surrogate_ga,
             ratio: surrogate_ga / wake_ga,
+            ratio_by_seed: runs.iter().map(|(w, s)| s / w).collect(),
         });
     }
     let report = Report {
