@@ -142,6 +142,14 @@ struct EvaluateArgs {
     plots: PathBuf,
     #[arg(long, value_enum, default_value = "cpu")]
     device: DeviceKind,
+    /// The yaw-quality GA's population and generations (the paper's 100 and 50).
+    #[arg(long, default_value_t = 100)]
+    yaw_population: usize,
+    #[arg(long, default_value_t = 50)]
+    yaw_generations: usize,
+    /// The yaw-quality GA's seeds; the report gives their mean and each one's ratio.
+    #[arg(long, num_args = 1.., default_values_t = [1, 2, 3])]
+    yaw_seeds: Vec<u64>,
 }
 
 #[derive(Args)]
@@ -1363,7 +1371,13 @@ fn train(args: TrainArgs) -> Result<()> {
 fn evaluate(args: EvaluateArgs) -> Result<()> {
     keep_freed_memory();
     let surrogate = wakesteer::surrogate::Surrogate::load(&args.model, &device(args.device)?)?;
-    let report = wakesteer::surrogate::evaluate::evaluate(&surrogate, &args.data, &args.plots)?;
+    let yaw = wakesteer::surrogate::evaluate::YawQualitySettings {
+        population: args.yaw_population,
+        generations: args.yaw_generations,
+        seeds: args.yaw_seeds,
+    };
+    let report =
+        wakesteer::surrogate::evaluate::evaluate(&surrogate, &args.data, &yaw, &args.plots)?;
     println!("{}", serde_json::to_string_pretty(&report)?);
     Ok(())
 }

@@ -10,6 +10,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use wakesteer::dataset::{self, Kind, Shard, Spec};
 use wakesteer::optimise::{optimise_farm, Budget, Optimiser};
+use wakesteer::surrogate::evaluate::{evaluate, Report, YawQualitySettings};
 use wakesteer::surrogate::train::{
     accuracy, batch, load_samples, loss, train, Accuracy, InitFrom, TrainSettings,
 };
@@ -311,8 +312,107 @@ fn a_tiny_model_learns_round_trips_and_optimises() {
     growing_starts_from_the_models_outputs(&data, &config, settings);
     same_json_contract_as_the_wake_backend(&out);
     enhanced_data_can_search_its_optima(&s);
+    evaluate_reports_the_papers_metrics(&s, &data);
     the_controller_decides_and_replays_with_it(&out);
     bad_weights_are_named(&out);
+}
+
+/// `evaluate` end to end, with a small GA: the test figures over several datasets (one
+/// listed twice) are those of scoring all their samples together, each dataset's are its
+/// own, and the report on disk is the one returned, with its figures.
+fn evaluate_reports_the_papers_metrics(s: &Surrogate, data: &Path) {
+    let other = temp_dir("surrogate-data-other");
+    let spec = Spec {
+        min_turbines: 2,
+        max_turbines: 8,
+        ..Spec::new(Kind::Standard, 200, 6)
+    };
+    dataset::generate(&spec, Shard { index: 0, count: 1 }, &other, None, &|_| {}).unwrap();
+    let dirs = [data.to_owned(), other.clone(), data.to_owned()];
+    let yaw = YawQualitySettings {
+        population: 6,
+        generations: 2,
+        seeds: vec![4, 5],
+    };
+    let out = temp_dir("surrogate-evaluation");
+    let report = evaluate(s, &dirs, &yaw, &out).unwrap();
+
+    let together = accuracy(
+        s.model(),
+        &s.config,
+        &load_samples(&dirs, 2).unwrap(),
+        &Device::Cpu,
+    )
+    .unwrap();
+    // Batched with other samples, f32 sums may differ in the last bits.
+    let close = |a: &Accuracy, b: &Accuracy| {
+        a.samples == b.samples
+            && (a.mse / b.mse - 1.0).abs() < 1e-6
+            && (a.mean - b.mean).abs() < 1e-6
+            && (a.min - b.min).abs() < 1e-6
+    };
+    assert!(
+        close(&report.test, &together),
+        "{:?} vs {together:?}",
+        report.test
+    );
+    assert_eq!(
+        report.test_by_data.len(),
+        2,
+        "one entry per distinct dataset"
+    );
+    for (entry, dir) in report.test_by_data.iter().zip([data, other.as_path()]) {
+        assert_eq!(entry.data, dir);
+        let own = accuracy(
+            s.model(),
+            &s.config,
+            &load_samples(std::slice::from_ref(&entry.data), 2).unwrap(),
+            &Device::Cpu,
+        )
+        .unwrap();
+        assert!(close(&entry.test, &own), "{entry:?} vs {own:?}");
+    }
+
+    assert_eq!(report.sweeps.len(), 3);
+    assert_eq!(report.sweeps[0].turbines, 80, "Horns Rev 1 first");
+    for sweep in &report.sweeps {
+        assert!(sweep.min_accuracy <= sweep.mean_accuracy && sweep.mean_accuracy <= 1.0);
+        for png in [&sweep.plot, &sweep.attention_plot] {
+            let bytes = std::fs::read(png).unwrap();
+            assert_eq!(&bytes[1..4], b"PNG", "{}", png.display());
+        }
+    }
+    assert_eq!(report.yaw_quality.len(), 3);
+    for q in &report.yaw_quality {
+        assert_eq!(q.ga, "6 x 2");
+        assert_eq!(q.seeds, [4, 5]);
+        assert_eq!(q.ratio, q.surrogate_ga / q.wake_ga);
+        assert_eq!(q.ratio_by_seed.len(), 2);
+        assert!(
+            q.zero > 0.0 && q.wake_ga > 0.0 && q.surrogate_ga > 0.0,
+            "{q:?}"
+        );
+    }
+    let on_disk = std::fs::read_to_string(out.join("evaluation.json")).unwrap();
+    assert_eq!(
+        on_disk,
+        serde_json::to_string_pretty(&report).unwrap() + "\n"
+    );
+    let parsed: Report = serde_json::from_str(&on_disk).unwrap();
+    assert_eq!(parsed.sweeps.len(), 3);
+    assert!(
+        evaluate(
+            s,
+            &dirs,
+            &YawQualitySettings {
+                seeds: vec![],
+                ..yaw
+            },
+            &out
+        )
+        .is_err(),
+        "no seeds is refused"
+    );
 }
 
 /// `datagen --kind enhanced --ga-backend surrogate`: the GA runs on the surrogate, the wake

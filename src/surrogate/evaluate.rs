@@ -10,8 +10,9 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::train::{accuracy, load_samples, Accuracy};
+use super::train::{accuracy_sums, Accuracy, AccuracySums};
 use super::{write, Surrogate};
+use crate::dataset::load_split;
 use crate::error::{Error, Result};
 use crate::layout::playgen::{self, Limits, Style, TurbineCount};
 use crate::layout::Layout;
@@ -35,8 +36,8 @@ pub struct Sweep {
 }
 
 /// The GA on the surrogate against the GA on the wake simulator, both re-scored by the wake
-/// simulator, over [`YAW_QUALITY_SEEDS`]: one GA run's result moves by a percent or so with
-/// its seed, as much as two models differ.
+/// simulator, over several GA seeds: one GA run's result moves by a percent or so with its
+/// seed, as much as two models differ.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct YawQuality {
     pub farm: String,
@@ -54,8 +55,24 @@ pub struct YawQuality {
     pub ratio_by_seed: Vec<f64>,
 }
 
-/// The GA seeds of the yaw-quality runs.
-pub const YAW_QUALITY_SEEDS: [u64; 3] = [1, 2, 3];
+/// The GA of the yaw-quality runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct YawQualitySettings {
+    pub population: usize,
+    pub generations: usize,
+    pub seeds: Vec<u64>,
+}
+
+impl Default for YawQualitySettings {
+    /// The paper's GA, 100 × 50, over seeds 1, 2 and 3.
+    fn default() -> Self {
+        YawQualitySettings {
+            population: 100,
+            generations: 50,
+            seeds: vec![1, 2, 3],
+        }
+    }
+}
 
 /// The test split of one dataset directory.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -101,41 +118,61 @@ pub fn sweep_farms() -> Result<Vec<(String, Vec<[f64; 2]>)>> {
     Ok(farms)
 }
 
-pub fn evaluate(surrogate: &Surrogate, data: &[PathBuf], out: &Path) -> Result<Report> {
+pub fn evaluate(
+    surrogate: &Surrogate,
+    data: &[PathBuf],
+    yaw_settings: &YawQualitySettings,
+    out: &Path,
+) -> Result<Report> {
+    if yaw_settings.seeds.is_empty() {
+        return Err(Error::invalid("yaw-quality seeds", "none given"));
+    }
     std::fs::create_dir_all(out).map_err(|source| Error::Io {
         path: out.to_owned(),
         source,
     })?;
-    let test_of = |dirs: &[PathBuf]| {
-        let samples = load_samples(dirs, 2)?;
-        if samples.is_empty() {
-            return Err(Error::invalid("data", "no test samples"));
-        }
-        accuracy(
-            surrogate.model(),
-            &surrogate.config,
-            &samples,
-            surrogate.device(),
-        )
-    };
-    let test = test_of(data)?;
-    let mut distinct: Vec<&PathBuf> = Vec::new();
+    // Each dataset's test split is scored once; one listed twice counts twice in the total.
+    let mut distinct: Vec<(&PathBuf, usize)> = Vec::new();
     for d in data {
-        if !distinct.contains(&d) {
-            distinct.push(d);
+        match distinct.iter_mut().find(|(seen, _)| *seen == d) {
+            Some((_, times)) => *times += 1,
+            None => distinct.push((d, 1)),
         }
     }
+    let sums = distinct
+        .iter()
+        .map(|(d, _)| {
+            let samples = load_split(d, 2)?;
+            if samples.is_empty() {
+                return Err(Error::invalid(
+                    "data",
+                    format!("{}: no test samples", d.display()),
+                ));
+            }
+            accuracy_sums(
+                surrogate.model(),
+                &surrogate.config,
+                &samples,
+                surrogate.device(),
+            )
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let test = distinct
+        .iter()
+        .zip(&sums)
+        .flat_map(|((_, times), s)| std::iter::repeat_n(s, *times))
+        .fold(AccuracySums::ZERO, |total, s| total + *s)
+        .accuracy();
     let test_by_data = match distinct.len() {
         1 => Vec::new(),
         _ => distinct
-            .into_iter()
-            .map(|d| {
-                Ok(DataTest {
-                    data: d.clone(),
-                    test: test_of(std::slice::from_ref(d))?,
-                })
+            .iter()
+            .zip(&sums)
+            .map(|((d, _), s)| DataTest {
+                data: (*d).clone(),
+                test: s.accuracy(),
             })
-            .collect::<Result<_>>()?,
+            .collect(),
     };
     let truth = WakeModel::new(
         crate::turbine::Turbine::v80(),
@@ -222,7 +259,11 @@ pub fn evaluate(surrogate: &Surrogate, data: &[PathBuf], out: &Path) -> Result<R
     }
     let mut yaw_quality = Vec::new();
     let wind = WindCondition::new(8.0, 270.0, 0.06);
-    let (population, generations) = (100, 50);
+    let YawQualitySettings {
+        population,
+        generations,
+        ..
+    } = *yaw_settings;
     for (name, xy) in sweep_farms()? {
         let n = xy.len();
         let flow = FarmModel::prepare(&truth, &xy, wind)?;
@@ -248,7 +289,7 @@ pub fn evaluate(surrogate: &Surrogate, data: &[PathBuf], out: &Path) -> Result<R
             flow.farm_power(&yaw)
         };
         let mut runs = Vec::new();
-        for seed in YAW_QUALITY_SEEDS {
+        for &seed in &yaw_settings.seeds {
             runs.push((scored(&truth, seed)?, scored(surrogate, seed)?));
         }
         let mean = |f: fn(&(f64, f64)) -> f64| runs.iter().map(f).sum::<f64>() / runs.len() as f64;
@@ -257,7 +298,7 @@ pub fn evaluate(surrogate: &Surrogate, data: &[PathBuf], out: &Path) -> Result<R
             farm: name,
             wind,
             ga: format!("{population} x {generations}"),
-            seeds: YAW_QUALITY_SEEDS.to_vec(),
+            seeds: yaw_settings.seeds.clone(),
             zero: flow.farm_power(&vec![0.0; n])?,
             wake_ga,
             surrogate_ga,

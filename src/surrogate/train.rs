@@ -188,8 +188,66 @@ pub fn accuracy(
     samples: &[Sample],
     device: &Device,
 ) -> Result<Accuracy> {
+    Ok(accuracy_sums(model, config, samples, device)?.accuracy())
+}
+
+/// The sums behind an [`Accuracy`]: those of several sample sets add up to the figures of
+/// all of them together, without evaluating them again.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AccuracySums {
+    samples: usize,
+    turbines: usize,
+    squared_error: f64,
+    accuracy: f64,
+    min: f64,
+}
+
+impl AccuracySums {
+    pub const ZERO: Self = AccuracySums {
+        samples: 0,
+        turbines: 0,
+        squared_error: 0.0,
+        accuracy: 0.0,
+        min: f64::INFINITY,
+    };
+
+    pub fn accuracy(&self) -> Accuracy {
+        Accuracy {
+            samples: self.samples,
+            mse: self.squared_error / self.turbines.max(1) as f64,
+            mean: self.accuracy / self.samples.max(1) as f64,
+            min: self.min,
+        }
+    }
+}
+
+impl std::ops::Add for AccuracySums {
+    type Output = Self;
+
+    /// These sums and `other`'s, as if `other`'s samples were among these.
+    fn add(self, other: Self) -> Self {
+        AccuracySums {
+            samples: self.samples + other.samples,
+            turbines: self.turbines + other.turbines,
+            squared_error: self.squared_error + other.squared_error,
+            accuracy: self.accuracy + other.accuracy,
+            min: self.min.min(other.min),
+        }
+    }
+}
+
+/// [`accuracy`]'s sums.
+pub fn accuracy_sums(
+    model: &GraphTransformer,
+    config: &SurrogateConfig,
+    samples: &[Sample],
+    device: &Device,
+) -> Result<AccuracySums> {
     let mut rng = ChaCha8Rng::seed_from_u64(0);
-    let (mut se, mut count, mut sum, mut min) = (0.0, 0usize, 0.0, f64::INFINITY);
+    let mut sums = AccuracySums {
+        samples: samples.len(),
+        ..AccuracySums::ZERO
+    };
     for idx in bucketed(samples, 64, &mut rng) {
         let b = batch(samples, &idx, config, device)?;
         let y = model
@@ -202,21 +260,16 @@ pub fn accuracy(
             let mut predicted = 0.0;
             for (t, p) in s.power.iter().enumerate() {
                 let v = row[t] as f64;
-                se += (v - fraction(*p, reference)).powi(2);
+                sums.squared_error += (v - fraction(*p, reference)).powi(2);
                 predicted += v.max(0.0) * reference;
             }
-            count += s.power.len();
+            sums.turbines += s.power.len();
             let acc = 1.0 - (predicted - s.farm_power).abs() / s.farm_power;
-            sum += acc;
-            min = min.min(acc);
+            sums.accuracy += acc;
+            sums.min = sums.min.min(acc);
         }
     }
-    Ok(Accuracy {
-        samples: samples.len(),
-        mse: se / count.max(1) as f64,
-        mean: sum / samples.len().max(1) as f64,
-        min,
-    })
+    Ok(sums)
 }
 
 /// Samples of a split from several datasets.
