@@ -14,6 +14,7 @@ use wakesteer::optimise::{
     optimise_farm, AnytimeSettings, Budget, GaSettings, GeometricSettings, Optimiser,
     SerialRefineSettings,
 };
+use wakesteer::surrogate::evaluate::YawQualitySettings;
 use wakesteer::turbine::Turbine;
 use wakesteer::{FarmModel, RotorAverage, Variant, WakeModel, WindCondition};
 
@@ -143,12 +144,12 @@ struct EvaluateArgs {
     #[arg(long, value_enum, default_value = "cpu")]
     device: DeviceKind,
     /// The yaw-quality GA's population and generations (the paper's 100 and 50).
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = YawQualitySettings::default().population)]
     yaw_population: usize,
-    #[arg(long, default_value_t = 50)]
+    #[arg(long, default_value_t = YawQualitySettings::default().generations)]
     yaw_generations: usize,
     /// The yaw-quality GA's seeds; the report gives their mean and each one's ratio.
-    #[arg(long, num_args = 1.., default_values_t = [1, 2, 3])]
+    #[arg(long, num_args = 1.., default_values_t = YawQualitySettings::default().seeds)]
     yaw_seeds: Vec<u64>,
 }
 
@@ -1371,7 +1372,7 @@ fn train(args: TrainArgs) -> Result<()> {
 fn evaluate(args: EvaluateArgs) -> Result<()> {
     keep_freed_memory();
     let surrogate = wakesteer::surrogate::Surrogate::load(&args.model, &device(args.device)?)?;
-    let yaw = wakesteer::surrogate::evaluate::YawQualitySettings {
+    let yaw = YawQualitySettings {
         population: args.yaw_population,
         generations: args.yaw_generations,
         seeds: args.yaw_seeds,
