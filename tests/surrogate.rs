@@ -413,6 +413,24 @@ fn evaluate_reports_the_papers_metrics(s: &Surrogate, data: &Path) {
         .is_err(),
         "no seeds is refused"
     );
+    // A GA too small to run is refused before the test splits and sweeps are computed.
+    let early = temp_dir("surrogate-evaluation-refused");
+    let refused = evaluate(
+        s,
+        &dirs,
+        &YawQualitySettings {
+            population: 1,
+            ..yaw
+        },
+        &early,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(refused.contains("population"), "{refused}");
+    assert!(
+        !early.join("sweep_0.png").exists(),
+        "refused before the sweeps"
+    );
 }
 
 /// `datagen --kind enhanced --ga-backend surrogate`: the GA runs on the surrogate, the wake

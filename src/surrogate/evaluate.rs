@@ -127,6 +127,18 @@ pub fn evaluate(
     if yaw_settings.seeds.is_empty() {
         return Err(Error::invalid("yaw-quality seeds", "none given"));
     }
+    // Checked before minutes of test splits and sweeps, not after them.
+    let YawQualitySettings {
+        population,
+        generations,
+        ..
+    } = *yaw_settings;
+    let ga = GaSettings {
+        population,
+        generations,
+        ..GaSettings::default()
+    };
+    ga.validate()?;
     std::fs::create_dir_all(out).map_err(|source| Error::Io {
         path: out.to_owned(),
         source,
@@ -259,22 +271,12 @@ pub fn evaluate(
     }
     let mut yaw_quality = Vec::new();
     let wind = WindCondition::new(8.0, 270.0, 0.06);
-    let YawQualitySettings {
-        population,
-        generations,
-        ..
-    } = *yaw_settings;
     for (name, xy) in sweep_farms()? {
         let n = xy.len();
         let flow = FarmModel::prepare(&truth, &xy, wind)?;
         // The wake simulator's power at the GA's best yaw on `model`, with `seed`.
         let scored = |model: &dyn FarmModel, seed: u64| -> Result<f64> {
-            let ga = GaSettings {
-                population,
-                generations,
-                seed,
-                ..GaSettings::default()
-            };
+            let ga = GaSettings { seed, ..ga.clone() };
             let yaw = optimise_farm(
                 model,
                 &xy,
