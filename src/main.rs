@@ -116,6 +116,8 @@ struct TrainArgs {
     validate_every: Option<u64>,
     #[arg(long, value_enum, default_value = "cpu")]
     device: DeviceKind,
+    /// Seeds the initial weights, the validation subset and the batch order: on the CPU the
+    /// same data, settings and seed give the same weights, to the bit.
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Start a new run from this model's weights and config (fine-tuning) instead of

@@ -27,20 +27,31 @@ fn temp_dir(name: &str) -> PathBuf {
     dir
 }
 
-/// A fresh model with every parameter perturbed, so that no layer sits at its neat initial
-/// values (unit norms, zero biases) in what the tests check.
+/// A fresh model whose parameters all come from one seeded generator (candle's own
+/// initialisation is unseeded on the CPU), away from their neat initial values (unit norms,
+/// zero biases): weights uniform in ±1/√fan-in, the norms' gains 1 ± 0.3, biases ± 0.3.
 fn fresh(cfg: &ModelConfig) -> (VarMap, GraphTransformer) {
     let vm = VarMap::new();
     let m = GraphTransformer::load(VarBuilder::from_varmap(&vm, DType::F32, &Device::Cpu), cfg)
         .unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(7);
-    for v in vm.all_vars() {
-        let noise: Vec<f32> = (0..v.elem_count())
-            .map(|_| rng.gen_range(-0.3..0.3))
+    let data = vm.data().lock().unwrap();
+    let mut names: Vec<&String> = data.keys().collect();
+    names.sort();
+    for name in names {
+        let v = &data[name];
+        let (centre, spread) = match v.dims() {
+            [_, fan_in] => (0.0, 1.0 / (*fan_in as f32).sqrt()),
+            _ if name.ends_with(".weight") => (1.0, 0.3),
+            _ => (0.0, 0.3),
+        };
+        let values: Vec<f32> = (0..v.elem_count())
+            .map(|_| centre + rng.gen_range(-spread..spread))
             .collect();
-        let noise = Tensor::from_vec(noise, v.shape(), &Device::Cpu).unwrap();
-        v.set(&(v.as_tensor() + noise).unwrap()).unwrap();
+        v.set(&Tensor::from_vec(values, v.shape(), &Device::Cpu).unwrap())
+            .unwrap();
     }
+    drop(data);
     (vm, m)
 }
 
@@ -82,15 +93,18 @@ fn every_parameter_receives_a_gradient() {
         ..tiny()
     };
     // encoder 4, per block 14 (three norms, qkv, out, feed-forward), final norm 2, decoder 4,
-    // the pair MLP 4, the messages 2
+    // the pair MLP 3 (no output bias), the messages 2
     for (cfg, tensors) in [
-        (tiny(), 4 + 14 * 2 + 2 + 4 + 4 + 2),
+        (tiny(), 4 + 14 * 2 + 2 + 4 + 3 + 2),
         (plain, 4 + 14 * 2 + 2 + 4),
     ] {
         all_parameters_learn(&cfg, tensors);
     }
 }
 
+/// Every parameter's gradient is more than rounding noise: a parameter the loss cannot see
+/// (say a bias that the softmax cancels) gets a gradient of exactly zero or of rounding size,
+/// some 1e-7 of the others'.
 fn all_parameters_learn(cfg: &ModelConfig, tensors: usize) {
     let (vm, model) = fresh(cfg);
     let x = features(6, 1);
@@ -98,18 +112,22 @@ fn all_parameters_learn(cfg: &ModelConfig, tensors: usize) {
     let y = model.forward(&x, Some(&mask)).unwrap();
     let grads = (y.sqr().unwrap().sum_all().unwrap()).backward().unwrap();
     let data = vm.data().lock().unwrap();
-    for (name, var) in data.iter() {
-        let g = grads
-            .get(var.as_tensor())
-            .unwrap_or_else(|| panic!("{name} has no gradient"));
-        let norm = g
-            .sqr()
-            .unwrap()
-            .sum_all()
-            .unwrap()
-            .to_scalar::<f32>()
-            .unwrap();
-        assert!(norm > 0.0, "{name}: zero gradient");
+    let rms: Vec<(&String, f32)> = data
+        .iter()
+        .map(|(name, var)| {
+            let g = grads
+                .get(var.as_tensor())
+                .unwrap_or_else(|| panic!("{name} has no gradient"));
+            let mean_square = g.sqr().unwrap().mean_all().unwrap();
+            (name, mean_square.to_scalar::<f32>().unwrap().sqrt())
+        })
+        .collect();
+    let largest = rms.iter().map(|r| r.1).fold(0.0, f32::max);
+    for (name, r) in &rms {
+        assert!(
+            *r > 1e-4 * largest,
+            "{name}: gradient RMS {r:e} is rounding noise beside the largest, {largest:e}"
+        );
     }
     assert_eq!(data.len(), tensors);
 }
@@ -231,15 +249,24 @@ fn a_tiny_model_learns_round_trips_and_optimises() {
         steps: 60,
         ..settings.clone()
     };
-    train(
-        std::slice::from_ref(&data),
-        &out,
-        config.clone(),
-        None,
-        half,
-        &Device::Cpu,
-    )
-    .unwrap();
+    let run = |dir: &Path, settings: &TrainSettings| {
+        train(
+            std::slice::from_ref(&data),
+            dir,
+            config.clone(),
+            None,
+            settings.clone(),
+            &Device::Cpu,
+        )
+        .unwrap();
+        std::fs::read(dir.join("model.safetensors")).unwrap()
+    };
+    let weights = run(&out, &half);
+    // The seed fixes the run: the same settings give the same weights to the bit, another
+    // seed other weights.
+    assert!(weights == run(&temp_dir("surrogate-twin"), &half));
+    let other = TrainSettings { seed: 2, ..half };
+    assert!(weights != run(&temp_dir("surrogate-other-seed"), &other));
     // Resumes from the checkpoint at step 60.
     let m = train(
         std::slice::from_ref(&data),

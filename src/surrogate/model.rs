@@ -246,13 +246,7 @@ impl Mlp {
 
     /// (.., input) → (.., output)
     pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
-        Ok(self.forward_with_hidden(x)?.0)
-    }
-
-    /// (.., input) → (.., output) and the hidden layer after its GELU (.., hidden).
-    pub fn forward_with_hidden(&self, x: &Tensor) -> Result<(Tensor, Tensor)> {
-        let hidden = self.fc1.forward(x)?.gelu_erf()?;
-        Ok((self.fc2.forward(&hidden)?, hidden))
+        self.fc2.forward(&self.fc1.forward(x)?.gelu_erf()?)
     }
 }
 
@@ -371,34 +365,41 @@ impl PairInputs {
 }
 
 /// The edge features: one attention bias per head and block for every ordered pair.
+///
+/// The MLP's output layer has no bias: a constant added to every score of a row is
+/// cancelled by the softmax, so such a bias could never learn (its gradient is zero but
+/// for rounding).
 #[derive(Debug, Clone)]
 pub struct PairBias {
-    mlp: Mlp,
+    fc1: Linear,
+    fc2: Linear,
     heads: usize,
 }
 
 impl PairBias {
     pub fn load(vb: VarBuilder, cfg: &ModelConfig) -> Result<Self> {
+        let biases = cfg.heads * cfg.blocks;
         Ok(PairBias {
-            mlp: Mlp::load(
-                vb,
-                cfg.pair_inputs(),
-                cfg.pair_hidden,
-                cfg.heads * cfg.blocks,
-            )?,
+            fc1: candle_nn::linear(cfg.pair_inputs(), cfg.pair_hidden, vb.pp("fc1"))?,
+            fc2: candle_nn::linear_no_bias(cfg.pair_hidden, biases, vb.pp("fc2"))?,
             heads: cfg.heads,
         })
     }
 
     /// pair inputs (B, N, N, P) → one (B, H, N, N) bias per block, and the hidden layer
-    /// (B, N, N, pair_hidden) for the [`Message`]s.
+    /// after its GELU (B, N, N, pair_hidden) for the [`Message`]s.
     pub fn forward(&self, pair: &Tensor) -> Result<(Vec<Tensor>, Tensor)> {
         let (b, n, _, p) = pair.dims4()?;
         // (B·N·N, P) → (B·N·N, L·H): one matrix product for every block → (B, L·H, N, N)
-        let (bias, hidden) = self
-            .mlp
-            .forward_with_hidden(&pair.reshape((b * n * n, p))?)?;
-        let bias = bias.reshape((b, n, n, ()))?.permute((0, 3, 1, 2))?;
+        let hidden = self
+            .fc1
+            .forward(&pair.reshape((b * n * n, p))?)?
+            .gelu_erf()?;
+        let bias = self
+            .fc2
+            .forward(&hidden)?
+            .reshape((b, n, n, ()))?
+            .permute((0, 3, 1, 2))?;
         let blocks = bias.dim(1)? / self.heads;
         let biases = (0..blocks)
             .map(|l| bias.narrow(1, l * self.heads, self.heads)?.contiguous())

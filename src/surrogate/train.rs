@@ -9,13 +9,17 @@
 //! outputs at the start ([`grow`]).
 
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 use std::time::Instant;
 
-use candle_core::{DType, Device, Tensor};
+use candle_core::{DType, Device, Shape, Tensor, Var};
+use candle_nn::init::{Init as ParameterInit, NormalOrUniform};
+use candle_nn::var_builder::SimpleBackend;
 use candle_nn::{AdamW, Optimizer, ParamsAdamW, VarBuilder, VarMap};
 use rand::seq::SliceRandom;
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
 use super::{candle_err, write, GraphTransformer, SurrogateConfig};
@@ -38,6 +42,8 @@ pub struct TrainSettings {
     pub validate_every: u64,
     /// Validation samples used (the first of a seeded shuffle); 0: all.
     pub validation_samples: usize,
+    /// Seeds the initial weights, the validation subset and the batch order: on the CPU a
+    /// run is reproducible from it, to the bit.
     pub seed: u64,
 }
 
@@ -160,6 +166,99 @@ fn fraction(power: f64, reference: f64) -> f64 {
         power / reference
     } else {
         0.0
+    }
+}
+
+/// A [`VarMap`] whose new parameters are drawn from a generator seeded by the run's seed,
+/// in the order the model asks for them: candle draws them from an unseeded one on the CPU,
+/// and a run should be reproducible from its seed.
+struct SeededInit {
+    vars: VarMap,
+    rng: Mutex<ChaCha8Rng>,
+}
+
+impl SeededInit {
+    fn var_builder(vars: &VarMap, seed: u64, device: &Device) -> VarBuilder<'static> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        // A stream of its own: the seed's first stream shuffles the data.
+        rng.set_stream(1);
+        let backend: Box<dyn SimpleBackend> = Box::new(SeededInit {
+            vars: vars.clone(),
+            rng: Mutex::new(rng),
+        });
+        VarBuilder::from_backend(backend, DType::F32, device.clone())
+    }
+
+    /// The values of a parameter of `shape`, drawn as `init` says.
+    fn draw(&self, init: ParameterInit, shape: &Shape) -> candle_core::Result<Vec<f32>> {
+        let count = shape.elem_count();
+        let mut rng = self.rng.lock().expect("not poisoned");
+        let normal = |rng: &mut ChaCha8Rng, mean: f64, std: f64| -> candle_core::Result<Vec<f32>> {
+            let d = Normal::new(mean, std).map_err(candle_core::Error::wrap)?;
+            Ok((0..count).map(|_| d.sample(rng) as f32).collect())
+        };
+        let uniform = |rng: &mut ChaCha8Rng, lo: f64, up: f64| -> Vec<f32> {
+            (0..count).map(|_| rng.gen_range(lo..up) as f32).collect()
+        };
+        Ok(match init {
+            ParameterInit::Const(c) => vec![c as f32; count],
+            ParameterInit::Randn { mean, stdev } => normal(&mut rng, mean, stdev)?,
+            ParameterInit::Uniform { lo, up } => uniform(&mut rng, lo, up),
+            ParameterInit::Kaiming {
+                dist,
+                fan,
+                non_linearity,
+            } => {
+                let std = non_linearity.gain() / (fan.for_shape(shape) as f64).sqrt();
+                match dist {
+                    NormalOrUniform::Normal => normal(&mut rng, 0.0, std)?,
+                    NormalOrUniform::Uniform => {
+                        let bound = 3f64.sqrt() * std;
+                        uniform(&mut rng, -bound, bound)
+                    }
+                }
+            }
+        })
+    }
+}
+
+impl SimpleBackend for SeededInit {
+    fn get(
+        &self,
+        shape: Shape,
+        name: &str,
+        init: ParameterInit,
+        dtype: DType,
+        device: &Device,
+    ) -> candle_core::Result<Tensor> {
+        if !self.contains_tensor(name) {
+            let values = self.draw(init, &shape)?;
+            let var = Var::from_tensor(
+                &Tensor::from_vec(values, shape.clone(), device)?.to_dtype(dtype)?,
+            )?;
+            let mut vars = self.vars.data().lock().expect("not poisoned");
+            vars.insert(name.to_owned(), var);
+        }
+        // An existing parameter, its shape checked.
+        self.vars.get(shape, name, init, dtype, device)
+    }
+
+    fn get_unchecked(
+        &self,
+        name: &str,
+        dtype: DType,
+        device: &Device,
+    ) -> candle_core::Result<Tensor> {
+        let vars = self.vars.data().lock().expect("not poisoned");
+        match vars.get(name) {
+            Some(var) => var.as_tensor().to_device(device)?.to_dtype(dtype),
+            None => candle_core::bail!("no parameter {name}"),
+        }
+    }
+
+    fn contains_tensor(&self, name: &str) -> bool {
+        let vars = self.vars.data().lock().expect("not poisoned");
+        vars.contains_key(name)
     }
 }
 
@@ -405,7 +504,7 @@ pub fn train(
 
     let vm = VarMap::new();
     let model = GraphTransformer::load(
-        VarBuilder::from_varmap(&vm, DType::F32, device),
+        SeededInit::var_builder(&vm, settings.seed, device),
         &config.model,
     )
     .map_err(candle_err("building the model"))?;
