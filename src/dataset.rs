@@ -18,7 +18,7 @@
 //! | `ws`, `wd`, `ti` | F64 | [S] | wind speed [m/s], direction [deg], turbulence intensity |
 //! | `farm_power` | F64 | [S] | Σ power [W] |
 //! | `scenario` | I64 | [S] | scenario id (one layout and wind per scenario) |
-//! | `style` | U8 | [S] | 0 cluster, 1 single string, 2 multiple string, 3 parallel string |
+//! | `style` | U8 | [S] | 0 cluster, 1 single string, 2 multiple string, 3 parallel string, 4 grid |
 //! | `split` | U8 | [S] | 0 train, 1 validation, 2 test |
 //!
 //! The safetensors metadata key `wakesteer` holds a JSON object with the format version,
@@ -144,6 +144,18 @@ pub struct Spec {
     /// teaches where the model is least accurate.
     #[serde(default, skip_serializing_if = "WindRanges::is_paper")]
     pub wind: WindRanges,
+    /// The layout styles a scenario draws from, uniformly. Absent: PLayGen's four, the
+    /// paper's. Regular grids, which PLayGen never makes, are how most real farms are built.
+    #[serde(default = "playgen_styles", skip_serializing_if = "is_playgen")]
+    pub styles: Vec<Style>,
+}
+
+fn playgen_styles() -> Vec<Style> {
+    Style::PLAYGEN.to_vec()
+}
+
+fn is_playgen(styles: &[Style]) -> bool {
+    styles == Style::PLAYGEN
 }
 
 impl Spec {
@@ -176,6 +188,7 @@ impl Spec {
             sampling: Sampling::Paper,
             ga_objective: None,
             wind: WindRanges::PAPER,
+            styles: playgen_styles(),
         }
     }
 
@@ -200,6 +213,9 @@ impl Spec {
                 "ga_objective",
                 "only the enhanced kind runs a GA",
             ));
+        }
+        if self.styles.is_empty() {
+            return Err(Error::invalid("styles", "name at least one layout style"));
         }
         self.turbine.validate()?;
         let [ws0, ws1] = self.wind.ws;
@@ -302,7 +318,7 @@ pub fn scenario(
 ) -> Result<Vec<Sample>> {
     let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
     rng.set_stream(id);
-    let style = Style::ALL[rng.gen_range(0..Style::ALL.len())];
+    let style = spec.styles[rng.gen_range(0..spec.styles.len())];
     let count = TurbineCount::Uniform(spec.min_turbines, spec.max_turbines);
     let xy = playgen::generate(
         &mut rng,

@@ -46,7 +46,7 @@ enum Command {
     FarmPower(FarmPowerArgs),
     /// Optimise yaw for one wind condition and print the result.
     Optimise(OptimiseArgs),
-    /// Generate a random farm layout in one of PLayGen's styles.
+    /// Generate a random farm layout in one of PLayGen's styles, or a regular grid.
     Layout(LayoutArgs),
     /// Generate a training dataset (or one shard of it).
     Datagen(DatagenArgs),
@@ -239,6 +239,9 @@ struct DatagenArgs {
     /// Write only part files I, I+N, ... (`I/N`), for a cluster's job array.
     #[arg(long, default_value = "0/1")]
     shard: wakesteer::dataset::Shard,
+    /// Layout styles, drawn uniformly (PLayGen's four when absent).
+    #[arg(long, value_enum, num_args = 1..)]
+    styles: Vec<Style>,
     /// How wind directions and (standard) yaws are drawn: the paper's, or rich in deep wakes.
     #[arg(long, value_enum, default_value = "paper")]
     sampling: wakesteer::dataset::Sampling,
@@ -283,7 +286,7 @@ enum DatasetCommand {
 
 #[derive(Args)]
 struct LayoutArgs {
-    /// Layout style; drawn at random when absent.
+    /// Layout style; one of PLayGen's four, drawn at random, when absent.
     #[arg(long, value_enum)]
     style: Option<Style>,
     /// Number of turbines; drawn from --min-turbines..=--max-turbines when absent.
@@ -695,7 +698,7 @@ fn layout(args: LayoutArgs) -> Result<()> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed);
     let style = match args.style {
         Some(s) => s,
-        None => Style::ALL[rng.gen_range(0..Style::ALL.len())],
+        None => Style::PLAYGEN[rng.gen_range(0..Style::PLAYGEN.len())],
     };
     let count = match args.turbines {
         Some(n) if n >= 2 => TurbineCount::Exactly(n),
@@ -744,6 +747,9 @@ fn datagen(args: DatagenArgs) -> Result<()> {
     spec.min_turbines = args.min_turbines;
     spec.max_turbines = args.max_turbines;
     spec.sampling = args.sampling;
+    if !args.styles.is_empty() {
+        spec.styles = args.styles.clone();
+    }
     spec.wind = wakesteer::dataset::WindRanges {
         ws: [args.ws_range[0], args.ws_range[1]],
         ti: [args.ti_range[0], args.ti_range[1]],

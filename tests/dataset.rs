@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use wakesteer::dataset::{self, Kind, Sampling, Shard, Spec, WindRanges};
+use wakesteer::layout::playgen::Style;
 
 fn tmp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("wakesteer-ds-{}-{name}", std::process::id()));
@@ -252,6 +253,50 @@ fn wind_ranges_bound_every_scenario_and_bad_ones_are_refused() {
     assert!(!text.contains("\"wind\""), "{text}");
     assert_eq!(dataset::verify(&dir).unwrap().spec.wind, WindRanges::PAPER);
     std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn styles_choose_the_layouts_and_the_papers_are_not_written() {
+    let model = |spec: &Spec| {
+        wakesteer::WakeModel::new(spec.turbine.clone(), spec.variant, spec.rotor_average)
+    };
+    let mut spec = small(Kind::Standard);
+    spec.scenarios = 20;
+    let drawn = |spec: &Spec| -> Vec<Style> {
+        let m = model(spec);
+        (0..spec.scenarios)
+            .map(|id| dataset::scenario(spec, &m, None, id).unwrap()[0].style)
+            .collect()
+    };
+    // PLayGen's four by default: never a grid.
+    assert!(!drawn(&spec).contains(&Style::Grid));
+    spec.styles = vec![Style::Grid, Style::Cluster];
+    let styles = drawn(&spec);
+    assert!(styles.contains(&Style::Grid) && styles.contains(&Style::Cluster));
+    assert!(styles.iter().all(|s| spec.styles.contains(s)), "{styles:?}");
+    // A dataset records its styles (and style codes) and reads them back.
+    let dir = tmp("styles");
+    dataset::generate(&spec, Shard { index: 0, count: 1 }, &dir, None, &|_| {}).unwrap();
+    assert_eq!(dataset::verify(&dir).unwrap().spec.styles, spec.styles);
+    let samples = dataset::load_split(&dir, 0).unwrap();
+    assert!(samples.iter().any(|s| s.style == Style::Grid));
+    std::fs::remove_dir_all(&dir).unwrap();
+    // The default is not written, so older manifests read the same.
+    dataset::generate(
+        &small(Kind::Standard),
+        Shard { index: 0, count: 1 },
+        &dir,
+        None,
+        &|_| {},
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(dir.join("manifest.json")).unwrap();
+    assert!(!text.contains("\"styles\""), "{text}");
+    assert_eq!(dataset::verify(&dir).unwrap().spec.styles, Style::PLAYGEN);
+    std::fs::remove_dir_all(dir).unwrap();
+    spec.styles.clear();
+    let e = spec.validate().unwrap_err().to_string();
+    assert!(e.contains("styles"), "{e}");
 }
 
 #[test]

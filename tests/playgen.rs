@@ -4,7 +4,8 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use wakesteer::layout::playgen::{
-    generate, generate_unfiltered, median, LayoutStats, Limits, Style, TurbineCount,
+    generate, generate_unfiltered, median, nearest_neighbour, LayoutStats, Limits, Style,
+    TurbineCount,
 };
 
 fn quantile(sorted: &[f64], q: f64) -> f64 {
@@ -184,5 +185,31 @@ fn a_seed_gives_the_same_layout() {
         };
         assert_eq!(draw(9), draw(9));
         assert_ne!(draw(9), draw(10));
+    }
+}
+
+#[test]
+fn grids_are_rows_at_one_spacing() {
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    for n in [2, 5, 17, 48, 80, 100] {
+        for _ in 0..10 {
+            let xy = generate(
+                &mut rng,
+                Style::Grid,
+                TurbineCount::Exactly(n),
+                80.0,
+                &Limits::default(),
+            )
+            .unwrap();
+            assert_eq!(xy.len(), n);
+            // Every turbine's nearest neighbour is one spacing away, but for a lone turbine
+            // in the last row: PLayGen's mean spacing, 2.5–7 D, or with a single column the
+            // rows' 1–1.6 times that.
+            let nn = nearest_neighbour(&xy);
+            let d = nn.iter().copied().fold(f64::INFINITY, f64::min);
+            assert!((2.5 * 80.0..11.2 * 80.0).contains(&d), "{n}: spacing {d}");
+            let off = nn.iter().filter(|&&v| (v - d).abs() > 1e-6 * d).count();
+            assert!(off <= 1, "{n}: {off} turbines off the grid's spacing");
+        }
     }
 }

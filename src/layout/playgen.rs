@@ -1,5 +1,6 @@
 //! Random farm layouts in PLayGen's four styles (NREL's Plant Layout Generator, as described in
-//! `shared/reference/PLAYGEN.md`): cluster, single string, multiple string, parallel string.
+//! `shared/reference/PLAYGEN.md`): cluster, single string, multiple string, parallel string;
+//! and regular grids, which are not PLayGen's but how most offshore farms are built.
 //!
 //! The behaviour and the distributions are PLayGen's; the random stream is ours. Every draw
 //! comes from one `ChaCha8Rng` in a fixed order, so a seed gives the same layout on every
@@ -23,7 +24,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 
-/// The four PLayGen layout styles.
+/// The four PLayGen layout styles, and regular grids.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum Style {
@@ -31,10 +32,21 @@ pub enum Style {
     SingleString,
     MultipleString,
     ParallelString,
+    /// Not PLayGen's: rows and columns at fixed spacings, as Horns Rev 1 (8 × 10 at 7 D).
+    Grid,
 }
 
 impl Style {
-    pub const ALL: [Style; 4] = [
+    pub const ALL: [Style; 5] = [
+        Style::Cluster,
+        Style::SingleString,
+        Style::MultipleString,
+        Style::ParallelString,
+        Style::Grid,
+    ];
+
+    /// The paper's training farms are drawn from these.
+    pub const PLAYGEN: [Style; 4] = [
         Style::Cluster,
         Style::SingleString,
         Style::MultipleString,
@@ -47,15 +59,17 @@ impl Style {
             Style::SingleString => "single-string",
             Style::MultipleString => "multiple-string",
             Style::ParallelString => "parallel-string",
+            Style::Grid => "grid",
         }
     }
 
-    /// A stable code for datasets (0..=3, in [`Style::ALL`] order).
+    /// A stable code for datasets (0..=4, in [`Style::ALL`] order).
     pub fn code(self) -> u8 {
         Style::ALL.iter().position(|s| *s == self).expect("listed") as u8
     }
 
-    /// PLayGen's own turbine-count distribution for the style: (min, max, mean, sd).
+    /// PLayGen's own turbine-count distribution for the style: (min, max, mean, sd); a grid
+    /// takes the cluster's.
     fn playgen_count(self) -> (f64, f64, f64, f64) {
         match self {
             Style::SingleString => (25.0, 100.0, 50.0, 20.0),
@@ -152,6 +166,7 @@ pub fn generate_unfiltered(
             Style::SingleString => single_string(rng, n, spacing),
             Style::MultipleString => multiple_string(rng, n, spacing, diameter),
             Style::ParallelString => parallel_string(rng, n, spacing),
+            Style::Grid => grid(rng, n, spacing),
         },
     };
     centre(&mut xy);
@@ -467,5 +482,24 @@ fn parallel_string(rng: &mut ChaCha8Rng, n: usize, d: f64) -> Vec<[f64; 2]> {
     let (c, s) = (theta.cos(), theta.sin());
     farm.iter()
         .map(|p| [c * p[0] - s * p[1], s * p[0] + c * p[1]])
+        .collect()
+}
+
+/// Rows of columns `d` apart, the rows d·U(1, 1.6) apart and shifted along each other by a
+/// skew of up to ±20° (Horns Rev 1's is about 7°), the last row part-filled; the columns per
+/// row set by an aspect ratio U(0.5, 2), the whole turned at random.
+fn grid(rng: &mut ChaCha8Rng, n: usize, d: f64) -> Vec<[f64; 2]> {
+    let aspect: f64 = rng.gen_range(0.5..2.0);
+    let columns = ((n as f64 * aspect).sqrt().round() as usize).clamp(1, n);
+    let row_gap = d * rng.gen_range(1.0..1.6);
+    let shear = rng.gen_range(-20f64..20.0).to_radians().tan();
+    let theta = rng.gen_range(0.0..2.0 * PI);
+    let (c, s) = (theta.cos(), theta.sin());
+    (0..n)
+        .map(|k| {
+            let (row, column) = ((k / columns) as f64, (k % columns) as f64);
+            let (x, y) = (column * d + row * row_gap * shear, row * row_gap);
+            [c * x - s * y, s * x + c * y]
+        })
         .collect()
 }
