@@ -239,8 +239,11 @@ fn wind_ranges_bound_every_scenario_and_bad_ones_are_refused() {
         let e = spec.validate().unwrap_err().to_string();
         assert!(e.contains(field), "{ws:?} {ti:?}: {e}");
     }
-    // The paper's ranges are not written, so older manifests read the same.
-    let dir = tmp("wind-ranges");
+}
+
+#[test]
+fn the_papers_settings_are_not_written_so_older_manifests_read_the_same() {
+    let dir = tmp("paper-settings");
     dataset::generate(
         &small(Kind::Standard),
         Shard { index: 0, count: 1 },
@@ -250,13 +253,17 @@ fn wind_ranges_bound_every_scenario_and_bad_ones_are_refused() {
     )
     .unwrap();
     let text = std::fs::read_to_string(dir.join("manifest.json")).unwrap();
-    assert!(!text.contains("\"wind\""), "{text}");
-    assert_eq!(dataset::verify(&dir).unwrap().spec.wind, WindRanges::PAPER);
+    for key in ["\"wind\"", "\"styles\"", "\"ga_objective\""] {
+        assert!(!text.contains(key), "{key} in {text}");
+    }
+    let spec = dataset::verify(&dir).unwrap().spec;
+    assert_eq!(spec.wind, WindRanges::PAPER);
+    assert_eq!(spec.styles, Style::PLAYGEN);
     std::fs::remove_dir_all(dir).unwrap();
 }
 
 #[test]
-fn styles_choose_the_layouts_and_the_papers_are_not_written() {
+fn styles_choose_the_layouts_and_are_recorded() {
     let model = |spec: &Spec| {
         wakesteer::WakeModel::new(spec.turbine.clone(), spec.variant, spec.rotor_average)
     };
@@ -281,19 +288,6 @@ fn styles_choose_the_layouts_and_the_papers_are_not_written() {
     let samples = dataset::load_split(&dir, 0).unwrap();
     assert!(samples.iter().any(|s| s.style == Style::Grid));
     std::fs::remove_dir_all(&dir).unwrap();
-    // The default is not written, so older manifests read the same.
-    dataset::generate(
-        &small(Kind::Standard),
-        Shard { index: 0, count: 1 },
-        &dir,
-        None,
-        &|_| {},
-    )
-    .unwrap();
-    let text = std::fs::read_to_string(dir.join("manifest.json")).unwrap();
-    assert!(!text.contains("\"styles\""), "{text}");
-    assert_eq!(dataset::verify(&dir).unwrap().spec.styles, Style::PLAYGEN);
-    std::fs::remove_dir_all(dir).unwrap();
     spec.styles.clear();
     let e = spec.validate().unwrap_err().to_string();
     assert!(e.contains("styles"), "{e}");
