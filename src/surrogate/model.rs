@@ -244,9 +244,28 @@ impl Mlp {
         })
     }
 
+    /// As [`Mlp::load`], with no bias on the output layer.
+    pub fn load_without_output_bias(
+        vb: VarBuilder,
+        input: usize,
+        hidden: usize,
+        output: usize,
+    ) -> Result<Self> {
+        Ok(Mlp {
+            fc1: candle_nn::linear(input, hidden, vb.pp("fc1"))?,
+            fc2: candle_nn::linear_no_bias(hidden, output, vb.pp("fc2"))?,
+        })
+    }
+
     /// (.., input) → (.., output)
     pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
-        self.fc2.forward(&self.fc1.forward(x)?.gelu_erf()?)
+        Ok(self.forward_with_hidden(x)?.0)
+    }
+
+    /// (.., input) → (.., output) and the hidden layer after its GELU (.., hidden).
+    pub fn forward_with_hidden(&self, x: &Tensor) -> Result<(Tensor, Tensor)> {
+        let hidden = self.fc1.forward(x)?.gelu_erf()?;
+        Ok((self.fc2.forward(&hidden)?, hidden))
     }
 }
 
@@ -371,17 +390,19 @@ impl PairInputs {
 /// for rounding).
 #[derive(Debug, Clone)]
 pub struct PairBias {
-    fc1: Linear,
-    fc2: Linear,
+    mlp: Mlp,
     heads: usize,
 }
 
 impl PairBias {
     pub fn load(vb: VarBuilder, cfg: &ModelConfig) -> Result<Self> {
-        let biases = cfg.heads * cfg.blocks;
         Ok(PairBias {
-            fc1: candle_nn::linear(cfg.pair_inputs(), cfg.pair_hidden, vb.pp("fc1"))?,
-            fc2: candle_nn::linear_no_bias(cfg.pair_hidden, biases, vb.pp("fc2"))?,
+            mlp: Mlp::load_without_output_bias(
+                vb,
+                cfg.pair_inputs(),
+                cfg.pair_hidden,
+                cfg.heads * cfg.blocks,
+            )?,
             heads: cfg.heads,
         })
     }
@@ -391,15 +412,10 @@ impl PairBias {
     pub fn forward(&self, pair: &Tensor) -> Result<(Vec<Tensor>, Tensor)> {
         let (b, n, _, p) = pair.dims4()?;
         // (B·N·N, P) → (B·N·N, L·H): one matrix product for every block → (B, L·H, N, N)
-        let hidden = self
-            .fc1
-            .forward(&pair.reshape((b * n * n, p))?)?
-            .gelu_erf()?;
-        let bias = self
-            .fc2
-            .forward(&hidden)?
-            .reshape((b, n, n, ()))?
-            .permute((0, 3, 1, 2))?;
+        let (bias, hidden) = self
+            .mlp
+            .forward_with_hidden(&pair.reshape((b * n * n, p))?)?;
+        let bias = bias.reshape((b, n, n, ()))?.permute((0, 3, 1, 2))?;
         let blocks = bias.dim(1)? / self.heads;
         let biases = (0..blocks)
             .map(|l| bias.narrow(1, l * self.heads, self.heads)?.contiguous())
