@@ -239,6 +239,11 @@ impl Spec {
         self.ga.validate()
     }
 
+    /// The wake model that labels every sample.
+    pub fn wake_model(&self) -> WakeModel {
+        WakeModel::new(self.turbine.clone(), self.variant, self.rotor_average)
+    }
+
     pub fn n_files(&self) -> u64 {
         self.scenarios.div_ceil(self.scenarios_per_file)
     }
@@ -674,7 +679,7 @@ pub fn generate(
         path: dir.to_owned(),
         source,
     })?;
-    let model = WakeModel::new(spec.turbine.clone(), spec.variant, spec.rotor_average);
+    let model = spec.wake_model();
     let split = splits(spec);
     let start = Instant::now();
     let done = std::sync::atomic::AtomicU64::new(0);

@@ -93,7 +93,7 @@ fn splits_are_by_scenario_and_exact() {
 #[test]
 fn samples_are_what_the_wake_model_computes() {
     let spec = small(Kind::Enhanced);
-    let model = wakesteer::WakeModel::new(spec.turbine.clone(), spec.variant, spec.rotor_average);
+    let model = spec.wake_model();
     for id in [0, 7] {
         let samples = dataset::scenario(&spec, &model, None, id).unwrap();
         assert_eq!(samples.len(), 6);
@@ -118,7 +118,7 @@ fn samples_are_what_the_wake_model_computes() {
 
 /// Mean over scenarios of the farm's mean ws_eff / ws, and the share of unyawed samples.
 fn depth_and_unyawed(spec: &Spec) -> (f64, f64) {
-    let model = wakesteer::WakeModel::new(spec.turbine.clone(), spec.variant, spec.rotor_average);
+    let model = spec.wake_model();
     let samples: Vec<_> = (0..spec.scenarios)
         .flat_map(|id| dataset::scenario(spec, &model, None, id).unwrap())
         .collect();
@@ -158,7 +158,7 @@ fn deep_wake_sampling_gives_deeper_wakes_and_unyawed_farms() {
 /// The share of scenarios whose wind blows, within 3°, onto some turbine from its nearest
 /// neighbour.
 fn share_along_nearest_rows(spec: &Spec) -> f64 {
-    let model = wakesteer::WakeModel::new(spec.turbine.clone(), spec.variant, spec.rotor_average);
+    let model = spec.wake_model();
     let along = (0..spec.scenarios)
         .filter(|&id| {
             let s = &dataset::scenario(spec, &model, None, id).unwrap()[0];
@@ -211,16 +211,13 @@ fn alignment_sampling_blows_along_more_than_nearest_neighbour_rows() {
 
 #[test]
 fn wind_ranges_bound_every_scenario_and_bad_ones_are_refused() {
-    let model = |spec: &Spec| {
-        wakesteer::WakeModel::new(spec.turbine.clone(), spec.variant, spec.rotor_average)
-    };
     let mut spec = small(Kind::Standard);
     spec.scenarios = 40;
     spec.wind = WindRanges {
         ws: [8.0, 9.0],
         ti: [0.05, 0.06],
     };
-    let m = model(&spec);
+    let m = spec.wake_model();
     for id in 0..spec.scenarios {
         let w = dataset::scenario(&spec, &m, None, id).unwrap()[0].wind;
         assert!(
@@ -264,13 +261,10 @@ fn the_papers_settings_are_not_written_so_older_manifests_read_the_same() {
 
 #[test]
 fn styles_choose_the_layouts_and_are_recorded() {
-    let model = |spec: &Spec| {
-        wakesteer::WakeModel::new(spec.turbine.clone(), spec.variant, spec.rotor_average)
-    };
     let mut spec = small(Kind::Standard);
     spec.scenarios = 20;
     let drawn = |spec: &Spec| -> Vec<Style> {
-        let m = model(spec);
+        let m = spec.wake_model();
         (0..spec.scenarios)
             .map(|id| dataset::scenario(spec, &m, None, id).unwrap()[0].style)
             .collect()

@@ -477,7 +477,7 @@ fn enhanced_data_can_search_its_optima(s: &Surrogate) {
         ga_objective: Some(s.identity.clone()),
         ..Spec::new(Kind::Enhanced, 2, 9)
     };
-    let truth = WakeModel::new(spec.turbine.clone(), spec.variant, spec.rotor_average);
+    let truth = spec.wake_model();
     for id in 0..spec.scenarios {
         let on_surrogate = dataset::scenario(&spec, &truth, Some(s), id).unwrap();
         let on_truth = dataset::scenario(&spec, &truth, None, id).unwrap();
