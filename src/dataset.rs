@@ -38,7 +38,7 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use crate::error::{Error, Result};
-use crate::layout::playgen::{self, Limits, Style, TurbineCount};
+use crate::layout::playgen::{self, Limits, Style, TurbineCount, PLAYGEN_SPACING};
 use crate::objective::{FarmModel, WindCondition};
 use crate::optimise::{Budget, GaSettings, Optimiser, Problem};
 use crate::turbine::Turbine;
@@ -148,6 +148,21 @@ pub struct Spec {
     /// paper's. Regular grids, which PLayGen never makes, are how most real farms are built.
     #[serde(default = "playgen_styles", skip_serializing_if = "is_playgen")]
     pub styles: Vec<Style>,
+    /// The range a layout's spacing is drawn from [D]. Absent: PLayGen's 2.5–7 D. Real
+    /// farms reach 10 D, and Horns Rev 1's 7 D is PLayGen's edge.
+    #[serde(
+        default = "playgen_spacing",
+        skip_serializing_if = "is_playgen_spacing"
+    )]
+    pub spacing: [f64; 2],
+}
+
+fn playgen_spacing() -> [f64; 2] {
+    PLAYGEN_SPACING
+}
+
+fn is_playgen_spacing(spacing: &[f64; 2]) -> bool {
+    *spacing == PLAYGEN_SPACING
 }
 
 fn playgen_styles() -> Vec<Style> {
@@ -189,6 +204,7 @@ impl Spec {
             ga_objective: None,
             wind: WindRanges::PAPER,
             styles: playgen_styles(),
+            spacing: PLAYGEN_SPACING,
         }
     }
 
@@ -217,6 +233,7 @@ impl Spec {
         if self.styles.is_empty() {
             return Err(Error::invalid("styles", "name at least one layout style"));
         }
+        playgen::check_spacing(self.spacing, &Limits::default())?;
         self.turbine.validate()?;
         let [ws0, ws1] = self.wind.ws;
         let (cut_in, cut_out) = (
@@ -330,6 +347,7 @@ pub fn scenario(
         style,
         count,
         spec.turbine.diameter,
+        spec.spacing,
         &Limits::default(),
     )
     .map_err(|e| e.within(format!("scenario {id}")))?;

@@ -8,7 +8,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use rayon::prelude::*;
 
 use wakesteer::cases::{CaseFile, CaseOutput};
-use wakesteer::layout::playgen::{self, Limits, Style, TurbineCount};
+use wakesteer::layout::playgen::{self, Limits, Style, TurbineCount, PLAYGEN_SPACING};
 use wakesteer::layout::Layout;
 use wakesteer::optimise::{
     optimise_farm, AnytimeSettings, Budget, GaSettings, GeometricSettings, Optimiser,
@@ -242,6 +242,8 @@ struct DatagenArgs {
     /// Layout styles, drawn uniformly (PLayGen's four when absent).
     #[arg(long, value_enum, num_args = 1..)]
     styles: Vec<Style>,
+    #[command(flatten)]
+    spacing: SpacingArg,
     /// How wind directions and (standard) yaws are drawn: the paper's, or rich in deep wakes.
     #[arg(long, value_enum, default_value = "paper")]
     sampling: wakesteer::dataset::Sampling,
@@ -298,6 +300,8 @@ struct LayoutArgs {
     max_turbines: usize,
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    #[command(flatten)]
+    spacing: SpacingArg,
     /// Turbine type whose rotor diameter scales the spacings; the V80 when absent.
     #[arg(long)]
     turbine: Option<PathBuf>,
@@ -307,6 +311,19 @@ struct LayoutArgs {
     /// Also draw the layout to this PNG.
     #[arg(long)]
     plot: Option<PathBuf>,
+}
+
+#[derive(Args)]
+struct SpacingArg {
+    /// A layout's spacing [D], drawn uniformly from LO..HI (PLayGen's 2.5 7).
+    #[arg(long = "spacing-range", num_args = 2, value_names = ["LO", "HI"], default_values_t = PLAYGEN_SPACING)]
+    range: Vec<f64>,
+}
+
+impl SpacingArg {
+    fn get(&self) -> [f64; 2] {
+        [self.range[0], self.range[1]]
+    }
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -705,7 +722,14 @@ fn layout(args: LayoutArgs) -> Result<()> {
         Some(n) => bail!("--turbines {n}: a farm needs at least 2 turbines"),
         None => TurbineCount::Uniform(args.min_turbines, args.max_turbines),
     };
-    let xy = playgen::generate(&mut rng, style, count, turbine.diameter, &Limits::default())?;
+    let xy = playgen::generate(
+        &mut rng,
+        style,
+        count,
+        turbine.diameter,
+        args.spacing.get(),
+        &Limits::default(),
+    )?;
     let mut out = Layout::from_positions(&format!("{} seed {}", style.as_str(), args.seed), &xy);
     out.turbine = args.turbine.clone();
     std::fs::write(&args.output, out.to_yaml())
@@ -750,6 +774,7 @@ fn datagen(args: DatagenArgs) -> Result<()> {
     if !args.styles.is_empty() {
         spec.styles = args.styles.clone();
     }
+    spec.spacing = args.spacing.get();
     spec.wind = wakesteer::dataset::WindRanges {
         ws: [args.ws_range[0], args.ws_range[1]],
         ti: [args.ti_range[0], args.ti_range[1]],

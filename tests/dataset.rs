@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use wakesteer::dataset::{self, Kind, Sampling, Shard, Spec, WindRanges};
-use wakesteer::layout::playgen::Style;
+use wakesteer::layout::playgen::{LayoutStats, Style, PLAYGEN_SPACING};
 
 fn tmp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("wakesteer-ds-{}-{name}", std::process::id()));
@@ -250,12 +250,13 @@ fn the_papers_settings_are_not_written_so_older_manifests_read_the_same() {
     )
     .unwrap();
     let text = std::fs::read_to_string(dir.join("manifest.json")).unwrap();
-    for key in ["\"wind\"", "\"styles\"", "\"ga_objective\""] {
+    for key in ["\"wind\"", "\"styles\"", "\"ga_objective\"", "\"spacing\""] {
         assert!(!text.contains(key), "{key} in {text}");
     }
     let spec = dataset::verify(&dir).unwrap().spec;
     assert_eq!(spec.wind, WindRanges::PAPER);
     assert_eq!(spec.styles, Style::PLAYGEN);
+    assert_eq!(spec.spacing, PLAYGEN_SPACING);
     std::fs::remove_dir_all(dir).unwrap();
 }
 
@@ -285,6 +286,28 @@ fn styles_choose_the_layouts_and_are_recorded() {
     spec.styles.clear();
     let e = spec.validate().unwrap_err().to_string();
     assert!(e.contains("styles"), "{e}");
+}
+
+#[test]
+fn the_spacing_range_sets_the_layouts_and_is_recorded() {
+    let mut spec = small(Kind::Standard);
+    spec.styles = vec![Style::Grid];
+    spec.min_turbines = 10;
+    spec.spacing = [9.0, 10.0];
+    let dir = tmp("spacing");
+    dataset::generate(&spec, Shard { index: 0, count: 1 }, &dir, None, &|_| {}).unwrap();
+    assert_eq!(dataset::verify(&dir).unwrap().spec.spacing, [9.0, 10.0]);
+    let samples = dataset::load_split(&dir, 0).unwrap();
+    assert!(!samples.is_empty());
+    for s in samples {
+        // A grid's smallest spacing is its column spacing, drawn from the range.
+        let d = LayoutStats::of(&s.xy, spec.turbine.diameter).min_spacing;
+        assert!((9.0..16.0).contains(&d), "scenario {}: {d} D", s.scenario);
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+    spec.spacing = [1.0, 3.0];
+    let e = spec.validate().unwrap_err().to_string();
+    assert!(e.contains("spacing"), "{e}");
 }
 
 #[test]

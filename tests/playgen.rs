@@ -5,7 +5,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use wakesteer::layout::playgen::{
     generate, generate_unfiltered, median, nearest_neighbour, LayoutStats, Limits, Style,
-    TurbineCount,
+    TurbineCount, PLAYGEN_SPACING,
 };
 
 fn quantile(sorted: &[f64], q: f64) -> f64 {
@@ -31,7 +31,13 @@ fn measure(style: Style, farms: usize, seed: u64) -> Measured {
     let (mut n, mut med, mut min, mut ext) = (vec![], vec![], vec![], vec![]);
     for _ in 0..farms {
         // PLayGen's own D = 130 m: spacings are in D, so the figures must not depend on it.
-        let xy = generate_unfiltered(&mut rng, style, TurbineCount::PlayGen, 130.0);
+        let xy = generate_unfiltered(
+            &mut rng,
+            style,
+            TurbineCount::PlayGen,
+            130.0,
+            PLAYGEN_SPACING,
+        );
         let s = LayoutStats::of(&xy, 130.0);
         n.push(xy.len() as f64);
         med.push(s.median_spacing);
@@ -137,7 +143,14 @@ fn accepted_layouts_keep_the_limits_and_the_count() {
         for k in 0..66 {
             // Every tiny farm, then counts spread over the rest of 2..=100.
             let n = if k < 6 { 2 + k } else { 2 + (k * 37) % 99 };
-            let xy = match generate(&mut rng, style, TurbineCount::Exactly(n), 80.0, &limits) {
+            let xy = match generate(
+                &mut rng,
+                style,
+                TurbineCount::Exactly(n),
+                80.0,
+                PLAYGEN_SPACING,
+                &limits,
+            ) {
                 Ok(xy) => xy,
                 // A single string of more than ~62 turbines cannot fit 150 D even at the
                 // smallest spacing, and multiple strings near 100 rarely do: the error must
@@ -179,6 +192,7 @@ fn a_seed_gives_the_same_layout() {
                 style,
                 TurbineCount::Uniform(2, 60),
                 80.0,
+                PLAYGEN_SPACING,
                 &Limits::default(),
             )
             .unwrap()
@@ -189,27 +203,52 @@ fn a_seed_gives_the_same_layout() {
 }
 
 #[test]
-fn grids_are_rows_at_one_spacing() {
+fn grids_are_rows_at_one_spacing_drawn_from_the_range() {
     let mut rng = ChaCha8Rng::seed_from_u64(9);
-    for n in [2, 5, 17, 48, 80, 100] {
-        for _ in 0..10 {
-            let xy = generate(
-                &mut rng,
-                Style::Grid,
-                TurbineCount::Exactly(n),
-                80.0,
-                &Limits::default(),
-            )
-            .unwrap();
-            assert_eq!(xy.len(), n);
-            // Every turbine's nearest neighbour is one spacing away, but for a lone turbine
-            // in the last row: PLayGen's mean spacing, 2.5–7 D, or with a single column the
-            // rows' 1–1.6 times that.
-            let nn = nearest_neighbour(&xy);
-            let d = nn.iter().copied().fold(f64::INFINITY, f64::min);
-            assert!((2.5 * 80.0..11.2 * 80.0).contains(&d), "{n}: spacing {d}");
-            let off = nn.iter().filter(|&&v| (v - d).abs() > 1e-6 * d).count();
-            assert!(off <= 1, "{n}: {off} turbines off the grid's spacing");
+    for [lo, hi] in [PLAYGEN_SPACING, [8.0, 10.0]] {
+        for n in [2, 5, 17, 48, 80, 100] {
+            for _ in 0..10 {
+                let xy = generate(
+                    &mut rng,
+                    Style::Grid,
+                    TurbineCount::Exactly(n),
+                    80.0,
+                    [lo, hi],
+                    &Limits::default(),
+                )
+                .unwrap();
+                assert_eq!(xy.len(), n);
+                // Every turbine's nearest neighbour is one spacing away, but for a lone
+                // turbine in the last row: the drawn spacing, or with a single column the
+                // rows' 1–1.6 times that.
+                let nn = nearest_neighbour(&xy);
+                let d = nn.iter().copied().fold(f64::INFINITY, f64::min) / 80.0;
+                assert!((lo..1.6 * hi).contains(&d), "{n}: spacing {d} D");
+                let off = nn
+                    .iter()
+                    .filter(|&&v| (v / 80.0 - d).abs() > 1e-6 * d)
+                    .count();
+                assert!(off <= 1, "{n}: {off} turbines off the grid's spacing");
+            }
         }
+    }
+}
+
+#[test]
+fn a_spacing_range_outside_the_limits_is_refused() {
+    let mut rng = ChaCha8Rng::seed_from_u64(10);
+    // Below the 2 D minimum, reversed, above the 15 D maximum, NaN.
+    for range in [[1.0, 5.0], [6.0, 5.0], [5.0, 20.0], [f64::NAN, 5.0]] {
+        let e = generate(
+            &mut rng,
+            Style::Grid,
+            TurbineCount::Exactly(10),
+            80.0,
+            range,
+            &Limits::default(),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("spacing"), "{range:?}: {e}");
     }
 }

@@ -112,16 +112,38 @@ impl Default for Limits {
 /// Layouts drawn before [`generate`] gives up on a style and turbine count.
 pub const MAX_ATTEMPTS: usize = 500;
 
-/// Draws a layout (positions in metres, centred on the turbine mean) that meets `limits`.
+/// PLayGen's range for a layout's spacing [D], drawn uniformly once per layout.
+pub const PLAYGEN_SPACING: [f64; 2] = [2.5, 7.0];
+
+/// Checks that a spacing range [D] is LO < HI and within the acceptance limits' spacings, so
+/// the layouts drawn from it can pass them.
+pub fn check_spacing(spacing: [f64; 2], limits: &Limits) -> Result<()> {
+    let [lo, hi] = spacing;
+    if !(limits.min_spacing <= lo && lo < hi && hi <= limits.max_spacing) {
+        return Err(Error::invalid(
+            "spacing",
+            format!(
+                "[{lo}, {hi}] D must be LO < HI within the accepted {}–{} D",
+                limits.min_spacing, limits.max_spacing
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Draws a layout (positions in metres, centred on the turbine mean) that meets `limits`, its
+/// spacing drawn from `spacing` [D] ([`PLAYGEN_SPACING`] for PLayGen's layouts).
 pub fn generate(
     rng: &mut ChaCha8Rng,
     style: Style,
     count: TurbineCount,
     diameter: f64,
+    spacing: [f64; 2],
     limits: &Limits,
 ) -> Result<Vec<[f64; 2]>> {
+    check_spacing(spacing, limits)?;
     for _ in 0..MAX_ATTEMPTS {
-        let xy = generate_unfiltered(rng, style, count, diameter);
+        let xy = generate_unfiltered(rng, style, count, diameter, spacing);
         let stats = LayoutStats::of(&xy, diameter);
         if stats.min_spacing >= limits.min_spacing
             && stats.max_spacing <= limits.max_spacing
@@ -148,6 +170,7 @@ pub fn generate_unfiltered(
     style: Style,
     count: TurbineCount,
     diameter: f64,
+    spacing: [f64; 2],
 ) -> Vec<[f64; 2]> {
     let n = match count {
         TurbineCount::Exactly(n) => n,
@@ -157,7 +180,7 @@ pub fn generate_unfiltered(
             truncated_lognormal(rng, a, b, mu, sd)
         }
     };
-    let spacing = diameter * rng.gen_range(2.5..7.0);
+    let spacing = diameter * rng.gen_range(spacing[0]..spacing[1]);
     let mut xy = match n {
         0 => Vec::new(),
         1 => vec![[0.0, 0.0]],

@@ -14,7 +14,7 @@ use super::train::{accuracy_sums, Accuracy, AccuracySums};
 use super::{write, Surrogate};
 use crate::dataset::load_split;
 use crate::error::{Error, Result};
-use crate::layout::playgen::{self, Limits, Style, TurbineCount};
+use crate::layout::playgen::{self, Limits, Style, TurbineCount, PLAYGEN_SPACING};
 use crate::layout::Layout;
 use crate::objective::{FarmModel, WindCondition};
 use crate::optimise::{optimise_farm, Budget, GaSettings, Optimiser};
@@ -111,6 +111,7 @@ pub fn sweep_farms() -> Result<Vec<(String, Vec<[f64; 2]>)>> {
             style,
             TurbineCount::Exactly(n),
             80.0,
+            PLAYGEN_SPACING,
             &Limits::default(),
         )?;
         farms.push((format!("generated {} ({n})", style.as_str()), xy));
