@@ -92,11 +92,11 @@ fn every_parameter_receives_a_gradient() {
         mirror_average: false,
         ..tiny()
     };
-    // encoder 4, per block 14 (three norms, qkv, out, feed-forward), final norm 2, decoder 4,
-    // the pair MLP 3 (no output bias), the messages 2
+    // encoder 4, per block 17 (three norms; query, key without bias, value; out;
+    // feed-forward), final norm 2, decoder 4, the pair MLP 3 (no output bias), the messages 2
     for (cfg, tensors) in [
-        (tiny(), 4 + 14 * 2 + 2 + 4 + 3 + 2),
-        (plain, 4 + 14 * 2 + 2 + 4),
+        (tiny(), 4 + 17 * 2 + 2 + 4 + 3 + 2),
+        (plain, 4 + 17 * 2 + 2 + 4),
     ] {
         all_parameters_learn(&cfg, tensors);
     }
@@ -104,7 +104,8 @@ fn every_parameter_receives_a_gradient() {
 
 /// Every parameter's gradient is more than rounding noise: a parameter the loss cannot see
 /// (say a bias that the softmax cancels) gets a gradient of exactly zero or of rounding size,
-/// some 1e-7 of the others'.
+/// measured at 2e-10 of the largest for a key bias. The smallest real one, the keys' weights
+/// (attention is near uniform at initialisation), is about 1e-4 of it.
 fn all_parameters_learn(cfg: &ModelConfig, tensors: usize) {
     let (vm, model) = fresh(cfg);
     let x = features(6, 1);
@@ -125,7 +126,7 @@ fn all_parameters_learn(cfg: &ModelConfig, tensors: usize) {
     let largest = rms.iter().map(|r| r.1).fold(0.0, f32::max);
     for (name, r) in &rms {
         assert!(
-            *r > 1e-4 * largest,
+            *r > 1e-6 * largest,
             "{name}: gradient RMS {r:e} is rounding noise beside the largest, {largest:e}"
         );
     }

@@ -272,16 +272,22 @@ impl Mlp {
 /// Multi-head self-attention over all turbines of a farm.
 #[derive(Debug, Clone)]
 pub struct Attention {
-    qkv: Linear,
+    query: Linear,
+    /// No bias: q·b_k is the same for every key of a query, and the softmax cancels it.
+    key: Linear,
+    value: Linear,
     out: Linear,
     heads: usize,
 }
 
 impl Attention {
     pub fn load(vb: VarBuilder, cfg: &ModelConfig) -> Result<Self> {
+        let d = cfg.hidden;
         Ok(Attention {
-            qkv: candle_nn::linear(cfg.hidden, 3 * cfg.hidden, vb.pp("qkv"))?,
-            out: candle_nn::linear(cfg.hidden, cfg.hidden, vb.pp("out"))?,
+            query: candle_nn::linear(d, d, vb.pp("query"))?,
+            key: candle_nn::linear_no_bias(d, d, vb.pp("key"))?,
+            value: candle_nn::linear(d, d, vb.pp("value"))?,
+            out: candle_nn::linear(d, d, vb.pp("out"))?,
             heads: cfg.heads,
         })
     }
@@ -291,15 +297,15 @@ impl Attention {
     pub fn forward(&self, x: &Tensor, bias: Option<&Tensor>) -> Result<(Tensor, Tensor)> {
         let (b, n, d) = x.dims3()?;
         let hd = d / self.heads;
-        // (B, N, 3d) → 3 × (B, H, N, hd)
-        let qkv = self.qkv.forward(x)?.reshape((b, n, 3, self.heads, hd))?;
-        let part = |k: usize| -> Result<Tensor> {
-            qkv.narrow(2, k, 1)?
-                .squeeze(2)?
+        // (B, N, d) → (B, H, N, hd)
+        let heads = |projection: &Linear| -> Result<Tensor> {
+            projection
+                .forward(x)?
+                .reshape((b, n, self.heads, hd))?
                 .transpose(1, 2)?
                 .contiguous()
         };
-        let (q, k, v) = (part(0)?, part(1)?, part(2)?);
+        let (q, k, v) = (heads(&self.query)?, heads(&self.key)?, heads(&self.value)?);
         // (B, H, N, N)
         let mut scores = (q.matmul(&k.transpose(2, 3)?.contiguous()?)? / (hd as f64).sqrt())?;
         if let Some(bias) = bias {
