@@ -1,11 +1,16 @@
 """Horns Rev 1 scaled to other spacings: the surrogate's direction sweep against the wake model.
 
-Usage: .venv/bin/python scripts/hr1_spacing_sweep.py [--model DIR] [--wakesteer BIN]
+Usage: .venv/bin/python scripts/hr1_spacing_sweep.py [--model DIR] [--wakesteer BIN] [--detail]
 
 Horns Rev 1 (7 D) is scaled about its centre to 4, 5, 6, 7, 8 and 9 D and swept at 10 m/s,
 TI 0.05, zero yaw, every 3°, with niayifar and gq4x4 (the evaluation's sweep conditions).
 Both backends of `wakesteer farm-power` score the same cases; per spacing this prints the
 sweep's mean and minimum accuracy, 1 - |P̂ - P| / P, and the surrogate's error at 270°.
+
+--detail sweeps the farm as built (7 D) every 1°, as `wakesteer evaluate` does, and adds the
+surrogate's error in each of the wake model's dips (its deepest local minima of farm power),
+the error's range outside them, and at 270° the error of each column (the wind meets column
+1 first; PyWake's order is column by column, 8 turbines each).
 """
 import argparse
 import json
@@ -16,14 +21,18 @@ import tempfile
 import yaml
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
-SPACINGS_D = [4, 5, 6, 7, 8, 9]
 HR1_SPACING_D = 7
-DIRECTIONS = range(0, 360, 3)
+HR1_ROWS = 8
+DIP_HALF_WIDTH_DEG = 10
+DIPS = 8
 
 parser = argparse.ArgumentParser()
 parser.add_argument("--model", help="surrogate model directory (default: the shipped one)")
 parser.add_argument("--wakesteer", default=str(ROOT / "target/release/wakesteer"))
+parser.add_argument("--detail", action="store_true", help="the farm as built, every 1°")
 args = parser.parse_args()
+SPACINGS_D = [HR1_SPACING_D] if args.detail else [4, 5, 6, 7, 8, 9]
+DIRECTIONS = range(0, 360, 1 if args.detail else 3)
 
 layout = yaml.safe_load((ROOT / "config/layouts/hornsrev1.yaml").read_text())
 x0 = [t["x"] for t in layout["turbines"]]
@@ -50,9 +59,11 @@ with tempfile.TemporaryDirectory() as tmp:
         if backend == "surrogate" and args.model:
             cmd += ["--model", args.model]
         out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
-        return [c["farm_power"] for c in json.loads(out)["cases"]]
+        return json.loads(out)["cases"]
 
-    truth, predicted = farm_power("wake"), farm_power("surrogate")
+    truth_cases, predicted_cases = farm_power("wake"), farm_power("surrogate")
+    truth = [c["farm_power"] for c in truth_cases]
+    predicted = [c["farm_power"] for c in predicted_cases]
 
 for spacing in SPACINGS_D:
     rows = [(c["wd"], p / t - 1) for c, t, p in zip(cases, truth, predicted)
@@ -61,3 +72,28 @@ for spacing in SPACINGS_D:
     at_270 = dict(rows)[270.0]
     print(f"{spacing} D: sweep mean {100 * sum(accuracy) / len(accuracy):.2f} %, "
           f"min {100 * min(accuracy):.2f} %, error at 270° {100 * at_270:+.1f} %")
+
+if args.detail:
+    error = {c["wd"]: p / t - 1 for c, t, p in zip(cases, truth, predicted)}
+    power = {c["wd"]: t for c, t in zip(cases, truth)}
+
+    def around(wd):
+        return [(wd + k) % 360 for k in range(-DIP_HALF_WIDTH_DEG, DIP_HALF_WIDTH_DEG + 1)]
+
+    minima = [wd for wd in power if power[wd] == min(power[w] for w in around(wd))]
+    dips = sorted(sorted(minima, key=lambda wd: power[wd])[:DIPS])
+    print("dips (the wake model's deepest local minima of farm power):")
+    for wd in dips:
+        print(f"  {wd:5.0f}°: {power[wd] / 1e6:6.2f} MW, surrogate error {100 * error[wd]:+.1f} %")
+    near = {w for wd in dips for w in around(wd)}
+    between = [e for wd, e in error.items() if wd not in near]
+    print(f"more than {DIP_HALF_WIDTH_DEG}° from a dip: error {100 * min(between):+.1f} to "
+          f"{100 * max(between):+.1f} %")
+    at_270 = next(k for k, c in enumerate(cases) if c["wd"] == 270.0)
+    t270, p270 = truth_cases[at_270]["power"], predicted_cases[at_270]["power"]
+    columns = len(t270) // HR1_ROWS
+    print("at 270°, by column (summed power):")
+    for col in range(columns):
+        turbines = range(col * HR1_ROWS, (col + 1) * HR1_ROWS)
+        t, p = sum(t270[i] for i in turbines), sum(p270[i] for i in turbines)
+        print(f"  column {col + 1:2d}: {t / 1e6:5.2f} MW, surrogate error {100 * (p / t - 1):+.1f} %")
