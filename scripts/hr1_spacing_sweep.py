@@ -89,8 +89,8 @@ if args.detail:
     between = [e for wd, e in error.items() if wd not in near]
     print(f"more than {DIP_HALF_WIDTH_DEG}° from a dip: error {100 * min(between):+.1f} to "
           f"{100 * max(between):+.1f} %")
-    at_270 = next(k for k, c in enumerate(cases) if c["wd"] == 270.0)
-    t270, p270 = truth_cases[at_270]["power"], predicted_cases[at_270]["power"]
+    case_270 = next(k for k, c in enumerate(cases) if c["wd"] == 270.0)
+    t270, p270 = truth_cases[case_270]["power"], predicted_cases[case_270]["power"]
     columns = len(t270) // HR1_ROWS
     print("at 270°, by column (summed power):")
     for col in range(columns):
