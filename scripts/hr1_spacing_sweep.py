@@ -13,12 +13,11 @@ the error's range outside them, and at 270° the error of each column (the wind 
 1 first; PyWake's order is column by column, 8 turbines each).
 """
 import argparse
-import json
 import pathlib
-import subprocess
-import tempfile
 
 import yaml
+
+from farm_power import farm_power
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 HR1_SPACING_D = 7
@@ -49,21 +48,10 @@ for spacing in SPACINGS_D:
             "yaw": [0.0] * len(x0),
         })
 
-with tempfile.TemporaryDirectory() as tmp:
-    path = pathlib.Path(tmp) / "cases.json"
-    path.write_text(json.dumps({"format": "wakesteer-cases", "meta": {}, "n_cases": len(cases),
-                                "cases": cases}))
-
-    def farm_power(backend):
-        cmd = [args.wakesteer, "farm-power", "--cases", str(path), "--backend", backend]
-        if backend == "surrogate" and args.model:
-            cmd += ["--model", args.model]
-        out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
-        return json.loads(out)["cases"]
-
-    truth_cases, predicted_cases = farm_power("wake"), farm_power("surrogate")
-    truth = [c["farm_power"] for c in truth_cases]
-    predicted = [c["farm_power"] for c in predicted_cases]
+truth_cases = farm_power(args.wakesteer, cases, "wake")
+predicted_cases = farm_power(args.wakesteer, cases, "surrogate", args.model)
+truth = [c["farm_power"] for c in truth_cases]
+predicted = [c["farm_power"] for c in predicted_cases]
 
 for spacing in SPACINGS_D:
     rows = [(c["wd"], p / t - 1) for c, t, p in zip(cases, truth, predicted)

@@ -16,9 +16,10 @@ import argparse
 import json
 import pathlib
 import subprocess
-import tempfile
 
 import yaml
+
+from farm_power import farm_power
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 
@@ -34,17 +35,20 @@ parser.add_argument("--population", type=int, default=100)
 parser.add_argument("--generations", type=int, default=50)
 args = parser.parse_args()
 BACKENDS = ["wake", "surrogate"]
-
-
-def model_args(backend):
-    return ["--model", args.model] if backend == "surrogate" and args.model else []
+# The wake model's settings for both `optimise` and `farm-power`: the shipped surrogate's
+# training data was made with them.
+VARIANT, ROTOR_AVERAGE = "niayifar", "gq4x4"
 
 
 def optimise(backend, seed):
-    cmd = [args.wakesteer, "optimise", "--backend", backend, "--layout", args.layout,
-           "--ws", str(args.ws), "--wd", str(args.wd), "--ti", str(args.ti), "--optimiser", "ga",
+    cmd = [args.wakesteer, "optimise", "--backend", backend,
+           "--layout", str(pathlib.Path(args.layout).resolve()), "--ws", str(args.ws),
+           "--wd", str(args.wd), "--ti", str(args.ti), "--variant", VARIANT,
+           "--rotor-average", ROTOR_AVERAGE, "--optimiser", "ga",
            "--population", str(args.population), "--generations", str(args.generations),
-           "--seed", str(seed), "--json", *model_args(backend)]
+           "--seed", str(seed), "--json"]
+    if backend == "surrogate" and args.model:
+        cmd += ["--model", str(pathlib.Path(args.model).resolve())]
     out = subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=ROOT).stdout
     return json.loads(out)["yaw"]
 
@@ -57,31 +61,27 @@ for seed in args.seeds:
     for backend in BACKENDS:
         yaws[(backend, seed)] = optimise(backend, seed)
 
-cases = [{"id": f"{run}_{seed}", "group": run, "variant": "niayifar", "rotor_average": "gq4x4",
-          "ws": args.ws, "wd": args.wd, "ti": args.ti, "x": x, "y": y, "yaw": yaw}
-         for (run, seed), yaw in yaws.items()]
-with tempfile.TemporaryDirectory() as tmp:
-    path = pathlib.Path(tmp) / "cases.json"
-    path.write_text(json.dumps({"format": "wakesteer-cases", "meta": {}, "n_cases": len(cases),
-                                "cases": cases}))
+runs = list(yaws)
+cases = [{"id": f"{run}_{seed}", "group": run, "variant": VARIANT, "rotor_average": ROTOR_AVERAGE,
+          "ws": args.ws, "wd": args.wd, "ti": args.ti, "x": x, "y": y, "yaw": yaws[(run, seed)]}
+         for run, seed in runs]
 
-    def farm_power(backend):
-        cmd = [args.wakesteer, "farm-power", "--cases", str(path), "--backend", backend,
-               *model_args(backend)]
-        out = subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=ROOT).stdout
-        return {c["id"]: c["farm_power"] for c in json.loads(out)["cases"]}
 
-    truth, predicted = farm_power("wake"), farm_power("surrogate")
+def scored(backend):
+    """Farm power by run, as `backend` scores it."""
+    out = farm_power(args.wakesteer, cases, backend, args.model)
+    return {run: c["farm_power"] for run, c in zip(runs, out)}
 
+
+truth, predicted = scored("wake"), scored("surrogate")
 print(f"{'GA on':10s} {'seed':>4s} {'wake model':>11s} {'surrogate':>10s} {'error':>7s}")
-for case in cases:
-    t, p = truth[case["id"]], predicted[case["id"]]
-    print(f"{case['group']:10s} {case['id'].split('_')[1]:>4s} {t / 1e6:8.3f} MW {p / 1e6:7.3f} MW "
-          f"{100 * (p / t - 1):+6.2f} %")
-zero = truth["zero_0"]
+for run, seed in runs:
+    t, p = truth[(run, seed)], predicted[(run, seed)]
+    print(f"{run:10s} {seed:>4d} {t / 1e6:8.3f} MW {p / 1e6:7.3f} MW {100 * (p / t - 1):+6.2f} %")
+zero = truth[("zero", 0)]
 for seed in args.seeds:
-    w, s = truth[f"wake_{seed}"], truth[f"surrogate_{seed}"]
-    rated_higher = predicted[f"wake_{seed}"] > predicted[f"surrogate_{seed}"]
+    w, s = truth[("wake", seed)], truth[("surrogate", seed)]
+    rated_higher = predicted[("wake", seed)] > predicted[("surrogate", seed)]
     print(f"seed {seed}: yaw quality {100 * s / w:.2f} %, gain captured "
           f"{100 * (s - zero) / (w - zero):.1f} %; the surrogate rates the wake GA's yaw "
           f"{'higher' if rated_higher else 'lower'} than its own")

@@ -1,0 +1,23 @@
+"""`wakesteer farm-power` from the Python scripts: flow cases in PyWake's golden-case schema
+(shared/reference/WAKE_MODEL.md §0) in, the same cases with power computed out."""
+import json
+import pathlib
+import subprocess
+import tempfile
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+
+
+def farm_power(wakesteer, cases, backend, model=None):
+    """The cases as one backend scores them; `model` is the surrogate's directory (default:
+    the shipped one, which wakesteer finds relative to the repository root)."""
+    cmd = [wakesteer, "farm-power", "--backend", backend]
+    if backend == "surrogate" and model:
+        cmd += ["--model", str(pathlib.Path(model).resolve())]
+    with tempfile.TemporaryDirectory() as tmp:
+        path = pathlib.Path(tmp) / "cases.json"
+        path.write_text(json.dumps({"format": "wakesteer-cases", "meta": {},
+                                    "n_cases": len(cases), "cases": cases}))
+        out = subprocess.run(cmd + ["--cases", str(path)], check=True, capture_output=True,
+                             text=True, cwd=ROOT).stdout
+    return json.loads(out)["cases"]
