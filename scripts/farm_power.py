@@ -8,12 +8,18 @@ import tempfile
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 
 
+def model_args(backend, model):
+    """`--model` for the surrogate backend, absolute because wakesteer runs from the
+    repository root; none for the wake backend or the shipped model."""
+    if backend == "surrogate" and model:
+        return ["--model", str(pathlib.Path(model).resolve())]
+    return []
+
+
 def farm_power(wakesteer, cases, backend, model=None):
     """The cases as one backend scores them; `model` is the surrogate's directory (default:
     the shipped one, which wakesteer finds relative to the repository root)."""
-    cmd = [wakesteer, "farm-power", "--backend", backend]
-    if backend == "surrogate" and model:
-        cmd += ["--model", str(pathlib.Path(model).resolve())]
+    cmd = [wakesteer, "farm-power", "--backend", backend, *model_args(backend, model)]
     with tempfile.TemporaryDirectory() as tmp:
         path = pathlib.Path(tmp) / "cases.json"
         path.write_text(json.dumps({"format": "wakesteer-cases", "meta": {},

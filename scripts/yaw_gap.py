@@ -19,7 +19,7 @@ import subprocess
 
 import yaml
 
-from farm_power import farm_power
+from farm_power import farm_power, model_args
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 
@@ -46,9 +46,7 @@ def optimise(backend, seed):
            "--wd", str(args.wd), "--ti", str(args.ti), "--variant", VARIANT,
            "--rotor-average", ROTOR_AVERAGE, "--optimiser", "ga",
            "--population", str(args.population), "--generations", str(args.generations),
-           "--seed", str(seed), "--json"]
-    if backend == "surrogate" and args.model:
-        cmd += ["--model", str(pathlib.Path(args.model).resolve())]
+           "--seed", str(seed), "--json", *model_args(backend, args.model)]
     out = subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=ROOT).stdout
     return json.loads(out)["yaw"]
 
