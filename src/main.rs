@@ -114,10 +114,6 @@ struct TrainArgs {
     warmup: Option<u64>,
     #[arg(long)]
     validate_every: Option<u64>,
-    /// Weight of the loss's farm term, the squared farm-mean error of each farm's
-    /// per-turbine power fractions, beside their MSE; 0 (default): the paper's MSE alone.
-    #[arg(long, default_value_t = 0.0)]
-    farm_weight: f64,
     #[arg(long, value_enum, default_value = "cpu")]
     device: DeviceKind,
     /// Seeds the initial weights, the validation subset and the batch order: on the CPU the
@@ -1371,7 +1367,6 @@ fn train(args: TrainArgs) -> Result<()> {
         lr: args.lr.unwrap_or(d.lr),
         warmup: args.warmup.unwrap_or(d.warmup),
         validate_every: args.validate_every.unwrap_or(d.validate_every),
-        farm_weight: args.farm_weight,
         seed: args.seed,
         ..d
     };

@@ -226,42 +226,6 @@ fn mirror_average_is_symmetric_and_the_mean_of_both_passes() {
     assert!(asymmetry > 1e-3, "{asymmetry}");
 }
 
-/// The loss's farm term, summed by hand over a batch of two farms of different sizes, so
-/// that one is padded: padding must count in neither the MSE nor the farm means.
-fn farm_term_matches_a_hand_sum(s: &Surrogate, samples: &[dataset::Sample]) {
-    let other = (1..samples.len())
-        .find(|&i| samples[i].xy.len() != samples[0].xy.len())
-        .expect("farms of two sizes");
-    let b = batch(samples, &[0, other], &s.config, &Device::Cpu).unwrap();
-    let y = s.model().forward(&b.x, Some(&b.mask)).unwrap();
-    let y: Vec<Vec<f32>> = y.to_vec2().unwrap();
-    let t: Vec<Vec<f32>> = b.target.to_vec2().unwrap();
-    let m: Vec<Vec<f32>> = b.mask.to_vec2().unwrap();
-    let (mut se, mut turbines, mut farm_sq) = (0f64, 0f64, 0f64);
-    for k in 0..2 {
-        let n = m[k].iter().sum::<f32>() as f64;
-        let errors: Vec<f64> = (0..m[k].len())
-            .filter(|&j| m[k][j] == 1.0)
-            .map(|j| (y[k][j] - t[k][j]) as f64)
-            .collect();
-        assert_eq!(errors.len() as f64, n);
-        se += errors.iter().map(|e| e * e).sum::<f64>();
-        turbines += n;
-        farm_sq += (errors.iter().sum::<f64>() / n).powi(2);
-    }
-    let expected = se / turbines + 5.0 * farm_sq / 2.0;
-    let got = loss(s.model(), &b, 5.0)
-        .unwrap()
-        .to_scalar::<f32>()
-        .unwrap() as f64;
-    assert!((got / expected - 1.0).abs() < 1e-5, "{got} vs {expected}");
-    let mse = loss(s.model(), &b, 0.0)
-        .unwrap()
-        .to_scalar::<f32>()
-        .unwrap() as f64;
-    assert!((mse / (se / turbines) - 1.0).abs() < 1e-5, "{mse}");
-}
-
 #[test]
 fn training_settings_that_no_run_can_use_are_refused() {
     let config = SurrogateConfig {
@@ -271,36 +235,16 @@ fn training_settings_that_no_run_can_use_are_refused() {
         turbine: Turbine::v80(),
         trained_on: "niayifar gq4x4".into(),
     };
-    for (settings, field) in [
-        (
-            TrainSettings {
-                farm_weight: f64::NAN,
-                ..TrainSettings::default()
-            },
-            "farm_weight",
-        ),
-        (
-            TrainSettings {
-                farm_weight: -1.0,
-                ..TrainSettings::default()
-            },
-            "farm_weight",
-        ),
-        (
-            TrainSettings {
-                lr: 0.0,
-                ..TrainSettings::default()
-            },
-            "lr",
-        ),
-        (
-            TrainSettings {
-                batch: 0,
-                ..TrainSettings::default()
-            },
-            "batch",
-        ),
-    ] {
+    type Spoil = fn(&mut TrainSettings);
+    let spoilt: [(Spoil, &str); 4] = [
+        (|s| s.lr = f64::NAN, "lr"),
+        (|s| s.lr = 0.0, "lr"),
+        (|s| s.batch = 0, "batch"),
+        (|s| s.validate_every = 0, "validate_every"),
+    ];
+    for (spoil, field) in spoilt {
+        let mut settings = TrainSettings::default();
+        spoil(&mut settings);
         let out = temp_dir("surrogate-bad-settings");
         let e = train(
             &[out.join("no-data")],
@@ -394,19 +338,12 @@ fn a_tiny_model_learns_round_trips_and_optimises() {
         "{again:?}"
     );
     let b = batch(&validation, &[0, 1, 2], &s.config, &Device::Cpu).unwrap();
-    let l1 = loss(s.model(), &b, 0.0)
-        .unwrap()
-        .to_scalar::<f32>()
-        .unwrap();
+    let l1 = loss(s.model(), &b).unwrap().to_scalar::<f32>().unwrap();
     let s2 = Surrogate::load(&out, &Device::Cpu).unwrap();
     assert_eq!(
         l1,
-        loss(s2.model(), &b, 0.0)
-            .unwrap()
-            .to_scalar::<f32>()
-            .unwrap()
+        loss(s2.model(), &b).unwrap().to_scalar::<f32>().unwrap()
     );
-    farm_term_matches_a_hand_sum(&s, &validation);
 
     // The optimisers take it through the same trait.
     let xy = [[0.0, 0.0], [560.0, 0.0], [1120.0, 0.0], [0.0, 560.0]];

@@ -38,8 +38,6 @@ pub struct TrainSettings {
     pub min_lr: f64,
     pub warmup: u64,
     pub weight_decay: f64,
-    /// Weight of the farm term in the loss (see [`loss`]); 0 is the paper's per-turbine MSE.
-    pub farm_weight: f64,
     /// Validate and checkpoint every this many steps.
     pub validate_every: u64,
     /// Validation samples used (the first of a seeded shuffle); 0: all.
@@ -58,7 +56,6 @@ impl Default for TrainSettings {
             min_lr: 1e-5,
             warmup: 500,
             weight_decay: 1e-4,
-            farm_weight: 0.0,
             validate_every: 500,
             validation_samples: 2_000,
             seed: 1,
@@ -75,14 +72,11 @@ impl TrainSettings {
                 format!("must be finite and > 0, got {}", self.lr),
             ));
         }
-        if !(self.farm_weight.is_finite() && self.farm_weight >= 0.0) {
-            return Err(Error::invalid(
-                "farm_weight",
-                format!("must be finite and >= 0, got {}", self.farm_weight),
-            ));
-        }
         if self.batch == 0 {
             return Err(Error::invalid("batch", "must be at least 1"));
+        }
+        if self.validate_every == 0 {
+            return Err(Error::invalid("validate_every", "must be at least 1"));
         }
         Ok(())
     }
@@ -296,19 +290,11 @@ pub fn bucketed(samples: &[Sample], size: usize, rng: &mut ChaCha8Rng) -> Vec<Ve
     batches
 }
 
-/// Masked per-turbine mean squared error, plus `farm_weight` times the mean over farms of
-/// the squared farm-mean error. The farm term is there because farm power and the GA's
-/// choices suffer from errors that share a sign across a farm (every waked turbine a little
-/// high), which the per-turbine MSE weighs no more than errors that cancel.
-pub fn loss(model: &GraphTransformer, b: &Batch, farm_weight: f64) -> candle_core::Result<Tensor> {
+/// Masked mean squared error.
+pub fn loss(model: &GraphTransformer, b: &Batch) -> candle_core::Result<Tensor> {
     let y = model.forward(&b.x, Some(&b.mask))?;
-    let err = ((y - &b.target)? * &b.mask)?; // (b, n), 0 at padding
-    let mse = (err.sqr()?.sum_all()? / b.mask.sum_all()?.to_scalar::<f32>()? as f64)?;
-    if farm_weight == 0.0 {
-        return Ok(mse);
-    }
-    let farm_mean = (err.sum(1)? / b.mask.sum(1)?)?; // (b)
-    mse + (farm_mean.sqr()?.mean_all()? * farm_weight)?
+    let se = ((y - &b.target)?.sqr()? * &b.mask)?;
+    se.sum_all()? / b.mask.sum_all()?.to_scalar::<f32>()? as f64
 }
 
 /// The paper's metrics of `model` on `samples`.
@@ -627,7 +613,7 @@ pub fn train(
         )?;
         let lr = settings.learning_rate(step);
         opt.set_learning_rate(lr);
-        let l = loss(&model, &b, settings.farm_weight).map_err(candle_err("loss"))?;
+        let l = loss(&model, &b).map_err(candle_err("loss"))?;
         opt.backward_step(&l).map_err(candle_err("backward"))?;
         let value = l.to_scalar::<f32>().map_err(candle_err("loss"))? as f64;
         if !value.is_finite() {
