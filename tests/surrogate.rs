@@ -226,15 +226,20 @@ fn mirror_average_is_symmetric_and_the_mean_of_both_passes() {
     assert!(asymmetry > 1e-3, "{asymmetry}");
 }
 
-#[test]
-fn training_settings_that_no_run_can_use_are_refused() {
-    let config = SurrogateConfig {
+/// The tiny model with the shipped model's normalisation, turbine and training data.
+fn tiny_config() -> SurrogateConfig {
+    SurrogateConfig {
         preset: None,
         model: tiny(),
         normalisation: Normalisation::v80(),
         turbine: Turbine::v80(),
         trained_on: "niayifar gq4x4".into(),
-    };
+    }
+}
+
+#[test]
+fn training_settings_that_no_run_can_use_are_refused() {
+    let config = tiny_config();
     type Spoil = fn(&mut TrainSettings);
     let spoilt: [(Spoil, &str); 4] = [
         (|s| s.lr = f64::NAN, "lr"),
@@ -265,13 +270,7 @@ fn training_settings_that_no_run_can_use_are_refused() {
 fn a_tiny_model_learns_round_trips_and_optimises() {
     let data = tiny_data();
     let out = temp_dir("surrogate-model");
-    let config = SurrogateConfig {
-        preset: None,
-        model: tiny(),
-        normalisation: Normalisation::v80(),
-        turbine: Turbine::v80(),
-        trained_on: "niayifar gq4x4".into(),
-    };
+    let config = tiny_config();
     let settings = TrainSettings {
         steps: 120,
         batch: 32,
