@@ -250,7 +250,8 @@ fn training_settings_that_no_run_can_use_are_refused() {
     for (spoil, field) in spoilt {
         let mut settings = TrainSettings::default();
         spoil(&mut settings);
-        let out = temp_dir("surrogate-bad-settings");
+        // Refused before anything is made: the model directory is never created.
+        let out = temp_dir("surrogate-bad-settings").join("model");
         let e = train(
             &[out.join("no-data")],
             &out,
@@ -262,7 +263,7 @@ fn training_settings_that_no_run_can_use_are_refused() {
         .unwrap_err()
         .to_string();
         assert!(e.contains(field), "{e}");
-        assert!(!out.join("config.json").exists(), "nothing written: {e}");
+        assert!(!out.exists(), "nothing written: {e}");
     }
 }
 
