@@ -531,9 +531,9 @@ impl Manifest {
 }
 
 fn write(path: &Path, bytes: &[u8]) -> Result<()> {
-    std::fs::write(path, bytes).map_err(|source| Error::Io {
+    std::fs::write(path, bytes).map_err(|error| Error::Io {
         path: path.to_owned(),
-        source,
+        error,
     })
 }
 
@@ -693,9 +693,9 @@ pub fn generate(
             ),
         ));
     }
-    std::fs::create_dir_all(dir).map_err(|source| Error::Io {
+    std::fs::create_dir_all(dir).map_err(|error| Error::Io {
         path: dir.to_owned(),
-        source,
+        error,
     })?;
     let model = spec.wake_model();
     let split = splits(spec);
@@ -736,9 +736,9 @@ pub fn generate(
 pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Manifest> {
     let mut spec: Option<Spec> = None;
     let mut entries: BTreeMap<String, FileEntry> = BTreeMap::new();
-    std::fs::create_dir_all(out).map_err(|source| Error::Io {
+    std::fs::create_dir_all(out).map_err(|error| Error::Io {
         path: out.to_owned(),
-        source,
+        error,
     })?;
     for dir in inputs {
         let m = Manifest::load(dir)?;

@@ -9,12 +9,12 @@ pub enum Error {
     #[error("invalid {field}: {reason}")]
     Invalid { field: String, reason: String },
 
-    /// A file could not be read or written.
-    #[error("{}: {source}", path.display())]
+    /// A file could not be read or written. The I/O error is part of the message and
+    /// deliberately not a `source`: a chain printer (anyhow's `{:#}`) would print it twice.
+    #[error("{}: {error}", path.display())]
     Io {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
 
     /// A file was read but its contents do not parse.
@@ -58,16 +58,16 @@ pub fn ensure_finite(name: &str, values: &[f64]) -> Result<()> {
 
 /// Reads a whole file's bytes, mapping the failure to [`Error::Io`] with its path.
 pub fn read_bytes(path: &std::path::Path) -> Result<Vec<u8>> {
-    std::fs::read(path).map_err(|source| Error::Io {
+    std::fs::read(path).map_err(|error| Error::Io {
         path: path.to_owned(),
-        source,
+        error,
     })
 }
 
 /// Reads a whole file, mapping the failure to [`Error::Io`] with its path.
 pub fn read_file(path: &std::path::Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|source| Error::Io {
+    std::fs::read_to_string(path).map_err(|error| Error::Io {
         path: path.to_owned(),
-        source,
+        error,
     })
 }

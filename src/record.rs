@@ -111,9 +111,9 @@ impl Recorder {
         session: BTreeMap<String, String>,
         rotation: Rotation,
     ) -> Result<Self> {
-        std::fs::create_dir_all(dir).map_err(|source| Error::Io {
+        std::fs::create_dir_all(dir).map_err(|error| Error::Io {
             path: dir.to_owned(),
-            source,
+            error,
         })?;
         let mut r = Recorder {
             dir: dir.to_owned(),
@@ -146,9 +146,9 @@ impl Recorder {
             .dir
             .join(format!("{}_{:03}.mcap", self.prefix, self.file_index));
         self.file_index += 1;
-        let file = File::create(&path).map_err(|source| Error::Io {
+        let file = File::create(&path).map_err(|error| Error::Io {
             path: path.clone(),
-            source,
+            error,
         })?;
         let mut writer = mcap::WriteOptions::new()
             .profile("ros2")

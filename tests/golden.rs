@@ -171,3 +171,31 @@ fn cli_refuses_bad_cases_with_a_named_error() {
     }
     assert!(n >= 8, "only {n} bad-case files");
 }
+
+/// A file that cannot be read is named with the system's reason, and the reason is said once
+/// (the library's I/O error used to be both in the message and its source, so anyhow's chain
+/// printed it twice).
+#[test]
+fn cli_names_an_unreadable_file_and_its_reason_once() {
+    let missing =
+        std::env::temp_dir().join(format!("wakesteer-missing-{}.yaml", std::process::id()));
+    let out = Command::new(env!("CARGO_BIN_EXE_wakesteer"))
+        .args([
+            "optimise", "--ws", "8", "--wd", "270", "--ti", "0.06", "--layout",
+        ])
+        .arg(&missing)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains(&missing.display().to_string()),
+        "{stderr:?}"
+    );
+    let reason = std::fs::read(&missing).unwrap_err().to_string();
+    assert_eq!(
+        stderr.matches(&reason).count(),
+        1,
+        "{stderr:?} says {reason:?} not once"
+    );
+}

@@ -140,9 +140,9 @@ pub fn evaluate(
         ..GaSettings::default()
     };
     ga.validate()?;
-    std::fs::create_dir_all(out).map_err(|source| Error::Io {
+    std::fs::create_dir_all(out).map_err(|error| Error::Io {
         path: out.to_owned(),
-        source,
+        error,
     })?;
     // Each dataset's test split is scored once; one listed twice counts twice in the total.
     let mut distinct: Vec<(&PathBuf, usize)> = Vec::new();

@@ -130,9 +130,9 @@ impl SurrogateConfig {
 }
 
 pub(crate) fn write(path: &Path, text: String) -> Result<()> {
-    std::fs::write(path, text).map_err(|source| Error::Io {
+    std::fs::write(path, text).map_err(|error| Error::Io {
         path: path.to_owned(),
-        source,
+        error,
     })
 }
 

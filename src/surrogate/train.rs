@@ -463,9 +463,9 @@ pub fn train(
 ) -> Result<Metrics> {
     let io = |path: &Path| {
         let path = path.to_owned();
-        move |source| Error::Io {
+        move |error| Error::Io {
             path: path.clone(),
-            source,
+            error,
         }
     };
     settings.validate()?;
