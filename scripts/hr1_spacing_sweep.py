@@ -5,7 +5,8 @@ Usage: .venv/bin/python scripts/hr1_spacing_sweep.py [--model DIR] [--wakesteer 
 Horns Rev 1 (7 D) is scaled about its centre to 4, 5, 6, 7, 8 and 9 D and swept at 10 m/s,
 TI 0.05, zero yaw, every 3°, with niayifar and gq4x4 (the evaluation's sweep conditions).
 Both backends of `wakesteer farm-power` score the same cases; per spacing this prints the
-sweep's mean and minimum accuracy, 1 - |P̂ - P| / P, and the surrogate's error at 270°.
+sweep's mean and minimum accuracy, 1 - |P̂ - P| / P, the direction of the minimum, and the
+surrogate's error at 270°.
 
 --detail sweeps the farm as built (7 D) every 1°, as `wakesteer evaluate` does, and adds the
 surrogate's error in each of the wake model's dips (its deepest local minima of farm power),
@@ -58,8 +59,10 @@ for spacing in SPACINGS_D:
             if c["group"] == f"{spacing}D"]
     accuracy = [1 - abs(e) for _, e in rows]
     at_270 = dict(rows)[270.0]
+    worst_wd, worst_error = max(rows, key=lambda row: abs(row[1]))
     print(f"{spacing} D: sweep mean {100 * sum(accuracy) / len(accuracy):.2f} %, "
-          f"min {100 * min(accuracy):.2f} %, error at 270° {100 * at_270:+.1f} %")
+          f"min {100 * min(accuracy):.2f} % (at {worst_wd:.0f}°, error {100 * worst_error:+.1f} %), "
+          f"error at 270° {100 * at_270:+.1f} %")
 
 if args.detail:
     error = {c["wd"]: p / t - 1 for c, t, p in zip(cases, truth, predicted)}
