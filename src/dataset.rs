@@ -37,7 +37,7 @@ use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use crate::error::{Error, Result};
+use crate::error::{write_file, Error, Result};
 use crate::layout::playgen::{self, Limits, Style, TurbineCount, PLAYGEN_SPACING};
 use crate::objective::{FarmModel, WindCondition};
 use crate::optimise::{Budget, GaSettings, Optimiser, Problem};
@@ -526,15 +526,8 @@ impl Manifest {
 
     fn save(&self, dir: &Path) -> Result<()> {
         let text = serde_json::to_string_pretty(self).expect("manifest serialises") + "\n";
-        write(&dir.join("manifest.json"), text.as_bytes())
+        write_file(&dir.join("manifest.json"), text.as_bytes())
     }
-}
-
-fn write(path: &Path, bytes: &[u8]) -> Result<()> {
-    std::fs::write(path, bytes).map_err(|error| Error::Io {
-        path: path.to_owned(),
-        error,
-    })
 }
 
 fn part_name(file: u64) -> String {
@@ -693,10 +686,7 @@ pub fn generate(
             ),
         ));
     }
-    std::fs::create_dir_all(dir).map_err(|error| Error::Io {
-        path: dir.to_owned(),
-        error,
-    })?;
+    std::fs::create_dir_all(dir).map_err(Error::io(dir))?;
     let model = spec.wake_model();
     let split = splits(spec);
     let start = Instant::now();
@@ -718,7 +708,7 @@ pub fn generate(
             .flatten()
             .collect();
         let (bytes, entry) = encode(spec, file, &samples, &split)?;
-        write(&dir.join(&entry.name), &bytes)?;
+        write_file(&dir.join(&entry.name), &bytes)?;
         scenarios += range.end - range.start;
         entries.push(entry);
     }
@@ -736,10 +726,7 @@ pub fn generate(
 pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Manifest> {
     let mut spec: Option<Spec> = None;
     let mut entries: BTreeMap<String, FileEntry> = BTreeMap::new();
-    std::fs::create_dir_all(out).map_err(|error| Error::Io {
-        path: out.to_owned(),
-        error,
-    })?;
+    std::fs::create_dir_all(out).map_err(Error::io(out))?;
     for dir in inputs {
         let m = Manifest::load(dir)?;
         match &spec {
@@ -763,7 +750,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Manifest> {
                 }
                 continue;
             }
-            write(&out.join(&entry.name), &bytes)?;
+            write_file(&out.join(&entry.name), &bytes)?;
             entries.insert(entry.name.clone(), entry);
         }
     }

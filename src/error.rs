@@ -31,6 +31,12 @@ impl Error {
         }
     }
 
+    /// Maps an I/O failure on `path` to [`Error::Io`], for `map_err`.
+    pub fn io(path: impl Into<PathBuf>) -> impl FnOnce(std::io::Error) -> Self {
+        let path = path.into();
+        move |error| Error::Io { path, error }
+    }
+
     /// Prefixes the field name with its context, e.g. `yaw[3]` becomes `case "x": yaw[3]`.
     pub fn within(self, context: impl std::fmt::Display) -> Self {
         match self {
@@ -58,16 +64,15 @@ pub fn ensure_finite(name: &str, values: &[f64]) -> Result<()> {
 
 /// Reads a whole file's bytes, mapping the failure to [`Error::Io`] with its path.
 pub fn read_bytes(path: &std::path::Path) -> Result<Vec<u8>> {
-    std::fs::read(path).map_err(|error| Error::Io {
-        path: path.to_owned(),
-        error,
-    })
+    std::fs::read(path).map_err(Error::io(path))
 }
 
 /// Reads a whole file, mapping the failure to [`Error::Io`] with its path.
 pub fn read_file(path: &std::path::Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|error| Error::Io {
-        path: path.to_owned(),
-        error,
-    })
+    std::fs::read_to_string(path).map_err(Error::io(path))
+}
+
+/// Writes a whole file, mapping the failure to [`Error::Io`] with its path.
+pub fn write_file(path: &std::path::Path, contents: impl AsRef<[u8]>) -> Result<()> {
+    std::fs::write(path, contents).map_err(Error::io(path))
 }

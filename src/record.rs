@@ -111,10 +111,7 @@ impl Recorder {
         session: BTreeMap<String, String>,
         rotation: Rotation,
     ) -> Result<Self> {
-        std::fs::create_dir_all(dir).map_err(|error| Error::Io {
-            path: dir.to_owned(),
-            error,
-        })?;
+        std::fs::create_dir_all(dir).map_err(Error::io(dir))?;
         let mut r = Recorder {
             dir: dir.to_owned(),
             prefix: prefix.to_owned(),
@@ -146,10 +143,7 @@ impl Recorder {
             .dir
             .join(format!("{}_{:03}.mcap", self.prefix, self.file_index));
         self.file_index += 1;
-        let file = File::create(&path).map_err(|error| Error::Io {
-            path: path.clone(),
-            error,
-        })?;
+        let file = File::create(&path).map_err(Error::io(&path))?;
         let mut writer = mcap::WriteOptions::new()
             .profile("ros2")
             .library(concat!("wakesteer ", env!("CARGO_PKG_VERSION")))

@@ -11,9 +11,9 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::train::{accuracy_sums, Accuracy, AccuracySums};
-use super::{write, Surrogate};
+use super::Surrogate;
 use crate::dataset::load_split;
-use crate::error::{Error, Result};
+use crate::error::{write_file, Error, Result};
 use crate::layout::playgen::{self, Limits, Style, TurbineCount, PLAYGEN_SPACING};
 use crate::layout::Layout;
 use crate::objective::{FarmModel, WindCondition};
@@ -140,10 +140,7 @@ pub fn evaluate(
         ..GaSettings::default()
     };
     ga.validate()?;
-    std::fs::create_dir_all(out).map_err(|error| Error::Io {
-        path: out.to_owned(),
-        error,
-    })?;
+    std::fs::create_dir_all(out).map_err(Error::io(out))?;
     // Each dataset's test split is scored once; one listed twice counts twice in the total.
     let mut distinct: Vec<(&PathBuf, usize)> = Vec::new();
     for d in data {
@@ -316,7 +313,7 @@ pub fn evaluate(
         sweeps,
         yaw_quality,
     };
-    write(
+    write_file(
         &out.join("evaluation.json"),
         serde_json::to_string_pretty(&report).expect("reports serialise") + "\n",
     )?;

@@ -29,7 +29,7 @@ use candle_nn::{VarBuilder, VarMap};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{read_bytes, read_file, Error, Result};
+use crate::error::{read_bytes, read_file, write_file, Error, Result};
 use crate::objective::{check_yaw_batch, FarmModel, FarmPower, WindCondition, WindFrame};
 use crate::turbine::Turbine;
 pub use model::{GraphTransformer, ModelConfig};
@@ -122,18 +122,11 @@ impl SurrogateConfig {
     }
 
     pub fn save(&self, dir: &Path) -> Result<()> {
-        write(
+        write_file(
             &dir.join("config.json"),
             serde_json::to_string_pretty(self).expect("configs serialise") + "\n",
         )
     }
-}
-
-pub(crate) fn write(path: &Path, text: String) -> Result<()> {
-    std::fs::write(path, text).map_err(|error| Error::Io {
-        path: path.to_owned(),
-        error,
-    })
 }
 
 fn candle_err(context: impl std::fmt::Display) -> impl Fn(candle_core::Error) -> Error {

@@ -22,9 +22,9 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
-use super::{candle_err, write, GraphTransformer, SurrogateConfig};
+use super::{candle_err, GraphTransformer, SurrogateConfig};
 use crate::dataset::{load_split, Sample};
-use crate::error::{read_file, Error, Result};
+use crate::error::{read_file, write_file, Error, Result};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -461,15 +461,8 @@ pub fn train(
     settings: TrainSettings,
     device: &Device,
 ) -> Result<Metrics> {
-    let io = |path: &Path| {
-        let path = path.to_owned();
-        move |error| Error::Io {
-            path: path.clone(),
-            error,
-        }
-    };
     settings.validate()?;
-    std::fs::create_dir_all(out).map_err(io(out))?;
+    std::fs::create_dir_all(out).map_err(Error::io(out))?;
     let weights = out.join("model.safetensors");
     let resuming = weights.exists();
     // A resumed run starts from its own checkpoint; `init` only seeds a new one.
@@ -594,7 +587,7 @@ pub fn train(
     let (mut loss_sum, mut loss_count) = (0.0, 0u64);
     let save = |metrics: &Metrics| -> Result<()> {
         vm.save(&weights).map_err(candle_err(weights.display()))?;
-        write(
+        write_file(
             &out.join("metrics.json"),
             serde_json::to_string_pretty(metrics).expect("metrics serialise") + "\n",
         )
