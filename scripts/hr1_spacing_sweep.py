@@ -59,9 +59,10 @@ for spacing in SPACINGS_D:
             if c["group"] == f"{spacing}D"]
     accuracy = [1 - abs(e) for _, e in rows]
     at_270 = dict(rows)[270.0]
-    worst_wd, worst_error = max(rows, key=lambda row: abs(row[1]))
+    worst_wd, worst_error = max(rows, key=lambda row: abs(row[1]))  # the minimum accuracy
     print(f"{spacing} D: sweep mean {100 * sum(accuracy) / len(accuracy):.2f} %, "
-          f"min {100 * min(accuracy):.2f} % (at {worst_wd:.0f}°, error {100 * worst_error:+.1f} %), "
+          f"min {100 * (1 - abs(worst_error)):.2f} % (at {worst_wd:.0f}°, "
+          f"error {100 * worst_error:+.1f} %), "
           f"error at 270° {100 * at_270:+.1f} %")
 
 if args.detail:
