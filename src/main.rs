@@ -101,7 +101,8 @@ struct TrainArgs {
     /// Dataset directories (train and validation splits are used).
     #[arg(long, required = true, num_args = 1..)]
     data: Vec<PathBuf>,
-    /// Architecture: paper-small, paper-final, cpu or tiny (ignored when resuming).
+    /// Architecture: paper-small, paper-final, cpu, cpu-deflected or tiny (ignored when
+    /// resuming).
     #[arg(long, default_value = "cpu")]
     preset: String,
     #[arg(long)]
@@ -125,7 +126,7 @@ struct TrainArgs {
     #[arg(long)]
     init: Option<PathBuf>,
     /// With `--init`: take `--preset`'s architecture, a superset of the model's (more pair
-    /// inputs, a message path), starting from the model's outputs.
+    /// inputs, a message path, deflected wake cones), starting from the model's outputs.
     #[arg(long, requires = "init")]
     grow: bool,
     /// Model directory; an existing checkpoint there is resumed.

@@ -11,6 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use wakesteer::dataset::{self, Kind, Shard, Spec};
 use wakesteer::optimise::{optimise_farm, Budget, Optimiser};
 use wakesteer::surrogate::evaluate::{evaluate, Report, YawQualitySettings};
+use wakesteer::surrogate::model::{Deflection, PairInputs, WakeCone};
 use wakesteer::surrogate::train::{
     accuracy, batch, load_samples, loss, train, Accuracy, InitFrom, TrainSettings,
 };
@@ -165,6 +166,72 @@ fn permutation_equivariant_and_padding_free() {
         .unwrap();
     for t in 0..n {
         assert!((yb[0][t] - y[t]).abs() < 1e-5, "turbine {t}");
+    }
+}
+
+/// The deflected wake cones peak where the wake simulator's wake does: 7 D behind a turbine
+/// yawed 25°, on the side away from positive yaw, 0.47 D off the axis; the undeflected ones
+/// peak on the axis. Both are read through the feature pipeline, so the frame's and the yaw's
+/// signs are the ones the model sees.
+#[test]
+fn deflected_wake_cones_follow_the_wake_simulators_wake() {
+    let norm = Normalisation::v80();
+    let wind = WindCondition::new(8.0, 270.0, 0.06);
+    let wake = WakeModel::new(Turbine::v80(), Variant::Niayifar, RotorAverage::Centre);
+    let d = 80.0;
+    let yaw = 25.0;
+    // Wind from the west; the second turbine 7 D east, `k` hundredths of a D north.
+    let farm = |k: i32| [[0.0, 0.0], [7.0 * d, k as f64 * 0.01 * d]];
+    let steps: Vec<i32> = (-150..=150).collect();
+    let argmax = |score: &dyn Fn(i32) -> f64| {
+        *steps
+            .iter()
+            .max_by(|a, b| score(**a).total_cmp(&score(**b)))
+            .unwrap()
+    };
+    let deficit = |k: i32| {
+        let flow = wake.prepare(&farm(k), wind).unwrap();
+        wind.ws - flow.evaluate(&[yaw, 0.0]).unwrap().ws_eff[1]
+    };
+    let wake_centre = argmax(&deficit);
+    assert!(
+        (-50..=-44).contains(&wake_centre),
+        "wake centre {wake_centre}"
+    );
+    for (deflection, centre) in [
+        (None, 0),
+        (
+            Some(Deflection {
+                thrust: 0.8,
+                degrees_per_unit: norm.yaw_scale,
+            }),
+            wake_centre,
+        ),
+    ] {
+        let cfg = ModelConfig {
+            wake_cone: Some(WakeCone {
+                diameters_per_unit: norm.coordinate_scale / d,
+                spreads: vec![0.04],
+                deflection,
+            }),
+            ..tiny()
+        };
+        let pairs = PairInputs::new(&cfg);
+        let cone = |k: i32| {
+            let mut f = norm.farm_features(&farm(k), wind);
+            f[2] = (yaw / norm.yaw_scale) as f32;
+            let x = Tensor::from_vec(f, (1, 2, 5), &Device::Cpu).unwrap();
+            // (1, N, N, P) → query 1 (downwind), key 0, the last input (the cone)
+            let p = pairs.forward(&x).unwrap();
+            let inputs = p.dim(3).unwrap();
+            let p = p.flatten_all().unwrap().to_vec1::<f32>().unwrap();
+            p[2 * inputs + inputs - 1] as f64
+        };
+        let peak = argmax(&cone);
+        assert!(
+            (peak - centre).abs() <= 2,
+            "cone peak {peak}, wake at {centre}"
+        );
     }
 }
 
@@ -857,6 +924,13 @@ fn bad_weights_are_named(model: &Path) {
     .unwrap();
     let e = err(&mismatched);
     assert!(e.contains("need the pair MLP"), "{e}");
+    // A deflection at a thrust no rotor has.
+    let mut config: serde_json::Value = serde_json::from_str(&text).unwrap();
+    config["model"]["wake_cone"]["deflection"] =
+        serde_json::json!({"thrust": 1.5, "degrees_per_unit": 30.0});
+    std::fs::write(mismatched.join("config.json"), config.to_string()).unwrap();
+    let e = err(&mismatched);
+    assert!(e.contains("wake_cone.deflection: thrust 1.5"), "{e}");
     std::fs::remove_dir_all(dir).unwrap();
 }
 

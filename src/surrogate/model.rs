@@ -14,6 +14,7 @@
 //! - [`WakeCone`] appends engineered pair inputs: how deep the query sits in a Gaussian cone
 //!   behind the key, for a few spread rates. A distant wake is a narrow dip in the cross-wind
 //!   offset (about a rotor at 15 D), which an MLP on raw offsets resolves only slowly.
+//!   With [`Deflection`] the cones follow the key's yawed wake.
 //! - [`Message`] sums the pair MLP's hidden layer over the keys and maps it to each query's
 //!   encoding: the squared-sum superposition adds deficits, which a softmax, whose weights sum
 //!   to one, can only express indirectly. It starts at zero, so a model grown with it
@@ -61,23 +62,66 @@ pub struct ModelConfig {
 /// Wake-cone pair inputs: for each spread rate k, exp(−½ (dy/σ)²) with σ = 0.25 D + k·dx,
 /// where dx > 0 is how far the query stands downwind of the key and dy across (0 when the
 /// query is not downwind). 0.25 D is Bastankhah's initial width at the V80's thrust; the
-/// learned layers correct for yaw, deflection and the true spread.
+/// learned layers correct for the true spread, and for yaw unless the cones follow the
+/// deflected wake ([`Deflection`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WakeCone {
     /// Rotor diameters per unit of the coordinate features (`coordinate_scale` / diameter).
     pub diameters_per_unit: f64,
     pub spreads: Vec<f64>,
+    /// Centre the cones on the key's deflected wake instead of its rotor axis.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub deflection: Option<Deflection>,
+}
+
+/// Jiménez's deflection (WAKE_MODEL.md §5) at a nominal thrust, in closed form: with the
+/// skew angle's decay α0 / (1 + β x)² integrated without the tan, the wake centre stands
+/// δ = α0 · x / (1 + β x) across from the rotor axis (x and δ in D, β = 0.1), with
+/// α0 = ½ ct cos⁴γ sin γ (ct reduced by cos²γ) on the side away from positive yaw. At the
+/// V80's 25° and 10 D that is within 0.3 % of the trapezoid of tan. Zero yaw gives the
+/// undeflected cones exactly, so a model trained without this computes the same at zero yaw.
+/// Steering is what an optimiser exploits, and the undeflected cones tell the model the
+/// opposite of the truth there: that a steered wake still hits.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Deflection {
+    /// The thrust coefficient of an unyawed rotor, e.g. the V80's 0.79 below rated: the
+    /// learned layers see ws and correct for the rest.
+    pub thrust: f64,
+    /// Degrees of yaw per unit of the yaw feature (`yaw_scale`).
+    pub degrees_per_unit: f64,
+}
+
+/// Jiménez's β (WAKE_MODEL.md §5).
+const JIMENEZ_BETA: f64 = 0.1;
+
+impl Deflection {
+    /// key yaw feature (B, N, N, 1), dx ≥ 0 in D (B, N, N, 1) → the wake centre's crosswind
+    /// offset in D (B, N, N, 1).
+    fn centre(&self, yaw: &Tensor, dx: &Tensor) -> Result<Tensor> {
+        let gamma = (yaw * self.degrees_per_unit.to_radians())?;
+        let cos2 = gamma.cos()?.sqr()?;
+        let alpha0 = (cos2.sqr()? * gamma.sin()?)? * (0.5 * self.thrust);
+        let decay = ((dx * JIMENEZ_BETA)? + 1.0)?;
+        // Positive yaw moves the wake to −crosswind (§5).
+        alpha0?.mul(dx)?.div(&decay)? * -1.0
+    }
 }
 
 impl WakeCone {
-    /// offset (B, N, N, 2), coordinate units, (downwind, crosswind) → (B, N, N, spreads).
-    fn forward(&self, offset: &Tensor) -> Result<Tensor> {
+    /// offset (B, N, N, 2), coordinate units, (downwind, crosswind), and the key's yaw
+    /// feature (B, N, N, 1) → (B, N, N, spreads).
+    fn forward(&self, offset: &Tensor, key_yaw: &Tensor) -> Result<Tensor> {
         let d = (offset * self.diameters_per_unit)?;
         let dx = d.narrow(3, 0, 1)?;
-        let dy2 = d.narrow(3, 1, 1)?.sqr()?;
         let downwind = dx.gt(0.0)?.to_dtype(dx.dtype())?;
         let dx = dx.relu()?;
+        let dy = d.narrow(3, 1, 1)?;
+        let dy2 = match &self.deflection {
+            Some(deflection) => (dy - deflection.centre(key_yaw, &dx)?)?.sqr()?,
+            None => dy.sqr()?,
+        };
         let cones = self
             .spreads
             .iter()
@@ -125,10 +169,25 @@ impl ModelConfig {
                 wake_cone: Some(WakeCone {
                     diameters_per_unit: 20.0,
                     spreads: vec![0.025, 0.06],
+                    deflection: None,
                 }),
                 messages: true,
                 mirror_average: false,
             },
+            // `cpu` with its cones on the deflected wakes: the same tensors, so a `cpu` model
+            // grows into it by a plain copy.
+            "cpu-deflected" => {
+                let mut cfg = Self::preset("cpu")?;
+                if let Some(cone) = &mut cfg.wake_cone {
+                    cone.deflection = Some(Deflection {
+                        // The V80's thrust below rated (0.79–0.82 over 4–10 m/s).
+                        thrust: 0.8,
+                        // Normalisation::v80's yaw_scale.
+                        degrees_per_unit: 30.0,
+                    });
+                }
+                cfg
+            }
             "tiny" => ModelConfig {
                 features: 5,
                 hidden: 16,
@@ -142,6 +201,7 @@ impl ModelConfig {
                 wake_cone: Some(WakeCone {
                     diameters_per_unit: 20.0,
                     spreads: vec![0.04],
+                    deflection: None,
                 }),
                 messages: true,
                 mirror_average: false,
@@ -156,7 +216,8 @@ impl ModelConfig {
         self.features + self.wake_cone.as_ref().map_or(0, |c| c.spreads.len())
     }
 
-    pub const PRESETS: [&'static str; 4] = ["paper-small", "paper-final", "cpu", "tiny"];
+    pub const PRESETS: [&'static str; 5] =
+        ["paper-small", "paper-final", "cpu", "cpu-deflected", "tiny"];
 
     pub fn validate(&self) -> std::result::Result<(), String> {
         if self.features == 0
@@ -192,6 +253,17 @@ impl ModelConfig {
                     "wake_cone.spreads {:?} must be one or more rates ≥ 0",
                     cone.spreads
                 ));
+            }
+            if let Some(d) = &cone.deflection {
+                let valid = (0.0..=1.0).contains(&d.thrust)
+                    && d.degrees_per_unit.is_finite()
+                    && d.degrees_per_unit > 0.0;
+                if !valid {
+                    return Err(format!(
+                        "wake_cone.deflection: thrust {} must be in 0..1 and degrees_per_unit {} > 0",
+                        d.thrust, d.degrees_per_unit
+                    ));
+                }
             }
         }
         if self.pair_hidden == 0 && (self.wake_cone.is_some() || self.messages) {
@@ -381,10 +453,12 @@ impl PairInputs {
             .unsqueeze(1)?
             .broadcast_as((b, n, n, f - 2))?
             .contiguous()?;
+        let cones = match &self.wake_cone {
+            Some(cone) => Some(cone.forward(&offset, &key.narrow(3, 0, 1)?)?),
+            None => None,
+        };
         let mut parts = vec![(&offset * self.offset_scale)?, key];
-        if let Some(cone) = &self.wake_cone {
-            parts.push(cone.forward(&offset)?);
-        }
+        parts.extend(cones);
         Tensor::cat(&parts, 3)
     }
 }
@@ -566,5 +640,50 @@ impl GraphTransformer {
 
     pub fn forward(&self, x: &Tensor, mask: Option<&Tensor>) -> Result<Tensor> {
         Ok(self.forward_with_attention(x, mask)?.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use candle_core::Device;
+
+    /// WAKE_MODEL.md §10's Jiménez δ for yaw 25° and ct 0.662139 (the V80's, reduced by
+    /// cos²γ), at 1, 3, 5, 7 and 10 D: the closed form is within 0.5 % of PyWake's trapezoid.
+    #[test]
+    fn deflected_centre_follows_jimenez() -> Result<()> {
+        let ct = 0.662139 / 25f64.to_radians().cos().powi(2);
+        let deflection = Deflection {
+            thrust: ct,
+            degrees_per_unit: 30.0,
+        };
+        let dx = [1.0, 3.0, 5.0, 7.0, 10.0];
+        let pywake_m = [8.3894, 21.2810, 30.7311, 37.9596, 46.0970];
+        let dev = Device::Cpu;
+        let dx_t = Tensor::new(&dx.map(|v| v as f32), &dev)?.reshape((1, 1, 5, 1))?;
+        let yaw = Tensor::full(25.0f32 / 30.0, (1, 1, 5, 1), &dev)?;
+        let centre = deflection
+            .centre(&yaw, &dx_t)?
+            .flatten_all()?
+            .to_vec1::<f32>()?;
+        for (c, want) in centre.iter().zip(pywake_m) {
+            // Positive yaw: the wake moves to −crosswind.
+            let got = -(*c as f64) * 80.0;
+            assert!((got / want - 1.0).abs() < 5e-3, "{got} m against {want} m");
+        }
+        let unyawed = deflection.centre(&yaw.zeros_like()?, &dx_t)?;
+        assert_eq!(unyawed.abs()?.max_all()?.to_scalar::<f32>()?, 0.0);
+        Ok(())
+    }
+
+    /// So that `--grow` turns a `cpu` model into a `cpu-deflected` one by a plain copy.
+    #[test]
+    fn cpu_deflected_has_the_cpu_presets_tensors() {
+        let cpu = ModelConfig::preset("cpu").unwrap();
+        let deflected = ModelConfig::preset("cpu-deflected").unwrap();
+        assert!(deflected.validate().is_ok());
+        assert_ne!(cpu, deflected);
+        let shapes = |cfg| crate::surrogate::expected_shapes(cfg).unwrap();
+        assert_eq!(shapes(&cpu), shapes(&deflected));
     }
 }
