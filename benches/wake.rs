@@ -1,6 +1,6 @@
 //! Farm-power throughput on Horns Rev 1: the wake simulator (one evaluation, and one GA
-//! generation of 200) and the surrogate (one GA generation of 200, `cpu` preset; speed does
-//! not depend on the weights, so a freshly initialised model stands in for a trained one).
+//! generation of 200) and the surrogate (one GA generation of 200, the `cpu` and the shipped
+//! `cpu-deflected` presets; speed does not depend on the weights, so a freshly initialised model stands in for a trained one).
 
 use std::path::Path;
 
@@ -51,35 +51,38 @@ fn bench(c: &mut Criterion) {
         group.finish();
     }
 
-    let dir = std::env::temp_dir().join(format!("wakesteer-bench-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let config = SurrogateConfig {
-        preset: Some("cpu".into()),
-        model: ModelConfig::preset("cpu").unwrap(),
-        normalisation: Normalisation::v80(),
-        turbine: Turbine::v80(),
-        trained_on: "nothing (benchmark)".into(),
-    };
-    config.save(&dir).unwrap();
-    let vm = VarMap::new();
-    GraphTransformer::load(
-        VarBuilder::from_varmap(&vm, DType::F32, &Device::Cpu),
-        &config.model,
-    )
-    .unwrap();
-    vm.save(dir.join("model.safetensors")).unwrap();
-    let surrogate = Surrogate::load(&dir, &Device::Cpu).unwrap();
-    let farm_model = FarmModel::prepare(&surrogate, &xy, wind).unwrap();
+    // The shipped architecture beside the one without deflection, for what the deflection costs.
     let yaw: Vec<f64> = (0..200 * n).map(|_| rng.gen_range(-30.0..30.0)).collect();
     let mut farm = vec![0.0; 200];
-    let mut group = c.benchmark_group("hornsrev1_surrogate_cpu");
+    let mut group = c.benchmark_group("hornsrev1_surrogate_batch_200");
     group.sample_size(10);
     group.throughput(Throughput::Elements(200));
-    group.bench_function("batch_200", |b| {
-        b.iter(|| farm_model.farm_power_batch(&yaw, &mut farm).unwrap())
-    });
+    for preset in ["cpu", "cpu-deflected"] {
+        let dir = std::env::temp_dir().join(format!("wakesteer-bench-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let config = SurrogateConfig {
+            preset: Some(preset.into()),
+            model: ModelConfig::preset(preset).unwrap(),
+            normalisation: Normalisation::v80(),
+            turbine: Turbine::v80(),
+            trained_on: "nothing (benchmark)".into(),
+        };
+        config.save(&dir).unwrap();
+        let vm = VarMap::new();
+        GraphTransformer::load(
+            VarBuilder::from_varmap(&vm, DType::F32, &Device::Cpu),
+            &config.model,
+        )
+        .unwrap();
+        vm.save(dir.join("model.safetensors")).unwrap();
+        let surrogate = Surrogate::load(&dir, &Device::Cpu).unwrap();
+        let farm_model = FarmModel::prepare(&surrogate, &xy, wind).unwrap();
+        group.bench_function(preset, |b| {
+            b.iter(|| farm_model.farm_power_batch(&yaw, &mut farm).unwrap())
+        });
+        std::fs::remove_dir_all(dir).unwrap();
+    }
     group.finish();
-    std::fs::remove_dir_all(dir).unwrap();
 }
 
 criterion_group!(benches, bench);
