@@ -86,7 +86,7 @@ pub struct WakeCone {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Deflection {
-    /// The thrust coefficient of an unyawed rotor, e.g. the V80's 0.79 below rated: the
+    /// The thrust coefficient of an unyawed rotor, e.g. 0.8, the V80's below rated: the
     /// learned layers see ws and correct for the rest.
     pub thrust: f64,
     /// Degrees of yaw per unit of the yaw feature (`yaw_scale`).
