@@ -991,8 +991,8 @@ fn the_shipped_model_loads_and_keeps_its_measured_accuracy() {
 }
 
 /// Accuracy bounds for the shipped model, below its measured sweeps (README: mean
-/// 99.3 %, 99.4 % and 99.3 %, minimum 97.9 %, 97.8 % and 95.2 %). They are below the issue's
-/// targets, which this model does not meet; they guard against a model that no longer loads
+/// 99.4 %, 99.4 % and 99.5 %, minimum 97.9 %, 98.2 % and 96.8 %). They are below the issue's
+/// accuracy targets, which this model does not meet; they guard against a model that no longer loads
 /// or has lost what it learned (the previous model, blind to deep wakes, fails them).
 const SHIPPED_MEAN: f64 = 0.95;
 const SHIPPED_MIN: f64 = 0.8;
