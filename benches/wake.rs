@@ -1,6 +1,7 @@
 //! Farm-power throughput on Horns Rev 1: the wake simulator (one evaluation, and one GA
 //! generation of 200) and the surrogate (one GA generation of 200, the `cpu` and the shipped
-//! `cpu-deflected` presets; speed does not depend on the weights, so a freshly initialised model stands in for a trained one).
+//! `cpu-deflected` presets; speed does not depend on the weights, so a freshly initialised
+//! model stands in for a trained one).
 
 use std::path::Path;
 
