@@ -72,6 +72,12 @@ impl TrainSettings {
                 format!("must be finite and > 0, got {}", self.lr),
             ));
         }
+        if !(self.min_lr.is_finite() && self.min_lr >= 0.0) {
+            return Err(Error::invalid(
+                "min_lr",
+                format!("must be finite and ≥ 0, got {}", self.min_lr),
+            ));
+        }
         if self.batch == 0 {
             return Err(Error::invalid("batch", "must be at least 1"));
         }
@@ -81,14 +87,36 @@ impl TrainSettings {
         Ok(())
     }
 
-    /// The learning rate at `step`: linear warm-up, then cosine down to `min_lr`.
+    /// The learning rate at `step`: linear warm-up, then cosine down to `min_lr`, or flat
+    /// when `lr` is below it (a fine-tune at a small lr must not climb to the default floor).
     pub fn learning_rate(&self, step: u64) -> f64 {
         if step < self.warmup {
             return self.lr * (step + 1) as f64 / self.warmup as f64;
         }
+        let floor = self.min_lr.min(self.lr);
         let span = self.steps.saturating_sub(self.warmup).max(1) as f64;
         let t = ((step - self.warmup) as f64 / span).min(1.0);
-        self.min_lr + 0.5 * (self.lr - self.min_lr) * (1.0 + (std::f64::consts::PI * t).cos())
+        floor + 0.5 * (self.lr - floor) * (1.0 + (std::f64::consts::PI * t).cos())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_learning_rate_never_exceeds_lr() {
+        let s = TrainSettings {
+            steps: 100,
+            warmup: 10,
+            ..TrainSettings::default()
+        };
+        assert_eq!(s.learning_rate(10), s.lr);
+        assert!((s.learning_rate(100) - s.min_lr).abs() < 1e-15);
+        let small = TrainSettings { lr: 1e-7, ..s };
+        for step in 0..=100 {
+            assert!(small.learning_rate(step) <= 1e-7, "step {step}");
+        }
     }
 }
 
