@@ -340,9 +340,13 @@ fn epsilon(ct: f64) -> f64 {
     0.2 * beta.sqrt()
 }
 
-/// Madsen's polynomial ct → a, in Horner form (§4.1, §9.11).
+/// Madsen's polynomial ct → a: a = c₁X + c₂X² + c₃X³ (§4.1).
+pub const MADSEN_A: [f64; 3] = [0.2460, 0.0586, 0.0883];
+
+/// [`MADSEN_A`] in Horner form (§9.11).
 fn madsen_a(x: f64) -> f64 {
-    x * (0.2460 + x * (0.0586 + x * 0.0883))
+    let [c1, c2, c3] = MADSEN_A;
+    x * (c1 + x * (c2 + x * c3))
 }
 
 /// The Jiménez trapezoid weights on the fractions s_n: δ = dw · Σ_n w_n · rate(dw·s_n).

@@ -11,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use wakesteer::dataset::{self, Kind, Shard, Spec};
 use wakesteer::optimise::{optimise_farm, Budget, Optimiser};
 use wakesteer::surrogate::evaluate::{evaluate, Report, YawQualitySettings};
-use wakesteer::surrogate::model::{Deflection, PairInputs, WakeCone};
+use wakesteer::surrogate::model::{Deflection, PairInputs, WakeCone, WakePrior};
 use wakesteer::surrogate::train::{
     accuracy, batch, load_samples, loss, train, Accuracy, InitFrom, TrainSettings,
 };
@@ -94,9 +94,10 @@ fn every_parameter_receives_a_gradient() {
         ..tiny()
     };
     // encoder 4, per block 17 (three norms; query, key without bias, value; out;
-    // feed-forward), final norm 2, decoder 4, the pair MLP 3 (no output bias), the messages 2
+    // feed-forward), final norm 2, decoder 4, the pair MLP 3 (no output bias), the messages 2,
+    // the wake prior 2
     for (cfg, tensors) in [
-        (tiny(), 4 + 17 * 2 + 2 + 4 + 3 + 2),
+        (tiny(), 4 + 17 * 2 + 2 + 4 + 3 + 2 + 2),
         (plain, 4 + 17 * 2 + 2 + 4),
     ] {
         all_parameters_learn(&cfg, tensors);
@@ -213,6 +214,7 @@ fn deflected_wake_cones_follow_the_wake_simulators_wake() {
                 diameters_per_unit: norm.coordinate_scale / d,
                 spreads: vec![0.04],
                 deflection,
+                prior: false,
             }),
             ..tiny()
         };
@@ -222,7 +224,7 @@ fn deflected_wake_cones_follow_the_wake_simulators_wake() {
             f[2] = (yaw / norm.yaw_scale) as f32;
             let x = Tensor::from_vec(f, (1, 2, 5), &Device::Cpu).unwrap();
             // (1, N, N, P) → query 1 (downwind), key 0, the last input (the cone)
-            let p = pairs.forward(&x).unwrap();
+            let p = pairs.forward(&x).unwrap().0;
             let inputs = p.dim(3).unwrap();
             let p = p.flatten_all().unwrap().to_vec1::<f32>().unwrap();
             p[2 * inputs + inputs - 1] as f64
@@ -231,6 +233,84 @@ fn deflected_wake_cones_follow_the_wake_simulators_wake() {
         assert!(
             (peak - centre).abs() <= 2,
             "cone peak {peak}, wake at {centre}"
+        );
+    }
+}
+
+/// The wake prior is the wake simulator's own superposition: for a turbine of constant
+/// thrust, a spread equal to Niayifar's k = 0.38 TI + 0.004 and the rotor centre, √Σ of the
+/// cones' deficits is the simulator's deficit at every turbine of a random farm, unyawed
+/// exactly (f32 rounding), and yawed up to the closed-form deflection.
+#[test]
+fn wake_prior_is_the_wake_simulators_squared_sum() {
+    let ct = 0.75;
+    let turbine = Turbine {
+        name: "constant thrust".into(),
+        diameter: 80.0,
+        hub_height: 70.0,
+        ws: vec![3.0, 25.0],
+        power: vec![0.0, 2e6],
+        ct: vec![ct, ct],
+    };
+    let spread = 0.04;
+    let wind = WindCondition::new(10.0, 265.0, (spread - 0.004) / 0.38);
+    let wake = WakeModel::new(turbine, Variant::Niayifar, RotorAverage::Centre);
+    let norm = Normalisation::v80();
+    let cfg = ModelConfig {
+        wake_cone: Some(WakeCone {
+            diameters_per_unit: norm.coordinate_scale / 80.0,
+            spreads: vec![spread],
+            deflection: Some(Deflection {
+                thrust: ct,
+                degrees_per_unit: norm.yaw_scale,
+            }),
+            prior: true,
+        }),
+        ..tiny()
+    };
+    let pairs = PairInputs::new(&cfg);
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    // A jittered 4 × 3 grid, 5 D by 4 D, in a wind 5° off its rows: most turbines stand in
+    // partial wakes of several others.
+    let n = 12;
+    let xy: Vec<[f64; 2]> = (0..n)
+        .map(|i| {
+            let jitter = [rng.gen_range(-40.0..40.0), rng.gen_range(-40.0..40.0)];
+            [
+                (i % 4) as f64 * 400.0 + jitter[0],
+                (i / 4) as f64 * 320.0 + jitter[1],
+            ]
+        })
+        .collect();
+    let flow = wake.prepare(&xy, wind).unwrap();
+    for (yaw, tolerance) in [
+        (vec![0.0; n], 2e-5),
+        (vec![25.0; n], 0.01),
+        (vec![-20.0; n], 0.01),
+    ] {
+        let truth = flow.evaluate(&yaw).unwrap().ws_eff;
+        let mut f = norm.farm_features(&xy, wind);
+        for (i, g) in yaw.iter().enumerate() {
+            f[5 * i + 2] = (g / norm.yaw_scale) as f32;
+        }
+        let x = Tensor::from_vec(f, (1, n, 5), &Device::Cpu).unwrap();
+        let deficits = pairs.forward(&x).unwrap().1.expect("the prior's deficits");
+        let prior = WakePrior::deficits(&deficits, None).unwrap();
+        let prior = prior.flatten_all().unwrap().to_vec1::<f32>().unwrap();
+        let mut waked = 0;
+        for i in 0..n {
+            let want = 1.0 - truth[i] / wind.ws;
+            waked += usize::from(want > 0.05);
+            assert!(
+                (prior[i] as f64 - want).abs() < tolerance,
+                "yaw {}°, turbine {i}: prior {} against the simulator's {want}",
+                yaw[0],
+                prior[i]
+            );
+        }
+        assert!(
+            waked >= 5,
+            "only {waked} turbines waked: the farm tests little"
         );
     }
 }
@@ -699,8 +779,8 @@ fn growing_starts_from_the_models_outputs(
         &Device::Cpu,
     )
     .unwrap();
-    // Grown into the tiny preset (new pair inputs, a message path): a step too small to move
-    // the weights validates as the model it grew from.
+    // Grown into the tiny preset (new pair inputs, a message path, the wake prior): a step too
+    // small to move the weights validates as the model it grew from.
     let still = TrainSettings {
         lr: 1e-12,
         min_lr: 1e-12,
@@ -931,6 +1011,17 @@ fn bad_weights_are_named(model: &Path) {
     std::fs::write(mismatched.join("config.json"), config.to_string()).unwrap();
     let e = err(&mismatched);
     assert!(e.contains("wake_cone.deflection: thrust 1.5"), "{e}");
+    // The wake prior takes its thrust from the deflection: without one it is refused.
+    config["model"]["wake_cone"]
+        .as_object_mut()
+        .unwrap()
+        .remove("deflection");
+    std::fs::write(mismatched.join("config.json"), config.to_string()).unwrap();
+    let e = err(&mismatched);
+    assert!(
+        e.contains("wake_cone.prior needs wake_cone.deflection"),
+        "{e}"
+    );
     std::fs::remove_dir_all(dir).unwrap();
 }
 

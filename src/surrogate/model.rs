@@ -14,7 +14,8 @@
 //! - [`WakeCone`] appends engineered pair inputs: how deep the query sits in a Gaussian cone
 //!   behind the key, for a few spread rates. A distant wake is a narrow dip in the cross-wind
 //!   offset (about a rotor at 15 D), which an MLP on raw offsets resolves only slowly.
-//!   With [`Deflection`] the cones follow the key's yawed wake.
+//!   With [`Deflection`] the cones follow the key's yawed wake, and with `prior` each
+//!   turbine is also given the wake model's own estimate of its deficit ([`WakePrior`]).
 //! - [`Message`] sums the pair MLP's hidden layer over the keys and maps it to each query's
 //!   encoding: the squared-sum superposition adds deficits, which a softmax, whose weights sum
 //!   to one, can only express indirectly. It starts at zero, so a model grown with it
@@ -73,6 +74,10 @@ pub struct WakeCone {
     /// Centre the cones on the key's deflected wake instead of its rotor axis.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub deflection: Option<Deflection>,
+    /// Give each query the squared-sum deficit of the cones' wakes ([`WakePrior`]); needs
+    /// the deflection, whose thrust and yaw scale it uses.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub prior: bool,
 }
 
 /// Jiménez's deflection (WAKE_MODEL.md §5) at a nominal thrust, in closed form: with the
@@ -97,10 +102,14 @@ pub struct Deflection {
 const JIMENEZ_BETA: f64 = 0.1;
 
 impl Deflection {
-    /// key yaw feature (B, N, N, 1), dx ≥ 0 in D (B, N, N, 1) → the wake centre's crosswind
+    /// key yaw feature (B, N, N, 1) → the yaw in radians (B, N, N, 1).
+    fn gamma(&self, yaw: &Tensor) -> Result<Tensor> {
+        yaw * self.degrees_per_unit.to_radians()
+    }
+
+    /// The yaw γ (B, N, N, 1), dx ≥ 0 in D (B, N, N, 1) → the wake centre's crosswind
     /// offset in D (B, N, N, 1).
-    fn centre(&self, yaw: &Tensor, dx: &Tensor) -> Result<Tensor> {
-        let gamma = (yaw * self.degrees_per_unit.to_radians())?;
+    fn centre(&self, gamma: &Tensor, dx: &Tensor) -> Result<Tensor> {
         let cos2 = gamma.cos()?.sqr()?;
         let alpha0 = (cos2.sqr()? * gamma.sin()?)? * (0.5 * self.thrust);
         let decay = ((dx * JIMENEZ_BETA)? + 1.0)?;
@@ -109,18 +118,58 @@ impl Deflection {
     }
 }
 
+/// The yawed rotor's thrust and Bastankhah's initial width for it (WAKE_MODEL.md §4.1).
+struct YawedThrust {
+    /// ct cos²γ (B, N, N, 1).
+    ct: Tensor,
+    /// ε = 0.2 √β in D, β from ct clipped at 0.899 (B, N, N, 1).
+    epsilon: Tensor,
+}
+
+impl YawedThrust {
+    fn new(thrust: f64, gamma: &Tensor) -> Result<Self> {
+        let ct = (gamma.cos()?.sqr()? * thrust)?;
+        let root = (ct.minimum(0.899)?.neg()? + 1.0)?.sqrt()?;
+        let beta = (((&root + 1.0)? / &root)? * 0.5)?;
+        Ok(YawedThrust {
+            epsilon: (beta.sqrt()? * 0.2)?,
+            ct,
+        })
+    }
+
+    /// The wake's deficit as a fraction of the free stream at spread rate k, from the
+    /// squared crosswind offset dy² from its centre and dx ≥ 0 (D), and the downwind mask:
+    /// min(1, 2a(X)) exp(−½ dy²/σ²), σ = ε + k dx, X = ct / (8 σ²), a Madsen's polynomial.
+    /// With k Niayifar's and a constant thrust, the wake simulator's at the rotor centre.
+    fn deficit(&self, k: f64, dx: &Tensor, dy2: &Tensor, downwind: &Tensor) -> Result<Tensor> {
+        let [c1, c2, c3] = crate::wake::MADSEN_A;
+        let sigma2 = ((dx * k)? + &self.epsilon)?.sqr()?;
+        let x = (&self.ct / (&sigma2 * 8.0)?)?;
+        let a = ((((&x * c3)? + c2)?.mul(&x)? + c1)?.mul(&x))?;
+        let centre_line = (a * 2.0)?.minimum(1.0)?;
+        let profile = (dy2.div(&sigma2)? * -0.5)?.exp()?;
+        centre_line.mul(&profile)?.mul(downwind)
+    }
+}
+
 impl WakeCone {
     /// offset (B, N, N, 2), coordinate units, (downwind, crosswind), and the key's yaw
-    /// feature (B, N, N, 1) → (B, N, N, spreads).
-    fn forward(&self, offset: &Tensor, key_yaw: &Tensor) -> Result<Tensor> {
+    /// feature (B, N, N, 1) → the cones (B, N, N, spreads) and, with `prior`, each cone's
+    /// wake deficit (B, N, N, spreads).
+    fn forward(&self, offset: &Tensor, key_yaw: &Tensor) -> Result<(Tensor, Option<Tensor>)> {
         let d = (offset * self.diameters_per_unit)?;
         let dx = d.narrow(3, 0, 1)?;
         let downwind = dx.gt(0.0)?.to_dtype(dx.dtype())?;
         let dx = dx.relu()?;
         let dy = d.narrow(3, 1, 1)?;
-        let dy2 = match &self.deflection {
-            Some(deflection) => (dy - deflection.centre(key_yaw, &dx)?)?.sqr()?,
-            None => dy.sqr()?,
+        let gamma = self
+            .deflection
+            .as_ref()
+            .map(|deflection| deflection.gamma(key_yaw))
+            .transpose()?;
+        let dy2 = match (&self.deflection, &gamma) {
+            (Some(deflection), Some(gamma)) => (dy - deflection.centre(gamma, &dx)?)?.sqr()?,
+            _ => dy.sqr()?,
         };
         let cones = self
             .spreads
@@ -130,7 +179,20 @@ impl WakeCone {
                 (dy2.div(&sigma2)? * -0.5)?.exp()?.mul(&downwind)
             })
             .collect::<Result<Vec<_>>>()?;
-        Tensor::cat(&cones, 3)
+        // The prior needs the deflection (validate), for its thrust.
+        let deficits = match (&self.deflection, &gamma) {
+            (Some(deflection), Some(gamma)) if self.prior => {
+                let thrust = YawedThrust::new(deflection.thrust, gamma)?;
+                let deficits = self
+                    .spreads
+                    .iter()
+                    .map(|k| thrust.deficit(*k, &dx, &dy2, &downwind))
+                    .collect::<Result<Vec<_>>>()?;
+                Some(Tensor::cat(&deficits, 3)?)
+            }
+            _ => None,
+        };
+        Ok((Tensor::cat(&cones, 3)?, deficits))
     }
 }
 
@@ -170,6 +232,7 @@ impl ModelConfig {
                     diameters_per_unit: 20.0,
                     spreads: vec![0.025, 0.06],
                     deflection: None,
+                    prior: false,
                 }),
                 messages: true,
                 mirror_average: false,
@@ -188,6 +251,15 @@ impl ModelConfig {
                 }
                 cfg
             }
+            // `cpu-deflected` with the wake prior: one tensor more, which starts at zero, so
+            // a `cpu-deflected` model grows into it computing what it did.
+            "cpu-prior" => {
+                let mut cfg = Self::preset("cpu-deflected")?;
+                if let Some(cone) = &mut cfg.wake_cone {
+                    cone.prior = true;
+                }
+                cfg
+            }
             "tiny" => ModelConfig {
                 features: 5,
                 hidden: 16,
@@ -201,7 +273,11 @@ impl ModelConfig {
                 wake_cone: Some(WakeCone {
                     diameters_per_unit: 20.0,
                     spreads: vec![0.04],
-                    deflection: None,
+                    deflection: Some(Deflection {
+                        thrust: 0.8,
+                        degrees_per_unit: 30.0,
+                    }),
+                    prior: true,
                 }),
                 messages: true,
                 mirror_average: false,
@@ -216,8 +292,14 @@ impl ModelConfig {
         self.features + self.wake_cone.as_ref().map_or(0, |c| c.spreads.len())
     }
 
-    pub const PRESETS: [&'static str; 5] =
-        ["paper-small", "paper-final", "cpu", "cpu-deflected", "tiny"];
+    pub const PRESETS: [&'static str; 6] = [
+        "paper-small",
+        "paper-final",
+        "cpu",
+        "cpu-deflected",
+        "cpu-prior",
+        "tiny",
+    ];
 
     pub fn validate(&self) -> std::result::Result<(), String> {
         if self.features == 0
@@ -264,6 +346,9 @@ impl ModelConfig {
                         d.thrust, d.degrees_per_unit
                     ));
                 }
+            }
+            if cone.prior && cone.deflection.is_none() {
+                return Err("wake_cone.prior needs wake_cone.deflection (its thrust)".into());
             }
         }
         if self.pair_hidden == 0 && (self.wake_cone.is_some() || self.messages) {
@@ -443,8 +528,8 @@ impl PairInputs {
 
     /// x (B, N, F), features 0 and 1 the coordinates → (B, N, N, P): row i, column j holds
     /// position i less position j (scaled), key j's features after its coordinates, and the
-    /// wake cones.
-    pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
+    /// wake cones; with the wake prior, also the cones' deficits (B, N, N, spreads).
+    pub fn forward(&self, x: &Tensor) -> Result<(Tensor, Option<Tensor>)> {
         let (b, n, f) = x.dims3()?;
         let xy = x.narrow(2, 0, 2)?;
         let offset = xy.unsqueeze(2)?.broadcast_sub(&xy.unsqueeze(1)?)?;
@@ -453,13 +538,16 @@ impl PairInputs {
             .unsqueeze(1)?
             .broadcast_as((b, n, n, f - 2))?
             .contiguous()?;
-        let cones = match &self.wake_cone {
-            Some(cone) => Some(cone.forward(&offset, &key.narrow(3, 0, 1)?)?),
-            None => None,
+        let (cones, deficits) = match &self.wake_cone {
+            Some(cone) => {
+                let (cones, deficits) = cone.forward(&offset, &key.narrow(3, 0, 1)?)?;
+                (Some(cones), deficits)
+            }
+            None => (None, None),
         };
         let mut parts = vec![(&offset * self.offset_scale)?, key];
         parts.extend(cones);
-        Tensor::cat(&parts, 3)
+        Ok((Tensor::cat(&parts, 3)?, deficits))
     }
 }
 
@@ -538,6 +626,52 @@ impl Message {
     }
 }
 
+/// The wake prior's root is multiplied by this. Adam moves each weight about lr a step, so
+/// a linear map's output moves about lr·Σ|inputs|: at 2, a map grown in at zero beside
+/// trained layers barely moved in 500 steps (weights under 0.01), and at 16 a deep row's two
+/// roots, about 0.5 each, sum to 16, near what the encoder's output layer reads from its 128
+/// GELU units.
+pub const PRIOR_SCALE: f64 = 16.0;
+
+/// The wake prior: for each spread, √(Σ over keys j of the cone's deficit d_ij²), the
+/// squared-sum superposition of WAKE_MODEL.md §6, mapped by W·(·) + b onto each query's
+/// encoding. The softmax's weights sum to one, so attention expresses a sum over a deep
+/// array's wakes only indirectly, and the models without it erred most in the deepest rows.
+#[derive(Debug, Clone)]
+pub struct WakePrior {
+    out: Linear,
+}
+
+impl WakePrior {
+    pub fn load(vb: VarBuilder, cfg: &ModelConfig) -> Result<Self> {
+        let spreads = cfg.wake_cone.as_ref().map_or(0, |c| c.spreads.len());
+        // Zero at the start: a model grown with the prior computes what it did without.
+        let out = Linear::new(
+            vb.get_with_hints((cfg.hidden, spreads), "weight", Init::Const(0.0))?,
+            Some(vb.get_with_hints(cfg.hidden, "bias", Init::Const(0.0))?),
+        );
+        Ok(WakePrior { out })
+    }
+
+    /// The cones' deficits (B, N, N, spreads), key mask (B, N) of 1 and 0 → the squared-sum
+    /// deficits (B, N, spreads).
+    pub fn deficits(deficits: &Tensor, mask: Option<&Tensor>) -> Result<Tensor> {
+        let (b, n, _, _) = deficits.dims4()?;
+        let squares = deficits.sqr()?;
+        let sum = match mask {
+            Some(m) => squares.broadcast_mul(&m.reshape((b, 1, n, 1))?)?.sum(2)?,
+            None => squares.sum(2)?,
+        };
+        sum.sqrt()
+    }
+
+    /// The cones' deficits (B, N, N, spreads), key mask (B, N) → (B, N, d).
+    pub fn forward(&self, deficits: &Tensor, mask: Option<&Tensor>) -> Result<Tensor> {
+        self.out
+            .forward(&(Self::deficits(deficits, mask)? * PRIOR_SCALE)?)
+    }
+}
+
 /// The whole model: features (B, N, F) → power as a fraction of the free stream's (B, N).
 #[derive(Debug, Clone)]
 pub struct GraphTransformer {
@@ -545,6 +679,7 @@ pub struct GraphTransformer {
     pairs: PairInputs,
     pair_bias: Option<PairBias>,
     message: Option<Message>,
+    wake_prior: Option<WakePrior>,
     blocks: Vec<Block>,
     ln_out: LayerNorm,
     decoder: Mlp,
@@ -563,6 +698,10 @@ impl GraphTransformer {
             message: match cfg.messages {
                 false => None,
                 true => Some(Message::load(vb.pp("message"), cfg)?),
+            },
+            wake_prior: match cfg.wake_cone.as_ref().is_some_and(|c| c.prior) {
+                false => None,
+                true => Some(WakePrior::load(vb.pp("wake_prior"), cfg)?),
             },
             blocks: (0..cfg.blocks)
                 .map(|i| Block::load(vb.pp(format!("blocks.{i}")), cfg))
@@ -609,16 +748,20 @@ impl GraphTransformer {
             Some(m) => Some(((m - 1.0)? * 1e9)?.unsqueeze(1)?.unsqueeze(1)?),
             None => None,
         };
-        let (pair_bias, pair_hidden) = match &self.pair_bias {
+        let (pair_bias, pair_hidden, deficits) = match &self.pair_bias {
             Some(p) => {
-                let (bias, hidden) = p.forward(&self.pairs.forward(x)?)?;
-                (Some(bias), Some(hidden))
+                let (pairs, deficits) = self.pairs.forward(x)?;
+                let (bias, hidden) = p.forward(&pairs)?;
+                (Some(bias), Some(hidden), deficits)
             }
-            None => (None, None),
+            None => (None, None, None),
         };
         let mut h = self.encoder.forward(x)?;
         if let (Some(message), Some(hidden)) = (&self.message, &pair_hidden) {
             h = (h + message.forward(hidden, mask)?)?;
+        }
+        if let (Some(prior), Some(deficits)) = (&self.wake_prior, &deficits) {
+            h = (h + prior.forward(deficits, mask)?)?;
         }
         let mut last = None;
         for (l, block) in self.blocks.iter().enumerate() {
@@ -663,7 +806,7 @@ mod tests {
         let dx_t = Tensor::new(&dx.map(|v| v as f32), &dev)?.reshape((1, 1, 5, 1))?;
         let yaw = Tensor::full(25.0f32 / 30.0, (1, 1, 5, 1), &dev)?;
         let centre = deflection
-            .centre(&yaw, &dx_t)?
+            .centre(&deflection.gamma(&yaw)?, &dx_t)?
             .flatten_all()?
             .to_vec1::<f32>()?;
         for (c, want) in centre.iter().zip(pywake_m) {
@@ -685,5 +828,19 @@ mod tests {
         assert_ne!(cpu, deflected);
         let shapes = |cfg| crate::surrogate::expected_shapes(cfg).unwrap();
         assert_eq!(shapes(&cpu), shapes(&deflected));
+    }
+
+    /// So that `--grow` turns a `cpu-deflected` model into a `cpu-prior` one: the same
+    /// tensors, and the prior's map from its two spreads.
+    #[test]
+    fn cpu_prior_adds_only_the_prior_map() {
+        let deflected = ModelConfig::preset("cpu-deflected").unwrap();
+        let prior = ModelConfig::preset("cpu-prior").unwrap();
+        assert!(prior.validate().is_ok());
+        let shapes = |cfg| crate::surrogate::expected_shapes(cfg).unwrap();
+        let mut grown = shapes(&prior);
+        assert_eq!(grown.remove("wake_prior.weight"), Some(vec![64, 2]));
+        assert_eq!(grown.remove("wake_prior.bias"), Some(vec![64]));
+        assert_eq!(grown, shapes(&deflected));
     }
 }
