@@ -566,6 +566,26 @@ fn evaluate_reports_the_papers_metrics(s: &Surrogate, data: &Path) {
         "{:?} vs {together:?}",
         report.test
     );
+    // The minimum names its sample: a test sample whose accuracy, alone, is the minimum.
+    let worst = report.test.worst.expect("the worst sample");
+    let test = load_samples(&dirs, 2).unwrap();
+    let sample = test
+        .iter()
+        .find(|t| t.scenario == worst.scenario && t.farm_power == worst.farm_power)
+        .expect("the worst sample is a test sample");
+    assert_eq!(
+        (sample.power.len(), sample.wind, sample.style),
+        (worst.turbines, worst.wind, worst.style)
+    );
+    let alone = accuracy(
+        s.model(),
+        &s.config,
+        std::slice::from_ref(sample),
+        &Device::Cpu,
+    );
+    assert!((alone.unwrap().min - report.test.min).abs() < 1e-6);
+    let recorded = 1.0 - (worst.predicted - worst.farm_power).abs() / worst.farm_power;
+    assert_eq!(recorded, report.test.min);
     assert_eq!(
         report.test_by_data.len(),
         2,

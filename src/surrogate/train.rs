@@ -25,6 +25,8 @@ use serde::{Deserialize, Serialize};
 use super::{candle_err, GraphTransformer, SurrogateConfig};
 use crate::dataset::{load_split, Sample};
 use crate::error::{read_file, write_file, Error, Result};
+use crate::layout::playgen::Style;
+use crate::WindCondition;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -129,6 +131,24 @@ pub struct Accuracy {
     /// 1 − |P̂ − P| / P of farm power: mean and minimum.
     pub mean: f64,
     pub min: f64,
+    /// The sample of the minimum.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub worst: Option<WorstSample>,
+}
+
+/// The sample of lowest accuracy, so that a poor minimum can be traced to its farm and wind.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct WorstSample {
+    /// The scenario's id in its dataset.
+    pub scenario: u64,
+    pub style: Style,
+    pub turbines: usize,
+    pub wind: WindCondition,
+    /// The largest |yaw| of the configuration [deg].
+    pub max_abs_yaw: f64,
+    /// Farm power [W]: the dataset's (the wake simulator's) and the surrogate's.
+    pub farm_power: f64,
+    pub predicted: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -344,6 +364,7 @@ pub struct AccuracySums {
     squared_error: f64,
     accuracy: f64,
     min: f64,
+    worst: Option<WorstSample>,
 }
 
 impl AccuracySums {
@@ -353,6 +374,7 @@ impl AccuracySums {
         squared_error: 0.0,
         accuracy: 0.0,
         min: f64::INFINITY,
+        worst: None,
     };
 
     pub fn accuracy(&self) -> Accuracy {
@@ -361,6 +383,7 @@ impl AccuracySums {
             mse: self.squared_error / self.turbines.max(1) as f64,
             mean: self.accuracy / self.samples.max(1) as f64,
             min: self.min,
+            worst: self.worst,
         }
     }
 }
@@ -376,6 +399,10 @@ impl std::ops::Add for AccuracySums {
             squared_error: self.squared_error + other.squared_error,
             accuracy: self.accuracy + other.accuracy,
             min: self.min.min(other.min),
+            worst: match other.min < self.min {
+                true => other.worst,
+                false => self.worst,
+            },
         }
     }
 }
@@ -410,7 +437,18 @@ pub fn accuracy_sums(
             sums.turbines += s.power.len();
             let acc = 1.0 - (predicted - s.farm_power).abs() / s.farm_power;
             sums.accuracy += acc;
-            sums.min = sums.min.min(acc);
+            if acc < sums.min {
+                sums.min = acc;
+                sums.worst = Some(WorstSample {
+                    scenario: s.scenario,
+                    style: s.style,
+                    turbines: s.power.len(),
+                    wind: s.wind,
+                    max_abs_yaw: s.yaw.iter().fold(0.0, |m, y| y.abs().max(m)),
+                    farm_power: s.farm_power,
+                    predicted,
+                });
+            }
         }
     }
     Ok(sums)
