@@ -1,7 +1,8 @@
 //! Farm-power throughput on Horns Rev 1: the wake simulator (one evaluation, and one GA
-//! generation of 200) and the surrogate (one GA generation of 200, the `cpu` and the shipped
-//! `cpu-deflected` presets; speed does not depend on the weights, so a freshly initialised
-//! model stands in for a trained one).
+//! generation of 200) and the surrogate (one GA generation of 200): the shipped model as it
+//! is, mirror average and all, and the `cpu`, `cpu-deflected` and `cpu-prior` presets
+//! without it, for what each addition costs (speed does not depend on the weights, so a
+//! freshly initialised model stands in for a trained one).
 
 use std::path::Path;
 
@@ -52,13 +53,17 @@ fn bench(c: &mut Criterion) {
         group.finish();
     }
 
-    // The shipped architecture beside the one without deflection, for what the deflection costs.
     let yaw: Vec<f64> = (0..200 * n).map(|_| rng.gen_range(-30.0..30.0)).collect();
     let mut farm = vec![0.0; 200];
     let mut group = c.benchmark_group("hornsrev1_surrogate_batch_200");
     group.sample_size(10);
     group.throughput(Throughput::Elements(200));
-    for preset in ["cpu", "cpu-deflected"] {
+    let shipped = Surrogate::load(Path::new(Surrogate::DEFAULT_DIR), &Device::Cpu).unwrap();
+    let farm_model = FarmModel::prepare(&shipped, &xy, wind).unwrap();
+    group.bench_function("shipped", |b| {
+        b.iter(|| farm_model.farm_power_batch(&yaw, &mut farm).unwrap())
+    });
+    for preset in ["cpu", "cpu-deflected", "cpu-prior"] {
         let dir = std::env::temp_dir().join(format!("wakesteer-bench-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let config = SurrogateConfig {
