@@ -101,8 +101,8 @@ struct TrainArgs {
     /// Dataset directories (train and validation splits are used).
     #[arg(long, required = true, num_args = 1..)]
     data: Vec<PathBuf>,
-    /// Architecture: paper-small, paper-final, cpu, cpu-deflected, cpu-prior or tiny (ignored
-    /// when resuming).
+    /// Architecture: paper-small, paper-final, cpu, cpu-deflected, cpu-prior, cpu-prior-ti or
+    /// tiny (ignored when resuming).
     #[arg(long, default_value = "cpu")]
     preset: String,
     #[arg(long)]

@@ -52,7 +52,7 @@ impl Variant {
     pub fn expansion_rate(self, ti: f64) -> f64 {
         match self {
             Variant::Bastankhah => 0.0324555,
-            Variant::Niayifar => 0.38 * ti + 0.004,
+            Variant::Niayifar => NIAYIFAR_K[0] * ti + NIAYIFAR_K[1],
         }
     }
 }
@@ -332,6 +332,9 @@ impl PairBounds {
         gap * gap / (2.0 * sigma * sigma) > NEGLIGIBLE_EXPONENT
     }
 }
+
+/// Niayifar's expansion rate k = a₁·TI + a₂ (§4.2).
+pub const NIAYIFAR_K: [f64; 2] = [0.38, 0.004];
 
 /// ε = 0.2·√β with β from ct clipped at 0.899 (§4.1).
 fn epsilon(ct: f64) -> f64 {

@@ -11,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use wakesteer::dataset::{self, Kind, Shard, Spec};
 use wakesteer::optimise::{optimise_farm, Budget, Optimiser};
 use wakesteer::surrogate::evaluate::{evaluate, Report, YawQualitySettings};
-use wakesteer::surrogate::model::{Deflection, PairInputs, WakeCone, WakePrior};
+use wakesteer::surrogate::model::{Deflection, FeatureScale, PairInputs, WakeCone, WakePrior};
 use wakesteer::surrogate::train::{
     accuracy, batch, load_samples, loss, train, Accuracy, InitFrom, TrainSettings,
 };
@@ -215,6 +215,7 @@ fn deflected_wake_cones_follow_the_wake_simulators_wake() {
                 spreads: vec![0.04],
                 deflection,
                 prior: false,
+                prior_ti: None,
             }),
             ..tiny()
         };
@@ -238,9 +239,10 @@ fn deflected_wake_cones_follow_the_wake_simulators_wake() {
 }
 
 /// The wake prior is the wake simulator's own superposition: for a turbine of constant
-/// thrust, a spread equal to Niayifar's k = 0.38 TI + 0.004 and the rotor centre, √Σ of the
-/// cones' deficits is the simulator's deficit at every turbine of a random farm, unyawed
-/// exactly (f32 rounding), and yawed up to the closed-form deflection.
+/// thrust at the rotor centre, √Σ of a channel's deficits is the simulator's deficit at
+/// every turbine of a farm where the channel's k is Niayifar's, k = 0.38 TI + 0.004:
+/// unyawed exactly (f32 rounding), and yawed up to the closed-form deflection. The fixed
+/// spread's channel is at one TI; the `prior_ti` channel follows the TI feature, at any.
 #[test]
 fn wake_prior_is_the_wake_simulators_squared_sum() {
     let ct = 0.75;
@@ -253,7 +255,6 @@ fn wake_prior_is_the_wake_simulators_squared_sum() {
         ct: vec![ct, ct],
     };
     let spread = 0.04;
-    let wind = WindCondition::new(10.0, 265.0, (spread - 0.004) / 0.38);
     let wake = WakeModel::new(turbine, Variant::Niayifar, RotorAverage::Centre);
     let norm = Normalisation::v80();
     let cfg = ModelConfig {
@@ -265,6 +266,10 @@ fn wake_prior_is_the_wake_simulators_squared_sum() {
                 degrees_per_unit: norm.yaw_scale,
             }),
             prior: true,
+            prior_ti: Some(FeatureScale {
+                mean: norm.ti_mean,
+                scale: norm.ti_scale,
+            }),
         }),
         ..tiny()
     };
@@ -282,36 +287,44 @@ fn wake_prior_is_the_wake_simulators_squared_sum() {
             ]
         })
         .collect();
-    let flow = wake.prepare(&xy, wind).unwrap();
-    for (yaw, tolerance) in [
+    let yaws = [
         (vec![0.0; n], 2e-5),
         (vec![25.0; n], 0.01),
         (vec![-20.0; n], 0.01),
-    ] {
-        let truth = flow.evaluate(&yaw).unwrap().ws_eff;
-        let mut f = norm.farm_features(&xy, wind);
-        for (i, g) in yaw.iter().enumerate() {
-            f[5 * i + 2] = (g / norm.yaw_scale) as f32;
-        }
-        let x = Tensor::from_vec(f, (1, n, 5), &Device::Cpu).unwrap();
-        let deficits = pairs.forward(&x).unwrap().1.expect("the prior's deficits");
-        let prior = WakePrior::deficits(&deficits, None).unwrap();
-        let prior = prior.flatten_all().unwrap().to_vec1::<f32>().unwrap();
-        let mut waked = 0;
-        for i in 0..n {
-            let want = 1.0 - truth[i] / wind.ws;
-            waked += usize::from(want > 0.05);
+    ];
+    // (TI, the channels whose k is Niayifar's there)
+    for (ti, channels) in [((spread - 0.004) / 0.38, 0..2), (0.13, 1..2)] {
+        let wind = WindCondition::new(10.0, 265.0, ti);
+        let flow = wake.prepare(&xy, wind).unwrap();
+        for (yaw, tolerance) in &yaws {
+            let truth = flow.evaluate(yaw).unwrap().ws_eff;
+            let mut f = norm.farm_features(&xy, wind);
+            for (i, g) in yaw.iter().enumerate() {
+                f[5 * i + 2] = (g / norm.yaw_scale) as f32;
+            }
+            let x = Tensor::from_vec(f, (1, n, 5), &Device::Cpu).unwrap();
+            let deficits = pairs.forward(&x).unwrap().1.expect("the prior's deficits");
+            // (1, N, channels) → [turbine][channel]
+            let prior = WakePrior::deficits(&deficits, None).unwrap();
+            let prior = prior.squeeze(0).unwrap().to_vec2::<f32>().unwrap();
+            let mut waked = 0;
+            for i in 0..n {
+                let want = 1.0 - truth[i] / wind.ws;
+                waked += usize::from(want > 0.05);
+                for c in channels.clone() {
+                    let got = prior[i][c] as f64;
+                    assert!(
+                        (got - want).abs() < *tolerance,
+                        "TI {ti}, yaw {}°, turbine {i}, channel {c}: prior {got}, simulator {want}",
+                        yaw[0],
+                    );
+                }
+            }
             assert!(
-                (prior[i] as f64 - want).abs() < tolerance,
-                "yaw {}°, turbine {i}: prior {} against the simulator's {want}",
-                yaw[0],
-                prior[i]
+                waked >= 5,
+                "only {waked} turbines waked: the farm tests little"
             );
         }
-        assert!(
-            waked >= 5,
-            "only {waked} turbines waked: the farm tests little"
-        );
     }
 }
 
@@ -1040,6 +1053,16 @@ fn bad_weights_are_named(model: &Path) {
     let e = err(&mismatched);
     assert!(
         e.contains("wake_cone.prior needs wake_cone.deflection"),
+        "{e}"
+    );
+    // Niayifar's channel reads TI as the normalisation scales it: a restatement that differs
+    // is refused by name.
+    let mut config: serde_json::Value = serde_json::from_str(&text).unwrap();
+    config["model"]["wake_cone"]["prior_ti"]["scale"] = serde_json::json!(0.06);
+    std::fs::write(mismatched.join("config.json"), config.to_string()).unwrap();
+    let e = err(&mismatched);
+    assert!(
+        e.contains("wake_cone.prior_ti.scale 0.06 does not match"),
         "{e}"
     );
     std::fs::remove_dir_all(dir).unwrap();

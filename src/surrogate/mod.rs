@@ -110,15 +110,53 @@ impl SurrogateConfig {
                 path: path.clone(),
                 reason: e.to_string(),
             })?;
-        config.model.validate().map_err(|e| Error::Parse {
-            path: path.clone(),
-            reason: e,
-        })?;
+        config
+            .model
+            .validate()
+            .and_then(|()| config.check_restated())
+            .map_err(|e| Error::Parse {
+                path: path.clone(),
+                reason: e,
+            })?;
         config
             .turbine
             .validate()
             .map_err(|e| e.within(path.display()))?;
         Ok(config)
+    }
+
+    /// The wake cones restate the normalisation (the model config does not see it): a
+    /// mismatch would silently put the cones, deflection or Niayifar's k in the wrong place.
+    pub fn check_restated(&self) -> std::result::Result<(), String> {
+        let Some(cone) = &self.model.wake_cone else {
+            return Ok(());
+        };
+        let n = &self.normalisation;
+        let mut restated = vec![(
+            "wake_cone.diameters_per_unit",
+            cone.diameters_per_unit,
+            n.coordinate_scale / self.turbine.diameter,
+        )];
+        if let Some(d) = &cone.deflection {
+            restated.push((
+                "wake_cone.deflection.degrees_per_unit",
+                d.degrees_per_unit,
+                n.yaw_scale,
+            ));
+        }
+        if let Some(ti) = &cone.prior_ti {
+            restated.push(("wake_cone.prior_ti.mean", ti.mean, n.ti_mean));
+            restated.push(("wake_cone.prior_ti.scale", ti.scale, n.ti_scale));
+        }
+        match restated
+            .iter()
+            .find(|(_, got, want)| (got / want - 1.0).abs() > 1e-9)
+        {
+            Some((name, got, want)) => Err(format!(
+                "{name} {got} does not match the normalisation and turbine ({want})"
+            )),
+            None => Ok(()),
+        }
     }
 
     pub fn save(&self, dir: &Path) -> Result<()> {

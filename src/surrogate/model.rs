@@ -78,6 +78,20 @@ pub struct WakeCone {
     /// the deflection, whose thrust and yaw scale it uses.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub prior: bool,
+    /// Give the prior one more spread: Niayifar's k = 0.38 TI + 0.004 (WAKE_MODEL.md §4.2),
+    /// from the key's TI feature, so that it is the wake simulator's k at every TI rather
+    /// than an interpolation between the fixed spreads. Needs `prior`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prior_ti: Option<FeatureScale>,
+}
+
+/// How a feature was normalised: value = mean + scale · feature (restating the
+/// [`Normalisation`](super::Normalisation), which `SurrogateConfig::load` checks).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FeatureScale {
+    pub mean: f64,
+    pub scale: f64,
 }
 
 /// Jiménez's deflection (WAKE_MODEL.md §5) at a nominal thrust, in closed form: with the
@@ -137,13 +151,13 @@ impl YawedThrust {
         })
     }
 
-    /// The wake's deficit as a fraction of the free stream at spread rate k, from the
-    /// squared crosswind offset dy² from its centre and dx ≥ 0 (D), and the downwind mask:
+    /// The wake's deficit as a fraction of the free stream, from its growth k·dx (D), the
+    /// squared crosswind offset dy² from its centre (D²), and the downwind mask:
     /// min(1, 2a(X)) exp(−½ dy²/σ²), σ = ε + k dx, X = ct / (8 σ²), a Madsen's polynomial.
     /// With k Niayifar's and a constant thrust, the wake simulator's at the rotor centre.
-    fn deficit(&self, k: f64, dx: &Tensor, dy2: &Tensor, downwind: &Tensor) -> Result<Tensor> {
+    fn deficit(&self, growth: &Tensor, dy2: &Tensor, downwind: &Tensor) -> Result<Tensor> {
         let [c1, c2, c3] = crate::wake::MADSEN_A;
-        let sigma2 = ((dx * k)? + &self.epsilon)?.sqr()?;
+        let sigma2 = (growth + &self.epsilon)?.sqr()?;
         let x = (&self.ct / (&sigma2 * 8.0)?)?;
         let a = ((((&x * c3)? + c2)?.mul(&x)? + c1)?.mul(&x))?;
         let centre_line = (a * 2.0)?.minimum(1.0)?;
@@ -153,10 +167,16 @@ impl YawedThrust {
 }
 
 impl WakeCone {
-    /// offset (B, N, N, 2), coordinate units, (downwind, crosswind), and the key's yaw
-    /// feature (B, N, N, 1) → the cones (B, N, N, spreads) and, with `prior`, each cone's
-    /// wake deficit (B, N, N, spreads).
-    fn forward(&self, offset: &Tensor, key_yaw: &Tensor) -> Result<(Tensor, Option<Tensor>)> {
+    /// The prior's channels: one per spread, and Niayifar's with `prior_ti`.
+    pub fn prior_channels(&self) -> usize {
+        self.spreads.len() + usize::from(self.prior_ti.is_some())
+    }
+
+    /// offset (B, N, N, 2), coordinate units, (downwind, crosswind), and the key's features
+    /// after its coordinates (B, N, N, F − 2: yaw, ws, TI) → the cones (B, N, N, spreads)
+    /// and, with `prior`, each channel's wake deficit (B, N, N, prior channels).
+    fn forward(&self, offset: &Tensor, key: &Tensor) -> Result<(Tensor, Option<Tensor>)> {
+        let key_yaw = key.narrow(3, 0, 1)?;
         let d = (offset * self.diameters_per_unit)?;
         let dx = d.narrow(3, 0, 1)?;
         let downwind = dx.gt(0.0)?.to_dtype(dx.dtype())?;
@@ -165,7 +185,7 @@ impl WakeCone {
         let gamma = self
             .deflection
             .as_ref()
-            .map(|deflection| deflection.gamma(key_yaw))
+            .map(|deflection| deflection.gamma(&key_yaw))
             .transpose()?;
         let dy2 = match (&self.deflection, &gamma) {
             (Some(deflection), Some(gamma)) => (dy - deflection.centre(gamma, &dx)?)?.sqr()?,
@@ -183,10 +203,20 @@ impl WakeCone {
         let deficits = match (&self.deflection, &gamma) {
             (Some(deflection), Some(gamma)) if self.prior => {
                 let thrust = YawedThrust::new(deflection.thrust, gamma)?;
-                let deficits = self
+                let mut growths = self
                     .spreads
                     .iter()
-                    .map(|k| thrust.deficit(*k, &dx, &dy2, &downwind))
+                    .map(|k| &dx * *k)
+                    .collect::<Result<Vec<_>>>()?;
+                if let Some(ti) = &self.prior_ti {
+                    // Validate: features ≥ 5, so the key's TI is its third after the coordinates.
+                    let [a1, a2] = crate::wake::NIAYIFAR_K;
+                    let ti = ((key.narrow(3, 2, 1)? * ti.scale)? + ti.mean)?;
+                    growths.push(((ti * a1)? + a2)?.mul(&dx)?);
+                }
+                let deficits = growths
+                    .iter()
+                    .map(|growth| thrust.deficit(growth, &dy2, &downwind))
                     .collect::<Result<Vec<_>>>()?;
                 Some(Tensor::cat(&deficits, 3)?)
             }
@@ -233,6 +263,7 @@ impl ModelConfig {
                     spreads: vec![0.025, 0.06],
                     deflection: None,
                     prior: false,
+                    prior_ti: None,
                 }),
                 messages: true,
                 mirror_average: false,
@@ -260,6 +291,18 @@ impl ModelConfig {
                 }
                 cfg
             }
+            // `cpu-prior` with the prior's Niayifar channel: one weight column more, which
+            // starts at zero. TI as Normalisation::v80 scales it.
+            "cpu-prior-ti" => {
+                let mut cfg = Self::preset("cpu-prior")?;
+                if let Some(cone) = &mut cfg.wake_cone {
+                    cone.prior_ti = Some(FeatureScale {
+                        mean: 0.1,
+                        scale: 0.05,
+                    });
+                }
+                cfg
+            }
             "tiny" => ModelConfig {
                 features: 5,
                 hidden: 16,
@@ -278,6 +321,10 @@ impl ModelConfig {
                         degrees_per_unit: 30.0,
                     }),
                     prior: true,
+                    prior_ti: Some(FeatureScale {
+                        mean: 0.1,
+                        scale: 0.05,
+                    }),
                 }),
                 messages: true,
                 mirror_average: false,
@@ -292,12 +339,13 @@ impl ModelConfig {
         self.features + self.wake_cone.as_ref().map_or(0, |c| c.spreads.len())
     }
 
-    pub const PRESETS: [&'static str; 6] = [
+    pub const PRESETS: [&'static str; 7] = [
         "paper-small",
         "paper-final",
         "cpu",
         "cpu-deflected",
         "cpu-prior",
+        "cpu-prior-ti",
         "tiny",
     ];
 
@@ -349,6 +397,17 @@ impl ModelConfig {
             }
             if cone.prior && cone.deflection.is_none() {
                 return Err("wake_cone.prior needs wake_cone.deflection (its thrust)".into());
+            }
+            if let Some(ti) = &cone.prior_ti {
+                if !cone.prior || self.features < 5 {
+                    return Err("wake_cone.prior_ti needs the prior and the TI feature (5)".into());
+                }
+                if !(ti.mean.is_finite() && ti.scale.is_finite() && ti.scale > 0.0) {
+                    return Err(format!(
+                        "wake_cone.prior_ti: mean {} and scale {} must be finite, scale > 0",
+                        ti.mean, ti.scale
+                    ));
+                }
             }
         }
         if self.pair_hidden == 0 && (self.wake_cone.is_some() || self.messages) {
@@ -528,7 +587,7 @@ impl PairInputs {
 
     /// x (B, N, F), features 0 and 1 the coordinates → (B, N, N, P): row i, column j holds
     /// position i less position j (scaled), key j's features after its coordinates, and the
-    /// wake cones; with the wake prior, also the cones' deficits (B, N, N, spreads).
+    /// wake cones; with the wake prior, also its channels' deficits (B, N, N, channels).
     pub fn forward(&self, x: &Tensor) -> Result<(Tensor, Option<Tensor>)> {
         let (b, n, f) = x.dims3()?;
         let xy = x.narrow(2, 0, 2)?;
@@ -540,7 +599,7 @@ impl PairInputs {
             .contiguous()?;
         let (cones, deficits) = match &self.wake_cone {
             Some(cone) => {
-                let (cones, deficits) = cone.forward(&offset, &key.narrow(3, 0, 1)?)?;
+                let (cones, deficits) = cone.forward(&offset, &key)?;
                 (Some(cones), deficits)
             }
             None => (None, None),
@@ -644,17 +703,18 @@ pub struct WakePrior {
 
 impl WakePrior {
     pub fn load(vb: VarBuilder, cfg: &ModelConfig) -> Result<Self> {
-        let spreads = cfg.wake_cone.as_ref().map_or(0, |c| c.spreads.len());
-        // Zero at the start: a model grown with the prior computes what it did without.
+        let channels = cfg.wake_cone.as_ref().map_or(0, WakeCone::prior_channels);
+        // Zero at the start: a model grown with the prior, or with a channel more, computes
+        // what it did without.
         let out = Linear::new(
-            vb.get_with_hints((cfg.hidden, spreads), "weight", Init::Const(0.0))?,
+            vb.get_with_hints((cfg.hidden, channels), "weight", Init::Const(0.0))?,
             Some(vb.get_with_hints(cfg.hidden, "bias", Init::Const(0.0))?),
         );
         Ok(WakePrior { out })
     }
 
-    /// The cones' deficits (B, N, N, spreads), key mask (B, N) of 1 and 0 → the squared-sum
-    /// deficits (B, N, spreads).
+    /// The channels' deficits (B, N, N, channels), key mask (B, N) of 1 and 0 → the
+    /// squared-sum deficits (B, N, channels).
     pub fn deficits(deficits: &Tensor, mask: Option<&Tensor>) -> Result<Tensor> {
         let (b, n, _, _) = deficits.dims4()?;
         let squares = deficits.sqr()?;
@@ -665,7 +725,7 @@ impl WakePrior {
         sum.sqrt()
     }
 
-    /// The cones' deficits (B, N, N, spreads), key mask (B, N) → (B, N, d).
+    /// The channels' deficits (B, N, N, channels), key mask (B, N) → (B, N, d).
     pub fn forward(&self, deficits: &Tensor, mask: Option<&Tensor>) -> Result<Tensor> {
         self.out
             .forward(&(Self::deficits(deficits, mask)? * PRIOR_SCALE)?)
@@ -842,5 +902,10 @@ mod tests {
         assert_eq!(grown.remove("wake_prior.weight"), Some(vec![64, 2]));
         assert_eq!(grown.remove("wake_prior.bias"), Some(vec![64]));
         assert_eq!(grown, shapes(&deflected));
+        // And `cpu-prior-ti` widens the map by one column (its Niayifar channel).
+        let mut ti = shapes(&ModelConfig::preset("cpu-prior-ti").unwrap());
+        assert_eq!(ti.remove("wake_prior.weight"), Some(vec![64, 3]));
+        assert_eq!(ti.remove("wake_prior.bias"), Some(vec![64]));
+        assert_eq!(ti, grown);
     }
 }

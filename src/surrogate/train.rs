@@ -564,6 +564,7 @@ pub fn train(
     config
         .model
         .validate()
+        .and_then(|()| config.check_restated())
         .map_err(|e| Error::invalid("model", e))?;
     let train_set = load_samples(data, 0)?;
     let mut validation = load_samples(data, 1)?;
