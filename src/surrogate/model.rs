@@ -243,6 +243,12 @@ impl ModelConfig {
             messages: false,
             mirror_average: false,
         };
+        // Another preset with its wake cones changed.
+        let with_cone = |base: &str, change: fn(&mut WakeCone)| {
+            let mut cfg = Self::preset(base)?;
+            change(cfg.wake_cone.as_mut()?);
+            Some(cfg)
+        };
         Some(match name {
             "paper-small" => paper(5),
             "paper-final" => paper(8),
@@ -270,39 +276,25 @@ impl ModelConfig {
             },
             // `cpu` with its cones on the deflected wakes: the same tensors, so a `cpu` model
             // grows into it by a plain copy.
-            "cpu-deflected" => {
-                let mut cfg = Self::preset("cpu")?;
-                if let Some(cone) = &mut cfg.wake_cone {
-                    cone.deflection = Some(Deflection {
-                        // The V80's thrust below rated (0.79–0.82 over 4–10 m/s).
-                        thrust: 0.8,
-                        // Normalisation::v80's yaw_scale.
-                        degrees_per_unit: 30.0,
-                    });
-                }
-                cfg
-            }
+            "cpu-deflected" => with_cone("cpu", |cone| {
+                cone.deflection = Some(Deflection {
+                    // The V80's thrust below rated (0.79–0.82 over 4–10 m/s).
+                    thrust: 0.8,
+                    // Normalisation::v80's yaw_scale.
+                    degrees_per_unit: 30.0,
+                })
+            })?,
             // `cpu-deflected` with the wake prior: one tensor more, which starts at zero, so
             // a `cpu-deflected` model grows into it computing what it did.
-            "cpu-prior" => {
-                let mut cfg = Self::preset("cpu-deflected")?;
-                if let Some(cone) = &mut cfg.wake_cone {
-                    cone.prior = true;
-                }
-                cfg
-            }
+            "cpu-prior" => with_cone("cpu-deflected", |cone| cone.prior = true)?,
             // `cpu-prior` with the prior's Niayifar channel: one weight column more, which
             // starts at zero. TI as Normalisation::v80 scales it.
-            "cpu-prior-ti" => {
-                let mut cfg = Self::preset("cpu-prior")?;
-                if let Some(cone) = &mut cfg.wake_cone {
-                    cone.prior_ti = Some(FeatureScale {
-                        mean: 0.1,
-                        scale: 0.05,
-                    });
-                }
-                cfg
-            }
+            "cpu-prior-ti" => with_cone("cpu-prior", |cone| {
+                cone.prior_ti = Some(FeatureScale {
+                    mean: 0.1,
+                    scale: 0.05,
+                })
+            })?,
             "tiny" => ModelConfig {
                 features: 5,
                 hidden: 16,
