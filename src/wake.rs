@@ -136,7 +136,7 @@ const TAN_SERIES: [f64; 8] = [
 const SERIES_MAX_ALPHA: f64 = 0.2;
 
 /// PyWake's clip of ct inside β only (§4.1).
-const CT_LIMIT_BETA: f64 = 0.899;
+pub const CT_LIMIT_BETA: f64 = 0.899;
 
 /// Pairs whose deficit is certainly below exp(-this)·U∞ everywhere on the rotor are skipped.
 const NEGLIGIBLE_EXPONENT: f64 = 60.0;

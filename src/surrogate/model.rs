@@ -143,7 +143,7 @@ struct YawedThrust {
 impl YawedThrust {
     fn new(thrust: f64, gamma: &Tensor) -> Result<Self> {
         let ct = (gamma.cos()?.sqr()? * thrust)?;
-        let root = (ct.minimum(0.899)?.neg()? + 1.0)?.sqrt()?;
+        let root = (ct.minimum(crate::wake::CT_LIMIT_BETA)?.neg()? + 1.0)?.sqrt()?;
         let beta = (((&root + 1.0)? / &root)? * 0.5)?;
         Ok(YawedThrust {
             epsilon: (beta.sqrt()? * 0.2)?,
@@ -182,32 +182,32 @@ impl WakeCone {
         let downwind = dx.gt(0.0)?.to_dtype(dx.dtype())?;
         let dx = dx.relu()?;
         let dy = d.narrow(3, 1, 1)?;
-        let gamma = self
-            .deflection
-            .as_ref()
-            .map(|deflection| deflection.gamma(&key_yaw))
-            .transpose()?;
-        let dy2 = match (&self.deflection, &gamma) {
-            (Some(deflection), Some(gamma)) => (dy - deflection.centre(gamma, &dx)?)?.sqr()?,
-            _ => dy.sqr()?,
+        // The deflection and the key's yaw in radians.
+        let deflected = match &self.deflection {
+            Some(deflection) => Some((deflection, deflection.gamma(&key_yaw)?)),
+            None => None,
         };
-        let cones = self
+        let dy2 = match &deflected {
+            Some((deflection, gamma)) => (dy - deflection.centre(gamma, &dx)?)?.sqr()?,
+            None => dy.sqr()?,
+        };
+        // Each spread's growth k·dx, shared by its cone and its prior channel.
+        let mut growths = self
             .spreads
             .iter()
-            .map(|k| {
-                let sigma2 = ((&dx * *k)? + 0.25)?.sqr()?;
+            .map(|k| &dx * *k)
+            .collect::<Result<Vec<_>>>()?;
+        let cones = growths
+            .iter()
+            .map(|growth| {
+                let sigma2 = (growth + 0.25)?.sqr()?;
                 (dy2.div(&sigma2)? * -0.5)?.exp()?.mul(&downwind)
             })
             .collect::<Result<Vec<_>>>()?;
         // The prior needs the deflection (validate), for its thrust.
-        let deficits = match (&self.deflection, &gamma) {
-            (Some(deflection), Some(gamma)) if self.prior => {
+        let deficits = match &deflected {
+            Some((deflection, gamma)) if self.prior => {
                 let thrust = YawedThrust::new(deflection.thrust, gamma)?;
-                let mut growths = self
-                    .spreads
-                    .iter()
-                    .map(|k| &dx * *k)
-                    .collect::<Result<Vec<_>>>()?;
                 if let Some(ti) = &self.prior_ti {
                     // Validate: features ≥ 5, so the key's TI is its third after the coordinates.
                     let [a1, a2] = crate::wake::NIAYIFAR_K;
@@ -643,6 +643,24 @@ impl PairBias {
     }
 }
 
+/// A linear map whose weight and bias start at zero, so that a model grown with it computes
+/// what it did without.
+fn zero_linear(vb: VarBuilder, input: usize, output: usize) -> Result<Linear> {
+    Ok(Linear::new(
+        vb.get_with_hints((output, input), "weight", Init::Const(0.0))?,
+        Some(vb.get_with_hints(output, "bias", Init::Const(0.0))?),
+    ))
+}
+
+/// pairs (B, N, N, C), key mask (B, N) of 1 and 0 → the sum over real keys (B, N, C).
+fn sum_over_keys(pairs: &Tensor, mask: Option<&Tensor>) -> Result<Tensor> {
+    let (b, n, _, _) = pairs.dims4()?;
+    match mask {
+        Some(m) => pairs.broadcast_mul(&m.reshape((b, 1, n, 1))?)?.sum(2),
+        None => pairs.sum(2),
+    }
+}
+
 /// The messages' sum over keys is multiplied by this.
 pub const MESSAGE_SCALE: f64 = 1.0 / 16.0;
 
@@ -656,21 +674,14 @@ pub struct Message {
 
 impl Message {
     pub fn load(vb: VarBuilder, cfg: &ModelConfig) -> Result<Self> {
-        // Zero at the start: a model grown with messages computes what it did without.
-        let out = Linear::new(
-            vb.get_with_hints((cfg.hidden, cfg.pair_hidden), "weight", Init::Const(0.0))?,
-            Some(vb.get_with_hints(cfg.hidden, "bias", Init::Const(0.0))?),
-        );
-        Ok(Message { out })
+        Ok(Message {
+            out: zero_linear(vb, cfg.pair_hidden, cfg.hidden)?,
+        })
     }
 
     /// pair hidden layer (B, N, N, pair_hidden), key mask (B, N) of 1 and 0 → (B, N, d).
     pub fn forward(&self, hidden: &Tensor, mask: Option<&Tensor>) -> Result<Tensor> {
-        let (b, n, _, _) = hidden.dims4()?;
-        let sum = match mask {
-            Some(m) => hidden.broadcast_mul(&m.reshape((b, 1, n, 1))?)?.sum(2)?,
-            None => hidden.sum(2)?,
-        };
+        let sum = sum_over_keys(hidden, mask)?;
         // A sum over up to ~100 keys: scaled so that the map's inputs are O(1), as other
         // layers' are, and Adam's steps on it move the output no more than theirs.
         self.out.forward(&(sum * MESSAGE_SCALE)?)
@@ -696,25 +707,16 @@ pub struct WakePrior {
 impl WakePrior {
     pub fn load(vb: VarBuilder, cfg: &ModelConfig) -> Result<Self> {
         let channels = cfg.wake_cone.as_ref().map_or(0, WakeCone::prior_channels);
-        // Zero at the start: a model grown with the prior, or with a channel more, computes
-        // what it did without.
-        let out = Linear::new(
-            vb.get_with_hints((cfg.hidden, channels), "weight", Init::Const(0.0))?,
-            Some(vb.get_with_hints(cfg.hidden, "bias", Init::Const(0.0))?),
-        );
-        Ok(WakePrior { out })
+        // Growing a channel more adds a zero column (train::grow): the same holds then.
+        Ok(WakePrior {
+            out: zero_linear(vb, channels, cfg.hidden)?,
+        })
     }
 
     /// The channels' deficits (B, N, N, channels), key mask (B, N) of 1 and 0 → the
     /// squared-sum deficits (B, N, channels).
     pub fn deficits(deficits: &Tensor, mask: Option<&Tensor>) -> Result<Tensor> {
-        let (b, n, _, _) = deficits.dims4()?;
-        let squares = deficits.sqr()?;
-        let sum = match mask {
-            Some(m) => squares.broadcast_mul(&m.reshape((b, 1, n, 1))?)?.sum(2)?,
-            None => squares.sum(2)?,
-        };
-        sum.sqrt()
+        sum_over_keys(&deficits.sqr()?, mask)?.sqrt()
     }
 
     /// The channels' deficits (B, N, N, channels), key mask (B, N) → (B, N, d).
