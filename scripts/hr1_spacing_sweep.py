@@ -1,6 +1,7 @@
 """Horns Rev 1 scaled to other spacings: the surrogate's direction sweep against the wake model.
 
-Usage: .venv/bin/python scripts/hr1_spacing_sweep.py [--model DIR] [--wakesteer BIN] [--detail]
+Usage: .venv/bin/python scripts/hr1_spacing_sweep.py [--model DIR | --rotor-centre]
+                                                    [--wakesteer BIN] [--detail]
 
 Horns Rev 1 (7 D) is scaled about its centre to 4, 5, 6, 7, 8 and 9 D and swept at 10 m/s,
 TI 0.05, zero yaw, every 3°, with niayifar and gq4x4 (the evaluation's sweep conditions).
@@ -12,6 +13,9 @@ surrogate's error at 270°.
 surrogate's error in each of the wake model's dips (its deepest local minima of farm power),
 the error's range outside them, and at 270° the error of each column (the wind meets column
 1 first; PyWake's order is column by column, 8 turbines each).
+
+--rotor-centre scores the wake model at the rotor centre in place of the surrogate: the
+physics the surrogate's wake prior starts from (WAKE_MODEL.md §7), as a baseline.
 """
 import argparse
 import pathlib
@@ -27,7 +31,10 @@ DIP_HALF_WIDTH_DEG = 10
 DIPS = 8
 
 parser = argparse.ArgumentParser()
-parser.add_argument("--model", help="surrogate model directory (default: the shipped one)")
+predictor = parser.add_mutually_exclusive_group()
+predictor.add_argument("--model", help="surrogate model directory (default: the shipped one)")
+predictor.add_argument("--rotor-centre", action="store_true",
+                       help="score the wake model at the rotor centre instead of a surrogate")
 parser.add_argument("--wakesteer", default=str(ROOT / "target/release/wakesteer"))
 parser.add_argument("--detail", action="store_true", help="the farm as built, every 1°")
 args = parser.parse_args()
@@ -50,7 +57,12 @@ for spacing in SPACINGS_D:
         })
 
 truth_cases = farm_power(args.wakesteer, cases, "wake")
-predicted_cases = farm_power(args.wakesteer, cases, "surrogate", args.model)
+name = "rotor-centre" if args.rotor_centre else "surrogate"
+if args.rotor_centre:
+    predicted_cases = farm_power(args.wakesteer, [{**c, "rotor_average": "centre"} for c in cases],
+                                 "wake")
+else:
+    predicted_cases = farm_power(args.wakesteer, cases, "surrogate", args.model)
 truth = [c["farm_power"] for c in truth_cases]
 predicted = [c["farm_power"] for c in predicted_cases]
 
@@ -76,7 +88,7 @@ if args.detail:
     dips = sorted(sorted(minima, key=lambda wd: power[wd])[:DIPS])
     print("dips (the wake model's deepest local minima of farm power):")
     for wd in dips:
-        print(f"  {wd:5.0f}°: {power[wd] / 1e6:6.2f} MW, surrogate error {100 * error[wd]:+.1f} %")
+        print(f"  {wd:5.0f}°: {power[wd] / 1e6:6.2f} MW, {name} error {100 * error[wd]:+.1f} %")
     near = {w for wd in dips for w in around(wd)}
     between = [e for wd, e in error.items() if wd not in near]
     print(f"more than {DIP_HALF_WIDTH_DEG}° from a dip: error {100 * min(between):+.1f} to "
@@ -88,4 +100,4 @@ if args.detail:
     for col in range(columns):
         turbines = range(col * HR1_ROWS, (col + 1) * HR1_ROWS)
         t, p = sum(t270[i] for i in turbines), sum(p270[i] for i in turbines)
-        print(f"  column {col + 1:2d}: {t / 1e6:5.2f} MW, surrogate error {100 * (p / t - 1):+.1f} %")
+        print(f"  column {col + 1:2d}: {t / 1e6:5.2f} MW, {name} error {100 * (p / t - 1):+.1f} %")
