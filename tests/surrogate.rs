@@ -1125,8 +1125,9 @@ fn the_shipped_model_loads_and_keeps_its_measured_accuracy() {
 }
 
 /// Accuracy bounds for the shipped model, below its measured sweeps (README: mean
-/// 99.3 %, 99.6 % and 99.6 %, minimum 96.7 %, 98.2 % and 98.0 %). They are below the issue's
-/// accuracy targets, which this model misses on Horns Rev 1; they guard against a model that no
-/// longer loads or has lost what it learned (the first model, blind to deep wakes, fails them).
+/// 99.5 %, 99.7 % and 99.7 %, minimum 98.2 %, 98.8 % and 98.0 %). They are well below the
+/// issue's accuracy targets, so that they do not pin one model's figures; they guard against
+/// a model that no longer loads or has lost what it learned (the first model, blind to deep
+/// wakes, fails them).
 const SHIPPED_MEAN: f64 = 0.95;
 const SHIPPED_MIN: f64 = 0.8;
