@@ -57,11 +57,12 @@ for spacing in SPACINGS_D:
         })
 
 truth_cases = farm_power(args.wakesteer, cases, "wake")
-name = "rotor-centre" if args.rotor_centre else "surrogate"
 if args.rotor_centre:
+    name = "rotor-centre"
     predicted_cases = farm_power(args.wakesteer, [{**c, "rotor_average": "centre"} for c in cases],
                                  "wake")
 else:
+    name = "surrogate"
     predicted_cases = farm_power(args.wakesteer, cases, "surrogate", args.model)
 truth = [c["farm_power"] for c in truth_cases]
 predicted = [c["farm_power"] for c in predicted_cases]
