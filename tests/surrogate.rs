@@ -14,6 +14,7 @@ use wakesteer::surrogate::evaluate::{evaluate, Report, YawQualitySettings};
 use wakesteer::surrogate::model::{Deflection, FeatureScale, PairInputs, WakeCone, WakePrior};
 use wakesteer::surrogate::train::{
     accuracy, batch, load_samples, loss, train, Accuracy, InitFrom, TrainSettings,
+    MIN_ACCURACY_TARGET,
 };
 use wakesteer::surrogate::{
     GraphTransformer, ModelConfig, Normalisation, Surrogate, SurrogateConfig,
@@ -621,6 +622,21 @@ fn evaluate_reports_the_papers_metrics(s: &Surrogate, data: &Path) {
         .unwrap();
         assert!(close(&entry.test, &own), "{entry:?} vs {own:?}");
     }
+    // The tail count is the samples' own: each scored alone, those below the target.
+    let below = load_samples(std::slice::from_ref(&other), 2)
+        .unwrap()
+        .iter()
+        .filter(|t| {
+            let alone = accuracy(s.model(), &s.config, std::slice::from_ref(*t), &Device::Cpu);
+            alone.unwrap().min < MIN_ACCURACY_TARGET
+        })
+        .count();
+    assert_eq!(report.test_by_data[1].test.below_target, below);
+    assert_eq!(
+        report.test.below_target,
+        2 * report.test_by_data[0].test.below_target + below,
+        "a dataset listed twice counts twice"
+    );
 
     assert_eq!(report.sweeps.len(), 3);
     assert_eq!(report.sweeps[0].turbines, 80, "Horns Rev 1 first");

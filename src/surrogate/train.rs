@@ -131,10 +131,17 @@ pub struct Accuracy {
     /// 1 − |P̂ − P| / P of farm power: mean and minimum.
     pub mean: f64,
     pub min: f64,
+    /// How many samples fall below [`MIN_ACCURACY_TARGET`]: the minimum alone does not tell
+    /// one outlier from a tail.
+    #[serde(default)]
+    pub below_target: usize,
     /// The sample of the minimum.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub worst: Option<WorstSample>,
 }
+
+/// The acceptance target for every sample's farm-power accuracy (the minimum).
+pub const MIN_ACCURACY_TARGET: f64 = 0.975;
 
 /// The sample of lowest accuracy, so that a poor minimum can be traced to its farm and wind.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -364,6 +371,7 @@ pub struct AccuracySums {
     squared_error: f64,
     accuracy: f64,
     min: f64,
+    below_target: usize,
     worst: Option<WorstSample>,
 }
 
@@ -374,6 +382,7 @@ impl AccuracySums {
         squared_error: 0.0,
         accuracy: 0.0,
         min: f64::INFINITY,
+        below_target: 0,
         worst: None,
     };
 
@@ -383,6 +392,7 @@ impl AccuracySums {
             mse: self.squared_error / self.turbines.max(1) as f64,
             mean: self.accuracy / self.samples.max(1) as f64,
             min: self.min,
+            below_target: self.below_target,
             worst: self.worst,
         }
     }
@@ -399,6 +409,7 @@ impl std::ops::Add for AccuracySums {
             squared_error: self.squared_error + other.squared_error,
             accuracy: self.accuracy + other.accuracy,
             min: self.min.min(other.min),
+            below_target: self.below_target + other.below_target,
             worst: match other.min < self.min {
                 true => other.worst,
                 false => self.worst,
@@ -437,6 +448,7 @@ pub fn accuracy_sums(
             sums.turbines += s.power.len();
             let acc = 1.0 - (predicted - s.farm_power).abs() / s.farm_power;
             sums.accuracy += acc;
+            sums.below_target += usize::from(acc < MIN_ACCURACY_TARGET);
             if acc < sums.min {
                 sums.min = acc;
                 sums.worst = Some(WorstSample {
