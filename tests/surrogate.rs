@@ -217,7 +217,6 @@ fn deflected_wake_cones_follow_the_wake_simulators_wake() {
                 deflection,
                 prior: false,
                 prior_ti: None,
-                prior_thrust_curve: None,
             }),
             ..tiny()
         };
@@ -227,7 +226,7 @@ fn deflected_wake_cones_follow_the_wake_simulators_wake() {
             f[2] = (yaw / norm.yaw_scale) as f32;
             let x = Tensor::from_vec(f, (1, 2, 5), &Device::Cpu).unwrap();
             // (1, N, N, P) → query 1 (downwind), key 0, the last input (the cone)
-            let p = pairs.forward(&x, None).unwrap().0;
+            let p = pairs.forward(&x).unwrap().0;
             let inputs = p.dim(3).unwrap();
             let p = p.flatten_all().unwrap().to_vec1::<f32>().unwrap();
             p[2 * inputs + inputs - 1] as f64
@@ -272,7 +271,6 @@ fn wake_prior_is_the_wake_simulators_squared_sum() {
                 mean: norm.ti_mean,
                 scale: norm.ti_scale,
             }),
-            prior_thrust_curve: None,
         }),
         ..tiny()
     };
@@ -306,11 +304,7 @@ fn wake_prior_is_the_wake_simulators_squared_sum() {
                 f[5 * i + 2] = (g / norm.yaw_scale) as f32;
             }
             let x = Tensor::from_vec(f, (1, n, 5), &Device::Cpu).unwrap();
-            let deficits = pairs
-                .forward(&x, None)
-                .unwrap()
-                .1
-                .expect("the prior's deficits");
+            let deficits = pairs.forward(&x).unwrap().1.expect("the prior's deficits");
             // (1, N, channels) → [turbine][channel]
             let prior = WakePrior::deficits(&deficits, None).unwrap();
             let prior = prior.squeeze(0).unwrap().to_vec2::<f32>().unwrap();

@@ -148,25 +148,6 @@ impl SurrogateConfig {
             restated.push(("wake_cone.prior_ti.mean", ti.mean, n.ti_mean));
             restated.push(("wake_cone.prior_ti.scale", ti.scale, n.ti_scale));
         }
-        if let Some(curve) = &cone.prior_thrust_curve {
-            let f = &curve.ws_feature;
-            restated.push((
-                "wake_cone.prior_thrust_curve.ws_feature.mean",
-                f.mean,
-                n.ws_mean,
-            ));
-            restated.push((
-                "wake_cone.prior_thrust_curve.ws_feature.scale",
-                f.scale,
-                n.ws_scale,
-            ));
-            if (&curve.ws, &curve.ct) != (&self.turbine.ws, &self.turbine.ct) {
-                return Err(format!(
-                    "wake_cone.prior_thrust_curve is not the {}'s ws and ct tables",
-                    self.turbine.name
-                ));
-            }
-        }
         match restated
             .iter()
             .find(|(_, got, want)| (got / want - 1.0).abs() > 1e-9)

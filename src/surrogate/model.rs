@@ -83,120 +83,6 @@ pub struct WakeCone {
     /// than an interpolation between the fixed spreads. Needs `prior`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub prior_ti: Option<FeatureScale>,
-    /// Give the prior one more channel: Niayifar's, with each key's thrust read off the
-    /// turbine's ct curve at its own waked wind speed instead of the fixed 0.8. Needs
-    /// `prior_ti`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub prior_thrust_curve: Option<ThrustCurve>,
-}
-
-/// The turbine's ct curve for the prior (WAKE_MODEL.md §3.1, restating the
-/// [`Turbine`](crate::turbine::Turbine)'s table). Above rated the V80's ct falls from 0.79 at
-/// 10 m/s to 0.25 at 15 m/s, so a fixed thrust overstates the wakes of the front rows and
-/// misses the cascade behind them: each waked row's slower wind raises its thrust and so the
-/// deficit it casts. The waked speeds come from the prior itself, by Jacobi sweeps over all
-/// pairs: after t sweeps every turbine at most t wakes deep has its exact deficit.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ThrustCurve {
-    /// Wind speeds [m/s], strictly increasing, and the ct at each; linear between them and
-    /// constant beyond the ends, as the wake simulator's table.
-    pub ws: Vec<f64>,
-    pub ct: Vec<f64>,
-    /// How the ws feature was normalised.
-    pub ws_feature: FeatureScale,
-    /// Evaluations of the deficits, the first at the free stream's thrust.
-    pub sweeps: usize,
-}
-
-impl ThrustCurve {
-    /// The V80's table, ws normalised as Normalisation::v80 does.
-    pub fn v80(sweeps: usize) -> Self {
-        let v80 = crate::turbine::Turbine::v80();
-        ThrustCurve {
-            ws: v80.ws,
-            ct: v80.ct,
-            ws_feature: FeatureScale {
-                mean: 11.5,
-                scale: 3.5,
-            },
-            sweeps,
-        }
-    }
-
-    /// Rotor-axis wind speed u [m/s] (any shape) → ct(u), as a sum of hinges
-    /// ct_0 + Σ_k (s_k − s_{k−1}) relu(u − ws_k), s_k the slope after knot k (0 past the last).
-    fn ct(&self, u: &Tensor) -> Result<Tensor> {
-        let slopes: Vec<f64> = self
-            .ws
-            .windows(2)
-            .zip(self.ct.windows(2))
-            .map(|(w, c)| (c[1] - c[0]) / (w[1] - w[0]))
-            .chain([0.0])
-            .collect();
-        let mut ct = (u.zeros_like()? + self.ct[0])?;
-        let mut before = 0.0;
-        for (knot, slope) in self.ws.iter().zip(slopes) {
-            if slope != before {
-                ct = (ct + ((u - *knot)?.relu()? * (slope - before))?)?;
-            }
-            before = slope;
-        }
-        Ok(ct)
-    }
-
-    /// The pair geometry and the key's ws feature (B, N, N, 1), key mask (B, N) → the deficits
-    /// (B, N, N, 1) with each key's thrust at its waked wind speed (WAKE_MODEL.md §3.2: ct
-    /// read at the rotor-axis speed U cos γ, then reduced by cos²γ).
-    fn deficits(&self, pair: &Pair, ws_feature: &Tensor, mask: Option<&Tensor>) -> Result<Tensor> {
-        let shape = pair.growth.shape().clone();
-        let (b, _, n, _) = pair.growth.dims4()?;
-        // Per key (B, 1, N, 1): every row of a pair tensor holds the same key.
-        let free = ((ws_feature.narrow(1, 0, 1)? * self.ws_feature.scale)? + self.ws_feature.mean)?;
-        // SimpleYawModel's cos(asin |sin γ|) is cos γ for |γ| ≤ 90°.
-        let co = pair.gamma.narrow(1, 0, 1)?.cos()?;
-        let co2 = co.sqr()?;
-        let mut ws = free.clone();
-        let mut sweep = 1;
-        loop {
-            let ct = self.ct(&ws.mul(&co)?)?.mul(&co2)?;
-            let thrust = YawedThrust::from_yawed(ct.broadcast_as(&shape)?.contiguous()?)?;
-            let deficits = thrust.deficit(pair.growth, pair.dy2, pair.downwind)?;
-            if sweep == self.sweeps {
-                return Ok(deficits);
-            }
-            // The squared sum over keys per query (B, N, 1) is each turbine's deficit as a key.
-            let deficit = WakePrior::deficits(&deficits, mask)?.reshape((b, 1, n, 1))?;
-            ws = free.mul(&(deficit.neg()? + 1.0)?)?;
-            sweep += 1;
-        }
-    }
-
-    fn validate(&self) -> std::result::Result<(), String> {
-        let increasing = self.ws.windows(2).all(|w| w[0] < w[1]);
-        let finite = self.ws.iter().chain(&self.ct).all(|v| v.is_finite());
-        if self.ws.len() < 2 || self.ws.len() != self.ct.len() || !increasing || !finite {
-            return Err(format!(
-                "wake_cone.prior_thrust_curve: ws ({}) and ct ({}) must be tables of the same \
-                 length ≥ 2, finite, ws strictly increasing",
-                self.ws.len(),
-                self.ct.len()
-            ));
-        }
-        if self.ct.iter().any(|c| !(0.0..=1.0).contains(c)) {
-            return Err("wake_cone.prior_thrust_curve: every ct must be in 0..1".into());
-        }
-        if !(self.ws_feature.mean.is_finite()
-            && self.ws_feature.scale.is_finite()
-            && self.ws_feature.scale > 0.0)
-        {
-            return Err("wake_cone.prior_thrust_curve.ws_feature: scale must be > 0".into());
-        }
-        if self.sweeps == 0 {
-            return Err("wake_cone.prior_thrust_curve.sweeps must be ≥ 1".into());
-        }
-        Ok(())
-    }
 }
 
 /// How a feature was normalised: value = mean + scale · feature (restating the
@@ -246,15 +132,6 @@ impl Deflection {
     }
 }
 
-/// One prior channel's pair geometry, each (B, N, N, 1): the wake's growth k·dx (D), the
-/// squared crosswind offset from its centre (D²), the downwind mask and the key's yaw (rad).
-struct Pair<'a> {
-    growth: &'a Tensor,
-    dy2: &'a Tensor,
-    downwind: &'a Tensor,
-    gamma: &'a Tensor,
-}
-
 /// The yawed rotor's thrust and Bastankhah's initial width for it (WAKE_MODEL.md §4.1).
 struct YawedThrust {
     /// ct cos²γ (B, N, N, 1).
@@ -265,11 +142,7 @@ struct YawedThrust {
 
 impl YawedThrust {
     fn new(thrust: f64, gamma: &Tensor) -> Result<Self> {
-        Self::from_yawed((gamma.cos()?.sqr()? * thrust)?)
-    }
-
-    /// From ct cos²γ itself.
-    fn from_yawed(ct: Tensor) -> Result<Self> {
+        let ct = (gamma.cos()?.sqr()? * thrust)?;
         let root = (ct.minimum(crate::wake::CT_LIMIT_BETA)?.neg()? + 1.0)?.sqrt()?;
         let beta = (((&root + 1.0)? / &root)? * 0.5)?;
         Ok(YawedThrust {
@@ -296,21 +169,13 @@ impl YawedThrust {
 impl WakeCone {
     /// The prior's channels: one per spread, and Niayifar's with `prior_ti`.
     pub fn prior_channels(&self) -> usize {
-        self.spreads.len()
-            + usize::from(self.prior_ti.is_some())
-            + usize::from(self.prior_thrust_curve.is_some())
+        self.spreads.len() + usize::from(self.prior_ti.is_some())
     }
 
-    /// offset (B, N, N, 2), coordinate units, (downwind, crosswind), the key's features
-    /// after its coordinates (B, N, N, F − 2: yaw, ws, TI), and the key mask (B, N) → the
-    /// cones (B, N, N, spreads) and, with `prior`, each channel's wake deficit
-    /// (B, N, N, prior channels).
-    fn forward(
-        &self,
-        offset: &Tensor,
-        key: &Tensor,
-        mask: Option<&Tensor>,
-    ) -> Result<(Tensor, Option<Tensor>)> {
+    /// offset (B, N, N, 2), coordinate units, (downwind, crosswind), and the key's features
+    /// after its coordinates (B, N, N, F − 2: yaw, ws, TI) → the cones (B, N, N, spreads)
+    /// and, with `prior`, each channel's wake deficit (B, N, N, prior channels).
+    fn forward(&self, offset: &Tensor, key: &Tensor) -> Result<(Tensor, Option<Tensor>)> {
         let key_yaw = key.narrow(3, 0, 1)?;
         let d = (offset * self.diameters_per_unit)?;
         let dx = d.narrow(3, 0, 1)?;
@@ -349,20 +214,10 @@ impl WakeCone {
                     let ti = ((key.narrow(3, 2, 1)? * ti.scale)? + ti.mean)?;
                     growths.push(((ti * a1)? + a2)?.mul(&dx)?);
                 }
-                let mut deficits = growths
+                let deficits = growths
                     .iter()
                     .map(|growth| thrust.deficit(growth, &dy2, &downwind))
                     .collect::<Result<Vec<_>>>()?;
-                if let (Some(curve), Some(niayifar)) = (&self.prior_thrust_curve, growths.last()) {
-                    // Validate: the curve needs prior_ti, so the last growth is Niayifar's.
-                    let pair = Pair {
-                        growth: niayifar,
-                        dy2: &dy2,
-                        downwind: &downwind,
-                        gamma,
-                    };
-                    deficits.push(curve.deficits(&pair, &key.narrow(3, 1, 1)?, mask)?);
-                }
                 Some(Tensor::cat(&deficits, 3)?)
             }
             _ => None,
@@ -415,7 +270,6 @@ impl ModelConfig {
                     deflection: None,
                     prior: false,
                     prior_ti: None,
-                    prior_thrust_curve: None,
                 }),
                 messages: true,
                 mirror_average: false,
@@ -441,12 +295,6 @@ impl ModelConfig {
                     scale: 0.05,
                 })
             })?,
-            // `cpu-prior-ti` with a Niayifar channel on the V80's ct curve: one weight column
-            // more, which starts at zero. Four sweeps: exact four wakes deep, and deeper rows
-            // are waked below rated, where the V80's ct changes little.
-            "cpu-prior-ct" => with_cone("cpu-prior-ti", |cone| {
-                cone.prior_thrust_curve = Some(ThrustCurve::v80(4))
-            })?,
             "tiny" => ModelConfig {
                 features: 5,
                 hidden: 16,
@@ -469,7 +317,6 @@ impl ModelConfig {
                         mean: 0.1,
                         scale: 0.05,
                     }),
-                    prior_thrust_curve: Some(ThrustCurve::v80(3)),
                 }),
                 messages: true,
                 mirror_average: false,
@@ -484,14 +331,13 @@ impl ModelConfig {
         self.features + self.wake_cone.as_ref().map_or(0, |c| c.spreads.len())
     }
 
-    pub const PRESETS: [&'static str; 8] = [
+    pub const PRESETS: [&'static str; 7] = [
         "paper-small",
         "paper-final",
         "cpu",
         "cpu-deflected",
         "cpu-prior",
         "cpu-prior-ti",
-        "cpu-prior-ct",
         "tiny",
     ];
 
@@ -554,12 +400,6 @@ impl ModelConfig {
                         ti.mean, ti.scale
                     ));
                 }
-            }
-            if let Some(curve) = &cone.prior_thrust_curve {
-                if cone.prior_ti.is_none() {
-                    return Err("wake_cone.prior_thrust_curve needs wake_cone.prior_ti".into());
-                }
-                curve.validate()?;
             }
         }
         if self.pair_hidden == 0 && (self.wake_cone.is_some() || self.messages) {
@@ -740,8 +580,7 @@ impl PairInputs {
     /// x (B, N, F), features 0 and 1 the coordinates → (B, N, N, P): row i, column j holds
     /// position i less position j (scaled), key j's features after its coordinates, and the
     /// wake cones; with the wake prior, also its channels' deficits (B, N, N, channels).
-    /// The key mask (B, N), 1 and 0, keeps padding out of the thrust curve's waked speeds.
-    pub fn forward(&self, x: &Tensor, mask: Option<&Tensor>) -> Result<(Tensor, Option<Tensor>)> {
+    pub fn forward(&self, x: &Tensor) -> Result<(Tensor, Option<Tensor>)> {
         let (b, n, f) = x.dims3()?;
         let xy = x.narrow(2, 0, 2)?;
         let offset = xy.unsqueeze(2)?.broadcast_sub(&xy.unsqueeze(1)?)?;
@@ -752,7 +591,7 @@ impl PairInputs {
             .contiguous()?;
         let (cones, deficits) = match &self.wake_cone {
             Some(cone) => {
-                let (cones, deficits) = cone.forward(&offset, &key, mask)?;
+                let (cones, deficits) = cone.forward(&offset, &key)?;
                 (Some(cones), deficits)
             }
             None => (None, None),
@@ -965,7 +804,7 @@ impl GraphTransformer {
         };
         let (pair_bias, pair_hidden, deficits) = match &self.pair_bias {
             Some(p) => {
-                let (pairs, deficits) = self.pairs.forward(x, mask)?;
+                let (pairs, deficits) = self.pairs.forward(x)?;
                 let (bias, hidden) = p.forward(&pairs)?;
                 (Some(bias), Some(hidden), deficits)
             }
@@ -1005,74 +844,6 @@ impl GraphTransformer {
 mod tests {
     use super::*;
     use candle_core::Device;
-
-    /// The hinge sum is the wake simulator's table lookup (numpy.interp), ends included.
-    #[test]
-    fn thrust_curve_is_the_turbines_table() -> Result<()> {
-        let curve = ThrustCurve::v80(1);
-        let v80 = crate::turbine::Turbine::v80();
-        let u: Vec<f32> = (0..=60).map(|k| 0.5 * k as f32 - 1.0).collect();
-        let ct = curve
-            .ct(&Tensor::new(u.as_slice(), &Device::Cpu)?)?
-            .to_vec1::<f32>()?;
-        for (u, ct) in u.iter().zip(ct) {
-            let want = v80.operating_point(*u as f64, 1.0).ct;
-            assert!(
-                (ct as f64 - want).abs() < 1e-5,
-                "ct({u}) = {ct}, table {want}"
-            );
-        }
-        Ok(())
-    }
-
-    /// At zero yaw (no deflection) the thrust-curve channel with enough sweeps is the wake
-    /// simulator at the rotor centre: niayifar's squared-sum deficit 1 − ws_eff/ws at every
-    /// turbine of a staggered string at 18 m/s, where ct rises down the string: four sweeps
-    /// for a string four wakes deep. Three are not enough for its last turbine (by 5e-4).
-    #[test]
-    fn thrust_curve_channel_is_the_wake_simulator_at_the_rotor_centre() -> Result<()> {
-        use crate::objective::WindCondition;
-        use crate::wake::{RotorAverage, Variant, WakeModel};
-        // Wind from the west: a string along x at 4 D, each turbine a little across.
-        let xy: Vec<[f64; 2]> = (0..5)
-            .map(|i| [560.0 * i as f64, 12.0 * i as f64])
-            .collect();
-        let wind = WindCondition::new(18.0, 270.0, 0.06);
-        let flow = WakeModel::new(
-            crate::turbine::Turbine::v80(),
-            Variant::Niayifar,
-            RotorAverage::Centre,
-        )
-        .prepare(&xy, wind)
-        .unwrap()
-        .evaluate(&[0.0; 5])
-        .unwrap();
-        let x = crate::surrogate::Normalisation::v80().farm_features(&xy, wind);
-        let x = Tensor::from_vec(x, (1, 5, 5), &Device::Cpu)?;
-        let channel = |sweeps| -> Result<Vec<f32>> {
-            let mut cfg = ModelConfig::preset("cpu-prior-ct").unwrap();
-            let cone = cfg.wake_cone.as_mut().unwrap();
-            cone.prior_thrust_curve.as_mut().unwrap().sweeps = sweeps;
-            let last = cone.prior_channels() - 1;
-            let (_, deficits) = PairInputs::new(&cfg).forward(&x, None)?;
-            WakePrior::deficits(&deficits.unwrap(), None)?
-                .narrow(2, last, 1)?
-                .flatten_all()?
-                .to_vec1::<f32>()
-        };
-        let want: Vec<f64> = flow.ws_eff.iter().map(|w| 1.0 - w / wind.ws).collect();
-        for (got, want) in channel(4)?.iter().zip(&want) {
-            assert!((*got as f64 - want).abs() < 2e-6, "{got} against {want}");
-        }
-        let short = channel(3)?;
-        assert!(
-            (short[4] as f64 - want[4]).abs() > 1e-4,
-            "{} against {}",
-            short[4],
-            want[4]
-        );
-        Ok(())
-    }
 
     /// WAKE_MODEL.md §10's Jiménez δ for yaw 25° and ct 0.662139 (the V80's, reduced by
     /// cos²γ), at 1, 3, 5, 7 and 10 D: the closed form is within 0.5 % of PyWake's trapezoid.
