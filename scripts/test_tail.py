@@ -7,7 +7,7 @@ Usage: .venv/bin/python scripts/test_tail.py DATA... [--model DIR] [--worst K]
 
 Reads the test split (split 2) of each dataset directory, scores every sample with
 `wakesteer farm-power`, both with the surrogate and with the wake model at the rotor centre
-(niayifar), and compares them with the dataset's own farm power (niayifar, gq4x4). Prints,
+(the dataset's variant), and compares them with the dataset's own farm power. Prints,
 for each predictor, the mean and minimum of 1 - |P̂ - P| / P, the share of samples below
 99 % and 97.5 %, and low quantiles; then the K worst samples of the surrogate with their
 farm, wind, largest |yaw|, nearest-neighbour spacing and both predictors' errors.
@@ -38,7 +38,7 @@ args = parser.parse_args()
 def test_samples(directory):
     """The test split's samples of one dataset, as golden-schema cases plus their facts."""
     directory = pathlib.Path(directory)
-    variant = json.loads((directory / "manifest.json").read_text())
+    spec = json.loads((directory / "manifest.json").read_text())["spec"]
     samples = []
     for part in sorted(directory.glob("part-*.safetensors")):
         t = load_file(str(part))
@@ -55,7 +55,7 @@ def test_samples(directory):
                 "farm_power": float(t["farm_power"][s]),
                 "case": {
                     "id": f"{directory.name}/{int(t['scenario'][s])}/{len(samples)}",
-                    "variant": variant.get("variant", "niayifar"), "rotor_average": "gq4x4",
+                    "variant": spec["variant"], "rotor_average": spec["rotor_average"],
                     "ws": float(t["ws"][s]), "wd": float(t["wd"][s]), "ti": float(t["ti"][s]),
                     "x": t["x"][lo:hi].tolist(), "y": t["y"][lo:hi].tolist(),
                     "yaw": t["yaw"][lo:hi].tolist(),
