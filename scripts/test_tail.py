@@ -23,8 +23,9 @@ from farm_power import farm_power
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 TEST_SPLIT = 2
+# The `style` codes of src/dataset.rs's part layout.
 STYLES = ["cluster", "single-string", "multiple-string", "parallel-string", "grid"]
-DIAMETER_M = 80.0  # the V80's, which every dataset uses
+MIN_ACCURACY_TARGET = 0.975  # the issue's minimum, as train.rs's MIN_ACCURACY_TARGET
 QUANTILES = [1e-4, 1e-3, 1e-2]
 
 parser = argparse.ArgumentParser()
@@ -39,6 +40,7 @@ def test_samples(directory):
     """The test split's samples of one dataset, as golden-schema cases plus their facts."""
     directory = pathlib.Path(directory)
     spec = json.loads((directory / "manifest.json").read_text())["spec"]
+    diameter = spec["turbine"]["diameter"]
     samples = []
     for part in sorted(directory.glob("part-*.safetensors")):
         t = load_file(str(part))
@@ -50,7 +52,7 @@ def test_samples(directory):
             samples.append({
                 "data": directory.name, "scenario": int(t["scenario"][s]),
                 "style": STYLES[t["style"][s]], "turbines": int(hi - lo),
-                "spacing_d": float(gaps.min() / DIAMETER_M) if hi - lo > 1 else float("nan"),
+                "spacing_d": float(gaps.min() / diameter) if hi - lo > 1 else float("nan"),
                 "max_abs_yaw": float(np.abs(t["yaw"][lo:hi]).max()),
                 "farm_power": float(t["farm_power"][s]),
                 "case": {
@@ -66,11 +68,12 @@ def test_samples(directory):
 
 def summary(name, errors):
     accuracy = 1 - np.abs(errors)
+    below = accuracy < MIN_ACCURACY_TARGET
     quantiles = ", ".join(f"{100 * q:g} %: {100 * np.quantile(accuracy, q):.2f} %"
                           for q in QUANTILES)
     print(f"{name}: {len(accuracy)} samples, mean {100 * accuracy.mean():.2f} %, "
           f"min {100 * accuracy.min():.2f} %, below 99 %: {100 * (accuracy < 0.99).mean():.3f} %, "
-          f"below 97.5 %: {(accuracy < 0.975).sum()} ({100 * (accuracy < 0.975).mean():.3f} %); "
+          f"below {100 * MIN_ACCURACY_TARGET:g} %: {below.sum()} ({100 * below.mean():.3f} %); "
           f"quantiles {quantiles}")
 
 
