@@ -115,6 +115,10 @@ struct TrainArgs {
     warmup: Option<u64>,
     #[arg(long)]
     validate_every: Option<u64>,
+    /// Adds this weight times the mean squared relative error of farm power to the
+    /// per-turbine MSE (the accuracy metric is a farm sum); 0: MSE only.
+    #[arg(long)]
+    farm_loss_weight: Option<f64>,
     #[arg(long, value_enum, default_value = "cpu")]
     device: DeviceKind,
     /// Seeds the initial weights, the validation subset and the batch order: on the CPU the
@@ -1368,6 +1372,7 @@ fn train(args: TrainArgs) -> Result<()> {
         lr: args.lr.unwrap_or(d.lr),
         warmup: args.warmup.unwrap_or(d.warmup),
         validate_every: args.validate_every.unwrap_or(d.validate_every),
+        farm_weight: args.farm_loss_weight.unwrap_or(d.farm_weight),
         seed: args.seed,
         ..d
     };

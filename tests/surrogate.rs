@@ -402,8 +402,9 @@ fn tiny_config() -> SurrogateConfig {
 fn training_settings_that_no_run_can_use_are_refused() {
     let config = tiny_config();
     type Spoil = fn(&mut TrainSettings);
-    let spoilt: [(Spoil, &str); 4] = [
+    let spoilt: [(Spoil, &str); 5] = [
         (|s| s.lr = f64::NAN, "lr"),
+        (|s| s.farm_weight = -1.0, "farm_weight"),
         (|s| s.lr = 0.0, "lr"),
         (|s| s.batch = 0, "batch"),
         (|s| s.validate_every = 0, "validate_every"),
@@ -499,11 +500,42 @@ fn a_tiny_model_learns_round_trips_and_optimises() {
         "{again:?}"
     );
     let b = batch(&validation, &[0, 1, 2], &s.config, &Device::Cpu).unwrap();
-    let l1 = loss(s.model(), &b).unwrap().to_scalar::<f32>().unwrap();
+    let l1 = loss(s.model(), &b, 0.0)
+        .unwrap()
+        .to_scalar::<f32>()
+        .unwrap();
     let s2 = Surrogate::load(&out, &Device::Cpu).unwrap();
     assert_eq!(
         l1,
-        loss(s2.model(), &b).unwrap().to_scalar::<f32>().unwrap()
+        loss(s2.model(), &b, 0.0)
+            .unwrap()
+            .to_scalar::<f32>()
+            .unwrap()
+    );
+    // The farm term is the mean squared relative error of farm power, here from the
+    // model's outputs by hand.
+    let rows = |t: &Tensor| t.to_vec2::<f32>().unwrap();
+    let (y, target, mask) = (
+        rows(&s.model().forward(&b.x, Some(&b.mask)).unwrap()),
+        rows(&b.target),
+        rows(&b.mask),
+    );
+    let farm = (0..3)
+        .map(|k| {
+            let sum =
+                |v: &[f32]| -> f64 { v.iter().zip(&mask[k]).map(|(a, m)| (a * m) as f64).sum() };
+            (sum(&y[k]) / sum(&target[k]) - 1.0).powi(2)
+        })
+        .sum::<f64>()
+        / 3.0;
+    assert!(farm > 0.0);
+    let with_farm = loss(s.model(), &b, 2.0)
+        .unwrap()
+        .to_scalar::<f32>()
+        .unwrap();
+    assert!(
+        ((with_farm - l1) as f64 / (2.0 * farm) - 1.0).abs() < 1e-3,
+        "{with_farm} - {l1} against 2 x {farm}"
     );
 
     // The optimisers take it through the same trait.

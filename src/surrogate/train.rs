@@ -40,6 +40,8 @@ pub struct TrainSettings {
     pub min_lr: f64,
     pub warmup: u64,
     pub weight_decay: f64,
+    /// Weight of the farm-power term of the loss (see [`loss`]); 0: per-turbine MSE only.
+    pub farm_weight: f64,
     /// Validate and checkpoint every this many steps.
     pub validate_every: u64,
     /// Validation samples used (the first of a seeded shuffle); 0: all.
@@ -58,6 +60,7 @@ impl Default for TrainSettings {
             min_lr: 1e-5,
             warmup: 500,
             weight_decay: 1e-4,
+            farm_weight: 0.0,
             validate_every: 500,
             validation_samples: 2_000,
             seed: 1,
@@ -78,6 +81,12 @@ impl TrainSettings {
             return Err(Error::invalid(
                 "min_lr",
                 format!("must be finite and ≥ 0, got {}", self.min_lr),
+            ));
+        }
+        if !(self.farm_weight.is_finite() && self.farm_weight >= 0.0) {
+            return Err(Error::invalid(
+                "farm_weight",
+                format!("must be finite and ≥ 0, got {}", self.farm_weight),
             ));
         }
         if self.batch == 0 {
@@ -345,11 +354,20 @@ pub fn bucketed(samples: &[Sample], size: usize, rng: &mut ChaCha8Rng) -> Vec<Ve
     batches
 }
 
-/// Masked mean squared error.
-pub fn loss(model: &GraphTransformer, b: &Batch) -> candle_core::Result<Tensor> {
+/// Masked mean squared error of turbine power, plus `farm_weight` times the mean squared
+/// relative error of farm power. The paper's accuracy is a farm sum, where errors of one sign
+/// down a string add up while each turbine's stays small: the per-turbine MSE barely sees them.
+pub fn loss(model: &GraphTransformer, b: &Batch, farm_weight: f64) -> candle_core::Result<Tensor> {
     let y = model.forward(&b.x, Some(&b.mask))?;
-    let se = ((y - &b.target)?.sqr()? * &b.mask)?;
-    se.sum_all()? / b.mask.sum_all()?.to_scalar::<f32>()? as f64
+    let err = ((y - &b.target)? * &b.mask)?; // (B, N)
+    let mse = (err.sqr()?.sum_all()? / b.mask.sum_all()?.to_scalar::<f32>()? as f64)?;
+    if farm_weight == 0.0 {
+        return Ok(mse);
+    }
+    // A farm below cut-in makes no power: its denominator is floored, not divided by.
+    let farm_power = (&b.target * &b.mask)?.sum(1)?.maximum(1e-3)?; // (B)
+    let farm_error = (err.sum(1)? / farm_power)?; // (B)
+    mse + (farm_error.sqr()?.mean_all()? * farm_weight)?
 }
 
 /// The paper's metrics of `model` on `samples`.
@@ -685,7 +703,7 @@ pub fn train(
         )?;
         let lr = settings.learning_rate(step);
         opt.set_learning_rate(lr);
-        let l = loss(&model, &b).map_err(candle_err("loss"))?;
+        let l = loss(&model, &b, settings.farm_weight).map_err(candle_err("loss"))?;
         opt.backward_step(&l).map_err(candle_err("backward"))?;
         let value = l.to_scalar::<f32>().map_err(candle_err("loss"))? as f64;
         if !value.is_finite() {
