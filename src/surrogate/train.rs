@@ -77,18 +77,15 @@ impl TrainSettings {
                 format!("must be finite and > 0, got {}", self.lr),
             ));
         }
-        if !(self.min_lr.is_finite() && self.min_lr >= 0.0) {
-            return Err(Error::invalid(
-                "min_lr",
-                format!("must be finite and ≥ 0, got {}", self.min_lr),
-            ));
-        }
-        if !(self.farm_weight.is_finite() && self.farm_weight >= 0.0) {
-            return Err(Error::invalid(
-                "farm_weight",
-                format!("must be finite and ≥ 0, got {}", self.farm_weight),
-            ));
-        }
+        let non_negative = |field: &str, value: f64| match value.is_finite() && value >= 0.0 {
+            true => Ok(()),
+            false => Err(Error::invalid(
+                field,
+                format!("must be finite and ≥ 0, got {value}"),
+            )),
+        };
+        non_negative("min_lr", self.min_lr)?;
+        non_negative("farm_weight", self.farm_weight)?;
         if self.batch == 0 {
             return Err(Error::invalid("batch", "must be at least 1"));
         }
