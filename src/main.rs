@@ -15,6 +15,7 @@ use wakesteer::optimise::{
     SerialRefineSettings,
 };
 use wakesteer::surrogate::evaluate::YawQualitySettings;
+use wakesteer::surrogate::train::TrainSettings;
 use wakesteer::turbine::Turbine;
 use wakesteer::{FarmModel, RotorAverage, Variant, WakeModel, WindCondition};
 
@@ -105,20 +106,25 @@ struct TrainArgs {
     /// tiny (ignored when resuming).
     #[arg(long, default_value = "cpu")]
     preset: String,
-    #[arg(long)]
-    steps: Option<u64>,
-    #[arg(long)]
-    batch: Option<usize>,
-    #[arg(long)]
-    lr: Option<f64>,
-    #[arg(long)]
-    warmup: Option<u64>,
-    #[arg(long)]
-    validate_every: Option<u64>,
+    /// Total optimiser steps of the run (a resumed run continues to this).
+    #[arg(long, default_value_t = TrainSettings::default().steps)]
+    steps: u64,
+    /// Farms per batch.
+    #[arg(long, default_value_t = TrainSettings::default().batch)]
+    batch: usize,
+    /// Peak learning rate, reached after the warm-up; a cosine then takes it to 1e-5.
+    #[arg(long, default_value_t = TrainSettings::default().lr)]
+    lr: f64,
+    /// Steps of the linear warm-up.
+    #[arg(long, default_value_t = TrainSettings::default().warmup)]
+    warmup: u64,
+    /// Validate and checkpoint every this many steps.
+    #[arg(long, default_value_t = TrainSettings::default().validate_every)]
+    validate_every: u64,
     /// Adds this weight times the mean squared relative error of farm power to the
     /// per-turbine MSE (the accuracy metric is a farm sum); 0: MSE only.
-    #[arg(long)]
-    farm_loss_weight: Option<f64>,
+    #[arg(long, default_value_t = TrainSettings::default().farm_weight)]
+    farm_loss_weight: f64,
     #[arg(long, value_enum, default_value = "cpu")]
     device: DeviceKind,
     /// Seeds the initial weights, the validation subset and the batch order: on the CPU the
@@ -1356,7 +1362,7 @@ fn keep_freed_memory() {
 
 fn train(args: TrainArgs) -> Result<()> {
     keep_freed_memory();
-    use wakesteer::surrogate::train::{InitFrom, TrainSettings};
+    use wakesteer::surrogate::train::InitFrom;
     use wakesteer::surrogate::{ModelConfig, Normalisation, SurrogateConfig};
     let model = ModelConfig::preset(&args.preset).with_context(|| {
         format!(
@@ -1365,16 +1371,15 @@ fn train(args: TrainArgs) -> Result<()> {
             ModelConfig::PRESETS.join(", ")
         )
     })?;
-    let d = TrainSettings::default();
     let settings = TrainSettings {
-        steps: args.steps.unwrap_or(d.steps),
-        batch: args.batch.unwrap_or(d.batch),
-        lr: args.lr.unwrap_or(d.lr),
-        warmup: args.warmup.unwrap_or(d.warmup),
-        validate_every: args.validate_every.unwrap_or(d.validate_every),
-        farm_weight: args.farm_loss_weight.unwrap_or(d.farm_weight),
+        steps: args.steps,
+        batch: args.batch,
+        lr: args.lr,
+        warmup: args.warmup,
+        validate_every: args.validate_every,
+        farm_weight: args.farm_loss_weight,
         seed: args.seed,
-        ..d
+        ..TrainSettings::default()
     };
     let config = SurrogateConfig {
         preset: Some(args.preset.clone()),

@@ -427,6 +427,28 @@ fn training_settings_that_no_run_can_use_are_refused() {
         assert!(e.contains(field), "{e}");
         assert!(!out.exists(), "nothing written: {e}");
     }
+    // The command line's flags reach the same check.
+    let out = temp_dir("surrogate-bad-flag").join("model");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_wakesteer"))
+        .args([
+            "train",
+            "--preset",
+            "tiny",
+            "--validate-every",
+            "0",
+            "--data",
+        ])
+        .arg(out.join("no-data"))
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        !run.status.success() && stderr.contains("validate_every"),
+        "{stderr}"
+    );
+    assert!(!out.exists(), "nothing written: {stderr}");
 }
 
 #[test]
