@@ -129,7 +129,7 @@ struct TrainArgs {
     device: DeviceKind,
     /// Seeds the initial weights, the validation subset and the batch order: on the CPU the
     /// same data, settings and seed give the same weights, to the bit.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = TrainSettings::default().seed)]
     seed: u64,
     /// Start a new run from this model's weights and config (fine-tuning) instead of
     /// fresh ones; `--preset` is then ignored, unless `--grow`.

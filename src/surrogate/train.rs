@@ -77,12 +77,15 @@ impl TrainSettings {
                 format!("must be finite and > 0, got {}", self.lr),
             ));
         }
-        let non_negative = |field: &str, value: f64| match value.is_finite() && value >= 0.0 {
-            true => Ok(()),
-            false => Err(Error::invalid(
-                field,
-                format!("must be finite and ≥ 0, got {value}"),
-            )),
+        let non_negative = |field: &str, value: f64| {
+            if value.is_finite() && value >= 0.0 {
+                Ok(())
+            } else {
+                Err(Error::invalid(
+                    field,
+                    format!("must be finite and ≥ 0, got {value}"),
+                ))
+            }
         };
         non_negative("min_lr", self.min_lr)?;
         non_negative("farm_weight", self.farm_weight)?;
