@@ -102,8 +102,8 @@ struct TrainArgs {
     /// Dataset directories (train and validation splits are used).
     #[arg(long, required = true, num_args = 1..)]
     data: Vec<PathBuf>,
-    /// Architecture: paper-small, paper-final, cpu, cpu-deflected, cpu-prior, cpu-prior-ti or
-    /// tiny (ignored when resuming).
+    /// Architecture: paper-small, paper-final, cpu, cpu-deflected, cpu-prior, cpu-prior-ti,
+    /// cpu-prior-rotor or tiny (ignored when resuming).
     #[arg(long, default_value = "cpu")]
     preset: String,
     /// Total optimiser steps of the run (a resumed run continues to this).

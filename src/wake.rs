@@ -66,7 +66,7 @@ impl RotorAverage {
     }
 
     /// Nodes (x, y) on the unit disc and their weights.
-    fn nodes(self) -> &'static [(f64, f64, f64)] {
+    pub(crate) fn nodes(self) -> &'static [(f64, f64, f64)] {
         match self {
             RotorAverage::Centre => &[(0.0, 0.0, 1.0)],
             RotorAverage::Gq4x4 => &GQ4X4,

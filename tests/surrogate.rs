@@ -217,6 +217,7 @@ fn deflected_wake_cones_follow_the_wake_simulators_wake() {
                 deflection,
                 prior: false,
                 prior_ti: None,
+                prior_rotor_average: false,
             }),
             ..tiny()
         };
@@ -240,10 +241,11 @@ fn deflected_wake_cones_follow_the_wake_simulators_wake() {
 }
 
 /// The wake prior is the wake simulator's own superposition: for a turbine of constant
-/// thrust at the rotor centre, √Σ of a channel's deficits is the simulator's deficit at
-/// every turbine of a farm where the channel's k is Niayifar's, k = 0.38 TI + 0.004:
-/// unyawed exactly (f32 rounding), and yawed up to the closed-form deflection. The fixed
-/// spread's channel is at one TI; the `prior_ti` channel follows the TI feature, at any.
+/// thrust, √Σ of a channel's deficits is the simulator's deficit at every turbine of a farm
+/// where the channel's k is Niayifar's, k = 0.38 TI + 0.004, at the rotor centre and, for
+/// the rotor-averaged copies, with `gq4x4`: unyawed exactly (f32 rounding), and yawed up to
+/// the closed-form deflection. The fixed spread's channel is at one TI; the `prior_ti`
+/// channel follows the TI feature, at any.
 #[test]
 fn wake_prior_is_the_wake_simulators_squared_sum() {
     let ct = 0.75;
@@ -256,7 +258,17 @@ fn wake_prior_is_the_wake_simulators_squared_sum() {
         ct: vec![ct, ct],
     };
     let spread = 0.04;
-    let wake = WakeModel::new(turbine, Variant::Niayifar, RotorAverage::Centre);
+    // Channels 0 and 1 at the rotor centre, 2 and 3 their rotor averages.
+    let simulators = [
+        (
+            WakeModel::new(turbine.clone(), Variant::Niayifar, RotorAverage::Centre),
+            0,
+        ),
+        (
+            WakeModel::new(turbine, Variant::Niayifar, RotorAverage::Gq4x4),
+            2,
+        ),
+    ];
     let norm = Normalisation::v80();
     let cfg = ModelConfig {
         wake_cone: Some(WakeCone {
@@ -271,6 +283,7 @@ fn wake_prior_is_the_wake_simulators_squared_sum() {
                 mean: norm.ti_mean,
                 scale: norm.ti_scale,
             }),
+            prior_rotor_average: true,
         }),
         ..tiny()
     };
@@ -293,12 +306,10 @@ fn wake_prior_is_the_wake_simulators_squared_sum() {
         (vec![25.0; n], 0.01),
         (vec![-20.0; n], 0.01),
     ];
-    // (TI, the channels whose k is Niayifar's there)
+    // (TI, the channels whose k is Niayifar's there, of those at one rotor average)
     for (ti, channels) in [((spread - 0.004) / 0.38, 0..2), (0.13, 1..2)] {
         let wind = WindCondition::new(10.0, 265.0, ti);
-        let flow = wake.prepare(&xy, wind).unwrap();
         for (yaw, tolerance) in &yaws {
-            let truth = flow.evaluate(yaw).unwrap().ws_eff;
             let mut f = norm.farm_features(&xy, wind);
             for (i, g) in yaw.iter().enumerate() {
                 f[5 * i + 2] = (g / norm.yaw_scale) as f32;
@@ -308,23 +319,34 @@ fn wake_prior_is_the_wake_simulators_squared_sum() {
             // (1, N, channels) → [turbine][channel]
             let prior = WakePrior::deficits(&deficits, None).unwrap();
             let prior = prior.squeeze(0).unwrap().to_vec2::<f32>().unwrap();
-            let mut waked = 0;
-            for i in 0..n {
-                let want = 1.0 - truth[i] / wind.ws;
-                waked += usize::from(want > 0.05);
-                for c in channels.clone() {
-                    let got = prior[i][c] as f64;
-                    assert!(
-                        (got - want).abs() < *tolerance,
-                        "TI {ti}, yaw {}°, turbine {i}, channel {c}: prior {got}, simulator {want}",
-                        yaw[0],
-                    );
+            for (wake, first) in &simulators {
+                let truth = wake
+                    .prepare(&xy, wind)
+                    .unwrap()
+                    .evaluate(yaw)
+                    .unwrap()
+                    .ws_eff;
+                let mut waked = 0;
+                for i in 0..n {
+                    let want = 1.0 - truth[i] / wind.ws;
+                    waked += usize::from(want > 0.05);
+                    for c in channels.clone() {
+                        let got = prior[i][first + c] as f64;
+                        assert!(
+                            (got - want).abs() < *tolerance,
+                            "{:?}, TI {ti}, yaw {}°, turbine {i}, channel {}: prior {got}, \
+                             simulator {want}",
+                            wake.rotor_average,
+                            yaw[0],
+                            first + c,
+                        );
+                    }
                 }
+                assert!(
+                    waked >= 5,
+                    "only {waked} turbines waked: the farm tests little"
+                );
             }
-            assert!(
-                waked >= 5,
-                "only {waked} turbines waked: the farm tests little"
-            );
         }
     }
 }

@@ -28,6 +28,8 @@ use candle_core::{Module, Result, Tensor, D};
 use candle_nn::{Init, Linear, VarBuilder};
 use serde::{Deserialize, Serialize};
 
+use crate::wake::RotorAverage;
+
 /// The architecture.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -83,6 +85,13 @@ pub struct WakeCone {
     /// than an interpolation between the fixed spreads. Needs `prior`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub prior_ti: Option<FeatureScale>,
+    /// Give every prior channel a second copy, its deficit averaged over PyWake's `gq4x4`
+    /// nodes on the query's rotor before the squared sum, as the wake simulator's rotor
+    /// average does (WAKE_MODEL.md §7). In the near wake (2.5–3 D) the rotor-centre deficit
+    /// is far deeper than the rotor's mean, and that is where the models erred most. Needs
+    /// `prior`.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub prior_rotor_average: bool,
 }
 
 /// How a feature was normalised: value = mean + scale · feature (restating the
@@ -152,24 +161,54 @@ impl YawedThrust {
     }
 
     /// The wake's deficit as a fraction of the free stream, from its growth k·dx (D), the
-    /// squared crosswind offset dy² from its centre (D²), and the downwind mask:
-    /// min(1, 2a(X)) exp(−½ dy²/σ²), σ = ε + k dx, X = ct / (8 σ²), a Madsen's polynomial.
-    /// With k Niayifar's and a constant thrust, the wake simulator's at the rotor centre.
-    fn deficit(&self, growth: &Tensor, dy2: &Tensor, downwind: &Tensor) -> Result<Tensor> {
+    /// squared distances from the wake's centre to the query's rotor nodes cw² (D²; B, N, N,
+    /// nodes), the nodes' weights (nodes) and the downwind mask:
+    /// min(1, 2a(X)) Σ_p w_p exp(−½ cw_p²/σ²), σ = ε + k dx, X = ct / (8 σ²), a Madsen's
+    /// polynomial. With k Niayifar's and a constant thrust, the wake simulator's with the
+    /// same rotor average.
+    fn deficit(
+        &self,
+        growth: &Tensor,
+        cw2: &Tensor,
+        weights: &Tensor,
+        downwind: &Tensor,
+    ) -> Result<Tensor> {
         let [c1, c2, c3] = crate::wake::MADSEN_A;
         let sigma2 = (growth + &self.epsilon)?.sqr()?;
         let x = (&self.ct / (&sigma2 * 8.0)?)?;
         let a = ((((&x * c3)? + c2)?.mul(&x)? + c1)?.mul(&x))?;
         let centre_line = (a * 2.0)?.minimum(1.0)?;
-        let profile = (dy2.div(&sigma2)? * -0.5)?.exp()?;
+        let profile = (cw2.broadcast_div(&sigma2)? * -0.5)?
+            .exp()?
+            .broadcast_mul(weights)?
+            .sum_keepdim(3)?;
         centre_line.mul(&profile)?.mul(downwind)
     }
 }
 
+/// The crosswind offset from the wake's centre (D; B, N, N, 1) → the squared distances from
+/// it to each of the rotor average's nodes on the query's rotor (D²; B, N, N, nodes), and the
+/// nodes' weights (nodes). The wakes and rotors share a hub height, so a node's vertical
+/// offset is its own.
+fn rotor_nodes(cross: &Tensor, average: RotorAverage) -> Result<(Tensor, Tensor)> {
+    let nodes = average.nodes();
+    let radius = 0.5; // in D
+    let node = |f: fn(&(f64, f64, f64)) -> f64| {
+        let v: Vec<f32> = nodes.iter().map(|n| f(n) as f32).collect();
+        Tensor::from_vec(v, nodes.len(), cross.device())?.to_dtype(cross.dtype())
+    };
+    let across = (node(|n| n.0)? * radius)?;
+    let up2 = (node(|n| n.1)? * radius)?.sqr()?;
+    let cw2 = cross.broadcast_add(&across)?.sqr()?.broadcast_add(&up2)?;
+    Ok((cw2, node(|n| n.2)?))
+}
+
 impl WakeCone {
-    /// The prior's channels: one per spread, and Niayifar's with `prior_ti`.
+    /// The prior's channels: one per spread, and Niayifar's with `prior_ti`, at the rotor
+    /// centre; with `prior_rotor_average` the same again, rotor-averaged.
     pub fn prior_channels(&self) -> usize {
-        self.spreads.len() + usize::from(self.prior_ti.is_some())
+        let at_one_point = self.spreads.len() + usize::from(self.prior_ti.is_some());
+        at_one_point * (1 + usize::from(self.prior_rotor_average))
     }
 
     /// offset (B, N, N, 2), coordinate units, (downwind, crosswind), and the key's features
@@ -187,10 +226,11 @@ impl WakeCone {
             Some(deflection) => Some((deflection, deflection.gamma(&key_yaw)?)),
             None => None,
         };
-        let dy2 = match &deflected {
-            Some((deflection, gamma)) => (dy - deflection.centre(gamma, &dx)?)?.sqr()?,
-            None => dy.sqr()?,
+        let cross = match &deflected {
+            Some((deflection, gamma)) => (dy - deflection.centre(gamma, &dx)?)?,
+            None => dy,
         };
+        let dy2 = cross.sqr()?;
         // Each spread's growth k·dx, shared by its cone and its prior channel.
         let mut growths = self
             .spreads
@@ -214,10 +254,17 @@ impl WakeCone {
                     let ti = ((key.narrow(3, 2, 1)? * ti.scale)? + ti.mean)?;
                     growths.push(((ti * a1)? + a2)?.mul(&dx)?);
                 }
-                let deficits = growths
-                    .iter()
-                    .map(|growth| thrust.deficit(growth, &dy2, &downwind))
-                    .collect::<Result<Vec<_>>>()?;
+                let mut averages = vec![RotorAverage::Centre];
+                if self.prior_rotor_average {
+                    averages.push(RotorAverage::Gq4x4);
+                }
+                let mut deficits = Vec::new();
+                for average in averages {
+                    let (cw2, weights) = rotor_nodes(&cross, average)?;
+                    for growth in &growths {
+                        deficits.push(thrust.deficit(growth, &cw2, &weights, &downwind)?);
+                    }
+                }
                 Some(Tensor::cat(&deficits, 3)?)
             }
             _ => None,
@@ -270,6 +317,7 @@ impl ModelConfig {
                     deflection: None,
                     prior: false,
                     prior_ti: None,
+                    prior_rotor_average: false,
                 }),
                 messages: true,
                 mirror_average: false,
@@ -295,6 +343,9 @@ impl ModelConfig {
                     scale: 0.05,
                 })
             })?,
+            // `cpu-prior-ti` with rotor-averaged copies of the prior's channels: three weight
+            // columns more, which start at zero.
+            "cpu-prior-rotor" => with_cone("cpu-prior-ti", |cone| cone.prior_rotor_average = true)?,
             "tiny" => ModelConfig {
                 features: 5,
                 hidden: 16,
@@ -317,6 +368,7 @@ impl ModelConfig {
                         mean: 0.1,
                         scale: 0.05,
                     }),
+                    prior_rotor_average: true,
                 }),
                 messages: true,
                 mirror_average: false,
@@ -331,13 +383,14 @@ impl ModelConfig {
         self.features + self.wake_cone.as_ref().map_or(0, |c| c.spreads.len())
     }
 
-    pub const PRESETS: [&'static str; 7] = [
+    pub const PRESETS: [&'static str; 8] = [
         "paper-small",
         "paper-final",
         "cpu",
         "cpu-deflected",
         "cpu-prior",
         "cpu-prior-ti",
+        "cpu-prior-rotor",
         "tiny",
     ];
 
@@ -389,6 +442,9 @@ impl ModelConfig {
             }
             if cone.prior && cone.deflection.is_none() {
                 return Err("wake_cone.prior needs wake_cone.deflection (its thrust)".into());
+            }
+            if cone.prior_rotor_average && !cone.prior {
+                return Err("wake_cone.prior_rotor_average needs the prior".into());
             }
             if let Some(ti) = &cone.prior_ti {
                 if !cone.prior || self.features < 5 {
@@ -897,9 +953,17 @@ mod tests {
         assert_eq!(grown.remove("wake_prior.bias"), Some(vec![64]));
         assert_eq!(grown, shapes(&deflected));
         // And `cpu-prior-ti` widens the map by one column (its Niayifar channel).
-        let mut ti = shapes(&ModelConfig::preset("cpu-prior-ti").unwrap());
+        let ti_cfg = ModelConfig::preset("cpu-prior-ti").unwrap();
+        let mut ti = shapes(&ti_cfg);
         assert_eq!(ti.remove("wake_prior.weight"), Some(vec![64, 3]));
         assert_eq!(ti.remove("wake_prior.bias"), Some(vec![64]));
         assert_eq!(ti, grown);
+        // And `cpu-prior-rotor` by three more (those channels rotor-averaged).
+        let rotor_cfg = ModelConfig::preset("cpu-prior-rotor").unwrap();
+        assert!(rotor_cfg.validate().is_ok());
+        let mut rotor = shapes(&rotor_cfg);
+        assert_eq!(rotor.remove("wake_prior.weight"), Some(vec![64, 6]));
+        assert_eq!(rotor.remove("wake_prior.bias"), Some(vec![64]));
+        assert_eq!(rotor, grown);
     }
 }
