@@ -1,7 +1,7 @@
 //! Farm-power throughput on Horns Rev 1: the wake simulator (one evaluation, and one GA
 //! generation of 200) and the surrogate (one GA generation of 200): the shipped model as it
-//! is, mirror average and all, and the `cpu`, `cpu-deflected` and `cpu-prior` presets
-//! without it, for what each addition costs (speed does not depend on the weights, so a
+//! is, mirror average and all, and the `cpu`, `cpu-deflected`, `cpu-prior`, `cpu-prior-ti`
+//! and `cpu-prior-rotor` presets without it, for what each addition costs (speed does not depend on the weights, so a
 //! freshly initialised model stands in for a trained one).
 
 use std::path::Path;
@@ -63,7 +63,13 @@ fn bench(c: &mut Criterion) {
     group.bench_function("shipped", |b| {
         b.iter(|| farm_model.farm_power_batch(&yaw, &mut farm).unwrap())
     });
-    for preset in ["cpu", "cpu-deflected", "cpu-prior"] {
+    for preset in [
+        "cpu",
+        "cpu-deflected",
+        "cpu-prior",
+        "cpu-prior-ti",
+        "cpu-prior-rotor",
+    ] {
         let dir = std::env::temp_dir().join(format!("wakesteer-bench-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let config = SurrogateConfig {
