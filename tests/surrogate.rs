@@ -1217,7 +1217,7 @@ fn the_shipped_model_loads_and_keeps_its_measured_accuracy() {
 }
 
 /// Accuracy bounds for the shipped model, below its measured sweeps (README: mean
-/// 99.5 %, 99.8 % and 99.7 %, minimum 98.3 %, 99.1 % and 98.2 %). They are well below the
+/// 99.6 %, 99.8 % and 99.75 %, minimum 98.2 %, 99.2 % and 98.2 %). They are well below the
 /// issue's accuracy targets, so that they do not pin one model's figures; they guard against
 /// a model that no longer loads or has lost what it learned (the first model, blind to deep
 /// wakes, fails them).
