@@ -1147,6 +1147,15 @@ fn bad_weights_are_named(model: &Path) {
         e.contains("wake_cone.prior needs wake_cone.deflection"),
         "{e}"
     );
+    // The rotor-averaged channels are copies of the prior's: without the prior, refused.
+    let mut config: serde_json::Value = serde_json::from_str(&text).unwrap();
+    config["model"]["wake_cone"]["prior"] = serde_json::json!(false);
+    std::fs::write(mismatched.join("config.json"), config.to_string()).unwrap();
+    let e = err(&mismatched);
+    assert!(
+        e.contains("wake_cone.prior_rotor_average needs the prior"),
+        "{e}"
+    );
     // Niayifar's channel reads TI as the normalisation scales it: a restatement that differs
     // is refused by name.
     let mut config: serde_json::Value = serde_json::from_str(&text).unwrap();
