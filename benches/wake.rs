@@ -1,8 +1,8 @@
 //! Farm-power throughput on Horns Rev 1: the wake simulator (one evaluation, and one GA
 //! generation of 200) and the surrogate (one GA generation of 200): the shipped model as it
 //! is, mirror average and all, and the `cpu`, `cpu-deflected`, `cpu-prior`, `cpu-prior-ti`
-//! and `cpu-prior-rotor` presets without it, for what each addition costs (speed does not depend on the weights, so a
-//! freshly initialised model stands in for a trained one).
+//! and `cpu-prior-rotor` presets without it, for what each addition costs (speed does not
+//! depend on the weights, so a freshly initialised model stands in for a trained one).
 
 use std::path::Path;
 

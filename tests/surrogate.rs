@@ -309,6 +309,10 @@ fn wake_prior_is_the_wake_simulators_squared_sum() {
     // (TI, the channels whose k is Niayifar's there, of those at one rotor average)
     for (ti, channels) in [((spread - 0.004) / 0.38, 0..2), (0.13, 1..2)] {
         let wind = WindCondition::new(10.0, 265.0, ti);
+        let flows: Vec<_> = simulators
+            .iter()
+            .map(|(wake, first)| (wake.prepare(&xy, wind).unwrap(), wake.rotor_average, *first))
+            .collect();
         for (yaw, tolerance) in &yaws {
             let mut f = norm.farm_features(&xy, wind);
             for (i, g) in yaw.iter().enumerate() {
@@ -319,13 +323,8 @@ fn wake_prior_is_the_wake_simulators_squared_sum() {
             // (1, N, channels) → [turbine][channel]
             let prior = WakePrior::deficits(&deficits, None).unwrap();
             let prior = prior.squeeze(0).unwrap().to_vec2::<f32>().unwrap();
-            for (wake, first) in &simulators {
-                let truth = wake
-                    .prepare(&xy, wind)
-                    .unwrap()
-                    .evaluate(yaw)
-                    .unwrap()
-                    .ws_eff;
+            for (flow, average, first) in &flows {
+                let truth = flow.evaluate(yaw).unwrap().ws_eff;
                 let mut waked = 0;
                 for i in 0..n {
                     let want = 1.0 - truth[i] / wind.ws;
@@ -336,7 +335,7 @@ fn wake_prior_is_the_wake_simulators_squared_sum() {
                             (got - want).abs() < *tolerance,
                             "{:?}, TI {ti}, yaw {}°, turbine {i}, channel {}: prior {got}, \
                              simulator {want}",
-                            wake.rotor_average,
+                            average,
                             yaw[0],
                             first + c,
                         );
