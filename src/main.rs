@@ -103,7 +103,7 @@ struct TrainArgs {
     #[arg(long, required = true, num_args = 1..)]
     data: Vec<PathBuf>,
     /// Architecture: paper-small, paper-final, cpu, cpu-deflected, cpu-prior, cpu-prior-ti,
-    /// cpu-prior-rotor or tiny (ignored when resuming).
+    /// cpu-prior-rotor, cpu-prior-thrust or tiny (ignored when resuming).
     #[arg(long, default_value = "cpu")]
     preset: String,
     /// Total optimiser steps of the run (a resumed run continues to this).

@@ -11,7 +11,9 @@ use rand_chacha::ChaCha8Rng;
 use wakesteer::dataset::{self, Kind, Shard, Spec};
 use wakesteer::optimise::{optimise_farm, Budget, Optimiser};
 use wakesteer::surrogate::evaluate::{evaluate, Report, YawQualitySettings};
-use wakesteer::surrogate::model::{Deflection, FeatureScale, PairInputs, WakeCone, WakePrior};
+use wakesteer::surrogate::model::{
+    Deflection, FeatureScale, PairInputs, PriorThrust, WakeCone, WakePrior,
+};
 use wakesteer::surrogate::train::{
     accuracy, batch, load_samples, loss, train, Accuracy, InitFrom, TrainSettings,
     MIN_ACCURACY_TARGET,
@@ -218,6 +220,7 @@ fn deflected_wake_cones_follow_the_wake_simulators_wake() {
                 prior: false,
                 prior_ti: None,
                 prior_rotor_average: false,
+                prior_thrust: None,
             }),
             ..tiny()
         };
@@ -227,7 +230,7 @@ fn deflected_wake_cones_follow_the_wake_simulators_wake() {
             f[2] = (yaw / norm.yaw_scale) as f32;
             let x = Tensor::from_vec(f, (1, 2, 5), &Device::Cpu).unwrap();
             // (1, N, N, P) → query 1 (downwind), key 0, the last input (the cone)
-            let p = pairs.forward(&x).unwrap().0;
+            let p = pairs.forward(&x, None).unwrap().0;
             let inputs = p.dim(3).unwrap();
             let p = p.flatten_all().unwrap().to_vec1::<f32>().unwrap();
             p[2 * inputs + inputs - 1] as f64
@@ -284,23 +287,13 @@ fn wake_prior_is_the_wake_simulators_squared_sum() {
                 scale: norm.ti_scale,
             }),
             prior_rotor_average: true,
+            prior_thrust: None,
         }),
         ..tiny()
     };
     let pairs = PairInputs::new(&cfg);
-    let mut rng = ChaCha8Rng::seed_from_u64(7);
-    // A jittered 4 × 3 grid, 5 D by 4 D, in a wind 5° off its rows: most turbines stand in
-    // partial wakes of several others.
-    let n = 12;
-    let xy: Vec<[f64; 2]> = (0..n)
-        .map(|i| {
-            let jitter = [rng.gen_range(-40.0..40.0), rng.gen_range(-40.0..40.0)];
-            [
-                (i % 4) as f64 * 400.0 + jitter[0],
-                (i / 4) as f64 * 320.0 + jitter[1],
-            ]
-        })
-        .collect();
+    let xy = partial_wakes_grid();
+    let n = xy.len();
     let yaws = [
         (vec![0.0; n], 2e-5),
         (vec![25.0; n], 0.01),
@@ -319,7 +312,11 @@ fn wake_prior_is_the_wake_simulators_squared_sum() {
                 f[5 * i + 2] = (g / norm.yaw_scale) as f32;
             }
             let x = Tensor::from_vec(f, (1, n, 5), &Device::Cpu).unwrap();
-            let deficits = pairs.forward(&x).unwrap().1.expect("the prior's deficits");
+            let deficits = pairs
+                .forward(&x, None)
+                .unwrap()
+                .1
+                .expect("the prior's deficits");
             // (1, N, channels) → [turbine][channel]
             let prior = WakePrior::deficits(&deficits, None).unwrap();
             let prior = prior.squeeze(0).unwrap().to_vec2::<f32>().unwrap();
@@ -348,6 +345,83 @@ fn wake_prior_is_the_wake_simulators_squared_sum() {
             }
         }
     }
+}
+
+/// A jittered 4 × 3 grid, 5 D by 4 D, four deep in a wind from 265°, 5° off its rows: most
+/// turbines stand in partial wakes of several others.
+fn partial_wakes_grid() -> Vec<[f64; 2]> {
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    (0..12)
+        .map(|i| {
+            let jitter = [rng.gen_range(-40.0..40.0), rng.gen_range(-40.0..40.0)];
+            [
+                (i % 4) as f64 * 400.0 + jitter[0],
+                (i / 4) as f64 * 320.0 + jitter[1],
+            ]
+        })
+        .collect()
+}
+
+/// With `prior_thrust`, the rotor-averaged Niayifar channel is the wake simulator's deficit
+/// with the V80's real ct curve: three passes make four turbines deep exact, here near rated
+/// (13 m/s), where a waked turbine's ct is twice the free stream's, and below it. Unyawed to
+/// f32 rounding, yawed within 1e-3 (the closed-form deflection). With no passes (every key's
+/// ct at the free stream) it is not.
+#[test]
+fn prior_thrust_passes_are_the_wake_simulators_cascade() {
+    let norm = Normalisation::v80();
+    let v80 = Turbine::v80();
+    let ws_scale = FeatureScale {
+        mean: norm.ws_mean,
+        scale: norm.ws_scale,
+    };
+    let with_passes = |passes| {
+        let cfg = ModelConfig::preset("cpu-prior-thrust").unwrap();
+        let mut cone = cfg.wake_cone.unwrap();
+        cone.prior_thrust = Some(PriorThrust::new(&v80, ws_scale, passes));
+        PairInputs::new(&ModelConfig {
+            wake_cone: Some(cone),
+            ..tiny()
+        })
+    };
+    // The preset's channels: 3 at the rotor centre, then 3 rotor-averaged; Niayifar's last.
+    let channel = 5;
+    let simulator = WakeModel::new(v80.clone(), Variant::Niayifar, RotorAverage::Gq4x4);
+    let xy = partial_wakes_grid();
+    let n = xy.len();
+    let mut worst_without_passes: f64 = 0.0;
+    for (ws, ti) in [(13.0, 0.06), (9.0, 0.12)] {
+        let wind = WindCondition::new(ws, 265.0, ti);
+        let flow = simulator.prepare(&xy, wind).unwrap();
+        for (yaw, tolerance) in [(0.0, 5e-5), (25.0, 1e-3), (-20.0, 1e-3)] {
+            let mut f = norm.farm_features(&xy, wind);
+            for i in 0..n {
+                f[5 * i + 2] = (yaw / norm.yaw_scale) as f32;
+            }
+            let x = Tensor::from_vec(f, (1, n, 5), &Device::Cpu).unwrap();
+            let prior = |pairs: &PairInputs| {
+                let deficits = pairs.forward(&x, None).unwrap().1.unwrap();
+                let d = WakePrior::deficits(&deficits, None).unwrap();
+                d.squeeze(0).unwrap().to_vec2::<f32>().unwrap()
+            };
+            let (cascaded, free) = (prior(&with_passes(3)), prior(&with_passes(0)));
+            let truth = flow.evaluate(&vec![yaw; n]).unwrap().ws_eff;
+            for i in 0..n {
+                let want = 1.0 - truth[i] / ws;
+                let got = cascaded[i][channel] as f64;
+                assert!(
+                    (got - want).abs() < tolerance,
+                    "{ws} m/s, yaw {yaw}°, turbine {i}: prior {got}, simulator {want}"
+                );
+                worst_without_passes =
+                    worst_without_passes.max((free[i][channel] as f64 - want).abs());
+            }
+        }
+    }
+    assert!(
+        worst_without_passes > 0.02,
+        "without passes the prior errs by only {worst_without_passes}: the farm tests little"
+    );
 }
 
 /// The farm mirrored in the wind axis: cross-wind coordinate and yaw negated.
@@ -1163,6 +1237,15 @@ fn bad_weights_are_named(model: &Path) {
     let e = err(&mismatched);
     assert!(
         e.contains("wake_cone.prior_ti.scale 0.06 does not match"),
+        "{e}"
+    );
+    // The prior's ct curve must be the turbine's own (tiny's is the V80's).
+    let mut config: serde_json::Value = serde_json::from_str(&text).unwrap();
+    config["model"]["wake_cone"]["prior_thrust"]["curve_ct"][12] = serde_json::json!(0.7);
+    std::fs::write(mismatched.join("config.json"), config.to_string()).unwrap();
+    let e = err(&mismatched);
+    assert!(
+        e.contains("prior_thrust's ct curve does not match turbine V80"),
         "{e}"
     );
     std::fs::remove_dir_all(dir).unwrap();

@@ -148,6 +148,21 @@ impl SurrogateConfig {
             restated.push(("wake_cone.prior_ti.mean", ti.mean, n.ti_mean));
             restated.push(("wake_cone.prior_ti.scale", ti.scale, n.ti_scale));
         }
+        if let Some(thrust) = &cone.prior_thrust {
+            restated.push(("wake_cone.prior_thrust.ws.mean", thrust.ws.mean, n.ws_mean));
+            restated.push((
+                "wake_cone.prior_thrust.ws.scale",
+                thrust.ws.scale,
+                n.ws_scale,
+            ));
+            let t = &self.turbine;
+            if thrust.curve_ws != t.ws || thrust.curve_ct != t.ct {
+                return Err(format!(
+                    "wake_cone.prior_thrust's ct curve does not match turbine {}'s tables",
+                    t.name
+                ));
+            }
+        }
         match restated
             .iter()
             .find(|(_, got, want)| (got / want - 1.0).abs() > 1e-9)

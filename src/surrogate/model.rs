@@ -92,6 +92,85 @@ pub struct WakeCone {
     /// `prior`.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub prior_rotor_average: bool,
+    /// Read each key's thrust from the turbine's ct curve at its own wind speed, as the wake
+    /// simulator does (WAKE_MODEL.md §3.2), instead of the deflection's constant. Needs
+    /// `prior_ti`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prior_thrust: Option<PriorThrust>,
+}
+
+/// The prior's thrust from the ct curve. Near rated the V80's ct falls from 0.71 to 0.25
+/// between 12 and 15 m/s, while a turbine in a wake sees 9–11 m/s and sheds a wake of 0.8:
+/// a constant thrust made the prior too deep there, and the models rated strings near rated
+/// too low. A key's wind speed is the free stream's less its own prior deficit, so it is
+/// found by passes: each re-reads every key's ct at the speed the last pass gave it, from
+/// the Niayifar channel (the rotor-averaged one with `prior_rotor_average`). Pass p is exact
+/// for the first p + 1 turbines along a string, as the wake simulator's own sweep is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PriorThrust {
+    /// How the ws feature was normalised.
+    pub ws: FeatureScale,
+    /// The curve's wind speeds (m/s, ascending) and ct, interpolated linearly and clamped
+    /// at both ends (the turbine's own tables, which `SurrogateConfig::load` checks).
+    pub curve_ws: Vec<f64>,
+    pub curve_ct: Vec<f64>,
+    /// Passes after the first, which reads every key's ct at the free stream.
+    pub passes: usize,
+}
+
+impl PriorThrust {
+    /// The turbine's ct curve at these passes, for a ws feature normalised as `ws`.
+    pub fn new(turbine: &crate::turbine::Turbine, ws: FeatureScale, passes: usize) -> Self {
+        PriorThrust {
+            ws,
+            curve_ws: turbine.ws.clone(),
+            curve_ct: turbine.ct.clone(),
+            passes,
+        }
+    }
+
+    /// Wind speeds (m/s; any shape) → the curve's ct there, as `numpy.interp`: a sum of one
+    /// hinge per point, so a few elementwise ops on the tensor.
+    fn ct(&self, ws: &Tensor) -> Result<Tensor> {
+        let (xs, ys) = (&self.curve_ws, &self.curve_ct);
+        let mut ct = (ws.zeros_like()? + ys[0])?;
+        let mut slope_before = 0.0;
+        for k in 0..xs.len() {
+            let slope = match k + 1 < xs.len() {
+                true => (ys[k + 1] - ys[k]) / (xs[k + 1] - xs[k]),
+                false => 0.0, // clamped after the last point
+            };
+            if slope != slope_before {
+                ct = (ct + ((ws - xs[k])?.relu()? * (slope - slope_before))?)?;
+            }
+            slope_before = slope;
+        }
+        Ok(ct)
+    }
+
+    fn validate(&self) -> std::result::Result<(), String> {
+        let (xs, ys) = (&self.curve_ws, &self.curve_ct);
+        let ascending = xs.windows(2).all(|w| w[0] < w[1]);
+        if xs.len() < 2 || xs.len() != ys.len() || !ascending || xs.iter().any(|v| !v.is_finite()) {
+            return Err(format!(
+                "wake_cone.prior_thrust: curve_ws ({} points) must ascend, finite, with one ct \
+                 each ({} given), two points or more",
+                xs.len(),
+                ys.len()
+            ));
+        }
+        if let Some(ct) = ys.iter().find(|c| !(0.0..=1.0).contains(*c)) {
+            return Err(format!("wake_cone.prior_thrust: ct {ct} must be in 0..1"));
+        }
+        if !(self.ws.mean.is_finite() && self.ws.scale.is_finite() && self.ws.scale > 0.0) {
+            return Err(format!(
+                "wake_cone.prior_thrust: ws mean {} and scale {} must be finite, scale > 0",
+                self.ws.mean, self.ws.scale
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// How a feature was normalised: value = mean + scale · feature (restating the
@@ -133,12 +212,17 @@ impl Deflection {
     /// The yaw γ (B, N, N, 1), dx ≥ 0 in D (B, N, N, 1) → the wake centre's crosswind
     /// offset in D (B, N, N, 1).
     fn centre(&self, gamma: &Tensor, dx: &Tensor) -> Result<Tensor> {
-        let cos2 = gamma.cos()?.sqr()?;
-        let alpha0 = (cos2.sqr()? * gamma.sin()?)? * (0.5 * self.thrust);
-        let decay = ((dx * JIMENEZ_BETA)? + 1.0)?;
-        // Positive yaw moves the wake to −crosswind (§5).
-        alpha0?.mul(dx)?.div(&decay)? * -1.0
+        jimenez_centre(gamma, dx, &(gamma.ones_like()? * self.thrust)?)
     }
+}
+
+/// [`Deflection::centre`] at each key's own unyawed thrust (broadcast to γ's shape).
+fn jimenez_centre(gamma: &Tensor, dx: &Tensor, thrust: &Tensor) -> Result<Tensor> {
+    let cos2 = gamma.cos()?.sqr()?;
+    let alpha0 = ((cos2.sqr()? * gamma.sin()?)? * 0.5)?.broadcast_mul(thrust)?;
+    let decay = ((dx * JIMENEZ_BETA)? + 1.0)?;
+    // Positive yaw moves the wake to −crosswind (§5).
+    alpha0.mul(dx)?.div(&decay)? * -1.0
 }
 
 /// The yawed rotor's thrust and Bastankhah's initial width for it (WAKE_MODEL.md §4.1).
@@ -150,8 +234,9 @@ struct YawedThrust {
 }
 
 impl YawedThrust {
-    fn new(thrust: f64, gamma: &Tensor) -> Result<Self> {
-        let ct = (gamma.cos()?.sqr()? * thrust)?;
+    /// The unyawed thrust (broadcast to γ's shape) and the yaw γ (B, N, N, 1).
+    fn new(thrust: &Tensor, gamma: &Tensor) -> Result<Self> {
+        let ct = gamma.cos()?.sqr()?.broadcast_mul(thrust)?;
         let root = (ct.minimum(crate::wake::CT_LIMIT_BETA)?.neg()? + 1.0)?.sqrt()?;
         let beta = (((&root + 1.0)? / &root)? * 0.5)?;
         Ok(YawedThrust {
@@ -211,10 +296,16 @@ impl WakeCone {
         at_one_point * (1 + usize::from(self.prior_rotor_average))
     }
 
-    /// offset (B, N, N, 2), coordinate units, (downwind, crosswind), and the key's features
-    /// after its coordinates (B, N, N, F − 2: yaw, ws, TI) → the cones (B, N, N, spreads)
-    /// and, with `prior`, each channel's wake deficit (B, N, N, prior channels).
-    fn forward(&self, offset: &Tensor, key: &Tensor) -> Result<(Tensor, Option<Tensor>)> {
+    /// offset (B, N, N, 2), coordinate units, (downwind, crosswind), the key's features
+    /// after its coordinates (B, N, N, F − 2: yaw, ws, TI) and the key mask (B, N) → the
+    /// cones (B, N, N, spreads) and, with `prior`, each channel's wake deficit (B, N, N,
+    /// prior channels).
+    fn forward(
+        &self,
+        offset: &Tensor,
+        key: &Tensor,
+        mask: Option<&Tensor>,
+    ) -> Result<(Tensor, Option<Tensor>)> {
         let key_yaw = key.narrow(3, 0, 1)?;
         let d = (offset * self.diameters_per_unit)?;
         let dx = d.narrow(3, 0, 1)?;
@@ -227,8 +318,8 @@ impl WakeCone {
             None => None,
         };
         let cross = match &deflected {
-            Some((deflection, gamma)) => (dy - deflection.centre(gamma, &dx)?)?,
-            None => dy,
+            Some((deflection, gamma)) => (&dy - deflection.centre(gamma, &dx)?)?,
+            None => dy.clone(),
         };
         let dy2 = cross.sqr()?;
         // Each spread's growth k·dx, shared by its cone and its prior channel.
@@ -247,7 +338,6 @@ impl WakeCone {
         // The prior needs the deflection (validate), for its thrust.
         let deficits = match &deflected {
             Some((deflection, gamma)) if self.prior => {
-                let thrust = YawedThrust::new(deflection.thrust, gamma)?;
                 if let Some(ti) = &self.prior_ti {
                     // Validate: features ≥ 5, so the key's TI is its third after the coordinates.
                     let [a1, a2] = crate::wake::NIAYIFAR_K;
@@ -258,11 +348,46 @@ impl WakeCone {
                 if self.prior_rotor_average {
                     averages.push(RotorAverage::Gq4x4);
                 }
+                let deficits_at = |thrust: &YawedThrust, cross: &Tensor, average, growth| {
+                    let (cw2, weights) = rotor_nodes(cross, average)?;
+                    thrust.deficit(growth, &cw2, &weights, &downwind)
+                };
+                let (thrust, cross) = match &self.prior_thrust {
+                    None => (
+                        YawedThrust::new(&(gamma.ones_like()? * deflection.thrust)?, gamma)?,
+                        cross,
+                    ),
+                    Some(curve) => {
+                        // Validate: prior_ti, so the Niayifar channel is the last growth.
+                        let (average, growth) =
+                            (averages[averages.len() - 1], &growths[growths.len() - 1]);
+                        // Each key's free stream and yaw (B, 1, N, 1): rows are alike.
+                        let ws = ((key.narrow(1, 0, 1)?.narrow(3, 1, 1)? * curve.ws.scale)?
+                            + curve.ws.mean)?;
+                        let cos_yaw = gamma.narrow(1, 0, 1)?.cos()?;
+                        let mut speed = ws.clone();
+                        for _ in 0..curve.passes {
+                            let thrust = curve.ct(&(&speed * &cos_yaw)?)?;
+                            let cross = (&dy - jimenez_centre(gamma, &dx, &thrust)?)?;
+                            let pairs = deficits_at(
+                                &YawedThrust::new(&thrust, gamma)?,
+                                &cross,
+                                average,
+                                growth,
+                            )?;
+                            // (B, N, 1), squared-sum over keys → each turbine as a key (B, 1, N, 1)
+                            let deficit = WakePrior::deficits(&pairs, mask)?;
+                            speed = ws.mul(&(deficit.neg()? + 1.0)?.unsqueeze(1)?)?;
+                        }
+                        let thrust = curve.ct(&(&speed * &cos_yaw)?)?;
+                        let cross = (&dy - jimenez_centre(gamma, &dx, &thrust)?)?;
+                        (YawedThrust::new(&thrust, gamma)?, cross)
+                    }
+                };
                 let mut deficits = Vec::new();
                 for average in averages {
-                    let (cw2, weights) = rotor_nodes(&cross, average)?;
                     for growth in &growths {
-                        deficits.push(thrust.deficit(growth, &cw2, &weights, &downwind)?);
+                        deficits.push(deficits_at(&thrust, &cross, average, growth)?);
                     }
                 }
                 Some(Tensor::cat(&deficits, 3)?)
@@ -271,6 +396,18 @@ impl WakeCone {
         };
         Ok((Tensor::cat(&cones, 3)?, deficits))
     }
+}
+
+/// Passes of `cpu-prior-thrust`'s prior: the first four turbines of a string exactly.
+const PRIOR_THRUST_PASSES: usize = 3;
+
+/// The V80's ct curve for a ws feature normalised as Normalisation::v80 does.
+fn v80_thrust(passes: usize) -> PriorThrust {
+    let ws = FeatureScale {
+        mean: 11.5,
+        scale: 3.5,
+    };
+    PriorThrust::new(&crate::turbine::Turbine::v80(), ws, passes)
 }
 
 impl ModelConfig {
@@ -318,6 +455,7 @@ impl ModelConfig {
                     prior: false,
                     prior_ti: None,
                     prior_rotor_average: false,
+                    prior_thrust: None,
                 }),
                 messages: true,
                 mirror_average: false,
@@ -346,6 +484,11 @@ impl ModelConfig {
             // `cpu-prior-ti` with rotor-averaged copies of the prior's channels: three weight
             // columns more, which start at zero.
             "cpu-prior-rotor" => with_cone("cpu-prior-ti", |cone| cone.prior_rotor_average = true)?,
+            // `cpu-prior-rotor` with the prior's thrust read from the V80's ct curve: the same
+            // tensors, so a `cpu-prior-rotor` model grows into it by a plain copy.
+            "cpu-prior-thrust" => with_cone("cpu-prior-rotor", |cone| {
+                cone.prior_thrust = Some(v80_thrust(PRIOR_THRUST_PASSES))
+            })?,
             "tiny" => ModelConfig {
                 features: 5,
                 hidden: 16,
@@ -369,6 +512,7 @@ impl ModelConfig {
                         scale: 0.05,
                     }),
                     prior_rotor_average: true,
+                    prior_thrust: Some(v80_thrust(1)),
                 }),
                 messages: true,
                 mirror_average: false,
@@ -383,7 +527,7 @@ impl ModelConfig {
         self.features + self.wake_cone.as_ref().map_or(0, |c| c.spreads.len())
     }
 
-    pub const PRESETS: [&'static str; 8] = [
+    pub const PRESETS: [&'static str; 9] = [
         "paper-small",
         "paper-final",
         "cpu",
@@ -391,6 +535,7 @@ impl ModelConfig {
         "cpu-prior",
         "cpu-prior-ti",
         "cpu-prior-rotor",
+        "cpu-prior-thrust",
         "tiny",
     ];
 
@@ -445,6 +590,14 @@ impl ModelConfig {
             }
             if cone.prior_rotor_average && !cone.prior {
                 return Err("wake_cone.prior_rotor_average needs the prior".into());
+            }
+            if let Some(thrust) = &cone.prior_thrust {
+                if cone.prior_ti.is_none() {
+                    return Err(
+                        "wake_cone.prior_thrust needs prior_ti (its Niayifar channel)".into(),
+                    );
+                }
+                thrust.validate()?;
             }
             if let Some(ti) = &cone.prior_ti {
                 if !cone.prior || self.features < 5 {
@@ -633,10 +786,11 @@ impl PairInputs {
         }
     }
 
-    /// x (B, N, F), features 0 and 1 the coordinates → (B, N, N, P): row i, column j holds
-    /// position i less position j (scaled), key j's features after its coordinates, and the
-    /// wake cones; with the wake prior, also its channels' deficits (B, N, N, channels).
-    pub fn forward(&self, x: &Tensor) -> Result<(Tensor, Option<Tensor>)> {
+    /// x (B, N, F), features 0 and 1 the coordinates, and the key mask (B, N) → (B, N, N,
+    /// P): row i, column j holds position i less position j (scaled), key j's features
+    /// after its coordinates, and the wake cones; with the wake prior, also its channels'
+    /// deficits (B, N, N, channels).
+    pub fn forward(&self, x: &Tensor, mask: Option<&Tensor>) -> Result<(Tensor, Option<Tensor>)> {
         let (b, n, f) = x.dims3()?;
         let xy = x.narrow(2, 0, 2)?;
         let offset = xy.unsqueeze(2)?.broadcast_sub(&xy.unsqueeze(1)?)?;
@@ -647,7 +801,7 @@ impl PairInputs {
             .contiguous()?;
         let (cones, deficits) = match &self.wake_cone {
             Some(cone) => {
-                let (cones, deficits) = cone.forward(&offset, &key)?;
+                let (cones, deficits) = cone.forward(&offset, &key, mask)?;
                 (Some(cones), deficits)
             }
             None => (None, None),
@@ -860,7 +1014,7 @@ impl GraphTransformer {
         };
         let (pair_bias, pair_hidden, deficits) = match &self.pair_bias {
             Some(p) => {
-                let (pairs, deficits) = self.pairs.forward(x)?;
+                let (pairs, deficits) = self.pairs.forward(x, mask)?;
                 let (bias, hidden) = p.forward(&pairs)?;
                 (Some(bias), Some(hidden), deficits)
             }
@@ -927,6 +1081,46 @@ mod tests {
         let unyawed = deflection.centre(&yaw.zeros_like()?, &dx_t)?;
         assert_eq!(unyawed.abs()?.max_all()?.to_scalar::<f32>()?, 0.0);
         Ok(())
+    }
+
+    /// The prior's ct curve reads the V80's tables as the wake simulator does, inside them
+    /// and clamped outside.
+    #[test]
+    fn prior_thrust_reads_the_ct_curve_like_the_turbine() -> Result<()> {
+        let v80 = crate::turbine::Turbine::v80();
+        let curve = v80_thrust(0);
+        let ws: Vec<f32> = (0..600).map(|i| i as f32 * 0.05).collect();
+        let t = Tensor::new(ws.as_slice(), &Device::Cpu)?;
+        let ct = curve.ct(&t)?.to_vec1::<f32>()?;
+        for (u, got) in ws.iter().zip(ct) {
+            let want = crate::turbine::interp(*u as f64, &v80.ws, &v80.ct);
+            assert!(
+                (got as f64 - want).abs() < 1e-5,
+                "{u} m/s: {got} against {want}"
+            );
+        }
+        Ok(())
+    }
+
+    /// So that `--grow` turns a `cpu-prior-rotor` model into a `cpu-prior-thrust` one by a
+    /// plain copy, and a bad curve is named.
+    #[test]
+    fn cpu_prior_thrust_has_the_rotor_presets_tensors() {
+        let rotor = ModelConfig::preset("cpu-prior-rotor").unwrap();
+        let thrust = ModelConfig::preset("cpu-prior-thrust").unwrap();
+        assert!(thrust.validate().is_ok());
+        let shapes = |cfg| crate::surrogate::expected_shapes(cfg).unwrap();
+        assert_eq!(shapes(&rotor), shapes(&thrust));
+        let mut bad = thrust.clone();
+        let cone = bad.wake_cone.as_mut().unwrap();
+        cone.prior_thrust.as_mut().unwrap().curve_ws.swap(3, 4);
+        assert!(bad.validate().unwrap_err().contains("curve_ws"));
+        let mut bad = thrust;
+        bad.wake_cone.as_mut().unwrap().prior_ti = None;
+        assert!(bad
+            .validate()
+            .unwrap_err()
+            .contains("prior_thrust needs prior_ti"));
     }
 
     /// So that `--grow` turns a `cpu` model into a `cpu-deflected` one by a plain copy.
