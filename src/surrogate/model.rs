@@ -1102,15 +1102,49 @@ mod tests {
         Ok(())
     }
 
-    /// So that `--grow` turns a `cpu-prior-rotor` model into a `cpu-prior-thrust` one by a
-    /// plain copy, and a bad curve is named.
+    /// A preset's tensor shapes, once the preset has validated.
+    fn preset_shapes(name: &str) -> std::collections::HashMap<String, Vec<usize>> {
+        let cfg = ModelConfig::preset(name).unwrap();
+        assert!(cfg.validate().is_ok(), "{name}");
+        crate::surrogate::expected_shapes(&cfg).unwrap()
+    }
+
+    /// So that `--grow` turns a `cpu` model into a `cpu-deflected` one, and a
+    /// `cpu-prior-rotor` one into a `cpu-prior-thrust` one, by a plain copy.
     #[test]
-    fn cpu_prior_thrust_has_the_rotor_presets_tensors() {
-        let rotor = ModelConfig::preset("cpu-prior-rotor").unwrap();
+    fn presets_grown_by_a_plain_copy_share_every_tensor() {
+        for (from, to) in [
+            ("cpu", "cpu-deflected"),
+            ("cpu-prior-rotor", "cpu-prior-thrust"),
+        ] {
+            assert_ne!(ModelConfig::preset(from), ModelConfig::preset(to));
+            assert_eq!(preset_shapes(from), preset_shapes(to), "{from} -> {to}");
+        }
+    }
+
+    /// So that `--grow` turns a `cpu-deflected` model into each prior preset: the same
+    /// tensors plus the prior's map, from its 2 spreads, the Niayifar channel (3), and
+    /// those three rotor-averaged too (6).
+    #[test]
+    fn prior_presets_add_only_the_prior_map() {
+        let deflected = preset_shapes("cpu-deflected");
+        for (name, channels) in [
+            ("cpu-prior", 2),
+            ("cpu-prior-ti", 3),
+            ("cpu-prior-rotor", 6),
+        ] {
+            let mut shapes = preset_shapes(name);
+            let map = shapes.remove("wake_prior.weight");
+            assert_eq!(map, Some(vec![64, channels]), "{name}");
+            assert_eq!(shapes.remove("wake_prior.bias"), Some(vec![64]), "{name}");
+            assert_eq!(shapes, deflected, "{name}");
+        }
+    }
+
+    /// A ct curve out of order, or a thrust prior without the TI channel it reads, is named.
+    #[test]
+    fn prior_thrust_names_a_bad_curve() {
         let thrust = ModelConfig::preset("cpu-prior-thrust").unwrap();
-        assert!(thrust.validate().is_ok());
-        let shapes = |cfg| crate::surrogate::expected_shapes(cfg).unwrap();
-        assert_eq!(shapes(&rotor), shapes(&thrust));
         let mut bad = thrust.clone();
         let cone = bad.wake_cone.as_mut().unwrap();
         cone.prior_thrust.as_mut().unwrap().curve_ws.swap(3, 4);
@@ -1121,43 +1155,5 @@ mod tests {
             .validate()
             .unwrap_err()
             .contains("prior_thrust needs prior_ti"));
-    }
-
-    /// So that `--grow` turns a `cpu` model into a `cpu-deflected` one by a plain copy.
-    #[test]
-    fn cpu_deflected_has_the_cpu_presets_tensors() {
-        let cpu = ModelConfig::preset("cpu").unwrap();
-        let deflected = ModelConfig::preset("cpu-deflected").unwrap();
-        assert!(deflected.validate().is_ok());
-        assert_ne!(cpu, deflected);
-        let shapes = |cfg| crate::surrogate::expected_shapes(cfg).unwrap();
-        assert_eq!(shapes(&cpu), shapes(&deflected));
-    }
-
-    /// So that `--grow` turns a `cpu-deflected` model into a `cpu-prior` one: the same
-    /// tensors, and the prior's map from its two spreads.
-    #[test]
-    fn cpu_prior_adds_only_the_prior_map() {
-        let deflected = ModelConfig::preset("cpu-deflected").unwrap();
-        let prior = ModelConfig::preset("cpu-prior").unwrap();
-        assert!(prior.validate().is_ok());
-        let shapes = |cfg| crate::surrogate::expected_shapes(cfg).unwrap();
-        let mut grown = shapes(&prior);
-        assert_eq!(grown.remove("wake_prior.weight"), Some(vec![64, 2]));
-        assert_eq!(grown.remove("wake_prior.bias"), Some(vec![64]));
-        assert_eq!(grown, shapes(&deflected));
-        // And `cpu-prior-ti` widens the map by one column (its Niayifar channel).
-        let ti_cfg = ModelConfig::preset("cpu-prior-ti").unwrap();
-        let mut ti = shapes(&ti_cfg);
-        assert_eq!(ti.remove("wake_prior.weight"), Some(vec![64, 3]));
-        assert_eq!(ti.remove("wake_prior.bias"), Some(vec![64]));
-        assert_eq!(ti, grown);
-        // And `cpu-prior-rotor` by three more (those channels rotor-averaged).
-        let rotor_cfg = ModelConfig::preset("cpu-prior-rotor").unwrap();
-        assert!(rotor_cfg.validate().is_ok());
-        let mut rotor = shapes(&rotor_cfg);
-        assert_eq!(rotor.remove("wake_prior.weight"), Some(vec![64, 6]));
-        assert_eq!(rotor.remove("wake_prior.bias"), Some(vec![64]));
-        assert_eq!(rotor, grown);
     }
 }
