@@ -1,0 +1,74 @@
+"""`scripts/average_weights.py`, which made the shipped model from two trained ones: the mean
+of a model and copies of it moved by +d and -d is the model again, and wakesteer loads the
+result and predicts what the model does; models that do not match are refused by name."""
+import json
+import pathlib
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+from safetensors.numpy import load_file, save_file
+
+from test_pywake_oracle import BIN
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+SHIPPED = ROOT / "models" / "wakesteer-cpu"
+SCRIPT = ROOT / "scripts" / "average_weights.py"
+
+
+def copy_model(target: pathlib.Path, shift: float) -> pathlib.Path:
+    target.mkdir()
+    for name in ["config.json", "metrics.json"]:
+        shutil.copy(SHIPPED / name, target / name)
+    tensors = load_file(str(SHIPPED / "model.safetensors"))
+    rng = np.random.default_rng(3)
+    moved = {k: v + shift * rng.standard_normal(v.shape).astype(v.dtype) for k, v in tensors.items()}
+    save_file(moved, str(target / "model.safetensors"))
+    return target
+
+
+def average(*args) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(SCRIPT), *map(str, args)], capture_output=True, text=True)
+
+
+def farm_power(model: pathlib.Path) -> list[float]:
+    cases = json.loads((ROOT / "tests" / "golden" / "pywake_cases_rotoravg.json").read_text())
+    cases = {"cases": [c for c in cases["cases"] if c["variant"] == "niayifar"][:6]}
+    out = subprocess.run([BIN, "farm-power", "--cases", "-", "--backend", "surrogate", "--model", str(model)],
+                         input=json.dumps(cases), capture_output=True, text=True, check=True)
+    return [c["farm_power"] for c in json.loads(out.stdout)["cases"]]
+
+
+def test_the_mean_of_shifted_copies_is_the_model(tmp_path):
+    up, down = copy_model(tmp_path / "up", 0.01), copy_model(tmp_path / "down", -0.01)
+    out = tmp_path / "soup"
+    done = average(out, up, down)
+    assert done.returncode == 0, done.stderr
+    original, soup = load_file(str(SHIPPED / "model.safetensors")), load_file(str(out / "model.safetensors"))
+    assert soup.keys() == original.keys()
+    for name in original:
+        np.testing.assert_allclose(soup[name], original[name], atol=1e-6, err_msg=name)
+    assert json.loads((out / "soup.json").read_text())["averaged"] == [str(up), str(down)]
+    np.testing.assert_allclose(farm_power(out), farm_power(SHIPPED), rtol=1e-5)
+    assert farm_power(up) != farm_power(SHIPPED)  # the shift is large enough to be seen
+
+
+def test_models_that_do_not_match_are_refused(tmp_path):
+    base = copy_model(tmp_path / "base", 0.0)
+    other = copy_model(tmp_path / "other", 0.0)
+    config = json.loads((other / "config.json").read_text())
+    config["preset"] = "something-else"
+    (other / "config.json").write_text(json.dumps(config))
+    done = average(tmp_path / "out", base, other)
+    assert done.returncode != 0 and "preset" in done.stderr
+
+    shaped = copy_model(tmp_path / "shaped", 0.0)
+    tensors = load_file(str(shaped / "model.safetensors"))
+    name = sorted(tensors)[0]
+    tensors[name] = np.zeros((*tensors[name].shape, 2), tensors[name].dtype)
+    save_file(tensors, str(shaped / "model.safetensors"))
+    done = average(tmp_path / "out", base, shaped)
+    assert done.returncode != 0 and name in done.stderr
+
+    assert average(tmp_path / "out", base).returncode != 0
