@@ -1308,7 +1308,7 @@ fn the_shipped_model_loads_and_keeps_its_measured_accuracy() {
 }
 
 /// Accuracy bounds for the shipped model, below its measured sweeps (README: mean
-/// 99.68 %, 99.84 % and 99.83 %, minimum 98.9 %, 99.5 % and 98.8 %). They are well below the
+/// 99.66 %, 99.82 % and 99.83 %, minimum 98.7 %, 99.5 % and 99.0 %). They are well below the
 /// issue's accuracy targets, so that they do not pin one model's figures; they guard against
 /// a model that no longer loads or has lost what it learned (the first model, blind to deep
 /// wakes, fails them).
