@@ -1,6 +1,6 @@
 """Average the weights of surrogate models of one architecture (a "model soup", Wortsman et
-al. 2022), for the probe of stages 38 and 39 in the README. Models fine-tuned from one another
-lie in one basin, where the average of their weights is itself a model.
+al. 2022): the shipped stage 41 and the README's probes. Models fine-tuned from one another lie
+in one basin, where the average of their weights is itself a model.
 
 Usage: .venv/bin/python scripts/average_weights.py OUT_DIR MODEL_DIR MODEL_DIR...
 
@@ -28,8 +28,9 @@ def main(target: pathlib.Path, sources: list[pathlib.Path]) -> None:
             sys.exit(f"{source}/config.json differs from {sources[0]}'s in {', '.join(differ)}")
     weights = [load_file(str(s / "model.safetensors")) for s in sources]
     for source, tensors in zip(sources[1:], weights[1:]):
-        for name in sorted(set(tensors) ^ set(weights[0])):
-            sys.exit(f"{source}: tensor {name} is in only one of it and {sources[0]}")
+        unshared = sorted(set(tensors) ^ set(weights[0]))
+        if unshared:
+            sys.exit(f"{source}: tensors {', '.join(unshared)} are in only one of it and {sources[0]}")
         for name, tensor in tensors.items():
             if tensor.shape != weights[0][name].shape:
                 sys.exit(

@@ -50,8 +50,9 @@ def test_the_mean_of_shifted_copies_is_the_model(tmp_path):
     for name in original:
         np.testing.assert_allclose(soup[name], original[name], atol=1e-6, err_msg=name)
     assert json.loads((out / "soup.json").read_text())["averaged"] == [str(up), str(down)]
-    np.testing.assert_allclose(farm_power(out), farm_power(SHIPPED), rtol=1e-5)
-    assert farm_power(up) != farm_power(SHIPPED)  # the shift is large enough to be seen
+    shipped = farm_power(SHIPPED)
+    np.testing.assert_allclose(farm_power(out), shipped, rtol=1e-5)
+    assert farm_power(up) != shipped  # the shift is large enough to be seen
 
 
 def test_models_that_do_not_match_are_refused(tmp_path):
