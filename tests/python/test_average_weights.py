@@ -1,6 +1,7 @@
 """`scripts/average_weights.py`, which made the shipped model from two trained ones: the mean
 of a model and copies of it moved by +d and -d is the model again, and wakesteer loads the
-result and predicts what the model does; models that do not match are refused by name."""
+result and predicts what the model does; weights 2 and -1 take a step twice; models that do
+not match, and weights that do not sum to 1, are refused by name."""
 import json
 import pathlib
 import shutil
@@ -53,6 +54,23 @@ def test_the_mean_of_shifted_copies_is_the_model(tmp_path):
     shipped = farm_power(SHIPPED)
     np.testing.assert_allclose(farm_power(out), shipped, rtol=1e-5)
     assert farm_power(up) != shipped  # the shift is large enough to be seen
+
+
+def test_weights_extrapolate_along_a_fine_tunes_step(tmp_path):
+    base, up = copy_model(tmp_path / "base", 0.0), copy_model(tmp_path / "up", 0.01)
+    twice = copy_model(tmp_path / "twice", 0.02)
+    out = tmp_path / "extrapolated"
+    done = average(out, up, base, "--weights", 2, -1)
+    assert done.returncode == 0, done.stderr
+    got, want = load_file(str(out / "model.safetensors")), load_file(str(twice / "model.safetensors"))
+    for name in want:
+        np.testing.assert_allclose(got[name], want[name], atol=1e-6, err_msg=name)
+    assert json.loads((out / "soup.json").read_text())["weights"] == [2.0, -1.0]
+
+    done = average(tmp_path / "bad", up, base, "--weights", 0.6, 0.6)
+    assert done.returncode != 0 and "sum to 1.2" in done.stderr
+    done = average(tmp_path / "bad", up, base, "--weights", 1)
+    assert done.returncode != 0 and "1 weights for 2 models" in done.stderr
 
 
 def test_models_that_do_not_match_are_refused(tmp_path):
