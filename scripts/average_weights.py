@@ -7,8 +7,8 @@ extrapolates past the others (task arithmetic, Ilharco et al. 2023: 2 B - 1 A is
 step from A taken twice), as the README's probes of stage 42 do.
 
 The models' config.json must agree (architecture and normalisation: the average is only
-meaningful for one feature scaling), and so must their tensors' names and shapes. OUT_DIR
-gets the averaged model.safetensors, the first model's config.json and metrics.json, and
+meaningful for one feature scaling), and so must their tensors' names and shapes. The out
+directory gets the averaged model.safetensors, the first model's config.json and metrics.json, and
 soup.json naming the models averaged and their weights.
 """
 import argparse
@@ -24,11 +24,12 @@ from safetensors.numpy import load_file, save_file
 def main(target: pathlib.Path, sources: list[pathlib.Path], shares: list[float] | None) -> None:
     if len(sources) < 2:
         sys.exit("name at least two models to average")
-    if shares is not None and len(shares) != len(sources):
-        sys.exit(f"{len(shares)} weights for {len(sources)} models: give one weight a model")
-    # Weights summing to 1 keep every bias and LayerNorm gain on the models' own scale.
-    if shares is not None and abs(sum(shares) - 1.0) > 1e-9:
-        sys.exit(f"the weights {shares} sum to {sum(shares)}, not 1")
+    if shares is not None:
+        if len(shares) != len(sources):
+            sys.exit(f"{len(shares)} weights for {len(sources)} models: give one weight a model")
+        # Weights summing to 1 keep every bias and LayerNorm gain on the models' own scale.
+        if abs(sum(shares) - 1.0) > 1e-9:
+            sys.exit(f"the weights {shares} sum to {sum(shares)}, not 1")
     configs = [json.loads((s / "config.json").read_text()) for s in sources]
     for source, config in zip(sources[1:], configs[1:]):
         differ = sorted(k for k in set(config) | set(configs[0]) if config.get(k) != configs[0].get(k))
@@ -59,10 +60,10 @@ def main(target: pathlib.Path, sources: list[pathlib.Path], shares: list[float] 
     save_file(average, str(target / "model.safetensors"))
     for name in ["config.json", "metrics.json"]:
         shutil.copy(sources[0] / name, target / name)
-    shares = shares or [1 / len(sources)] * len(sources)
-    soup = {"averaged": [str(s) for s in sources], "weights": shares}
+    recorded = shares or [1 / len(sources)] * len(sources)
+    soup = {"averaged": [str(s) for s in sources], "weights": recorded}
     (target / "soup.json").write_text(json.dumps(soup, indent=2))
-    print(f"{target}: the mean of {len(sources)} models' {len(average)} tensors, weighted {shares}")
+    print(f"{target}: the mean of {len(sources)} models' {len(average)} tensors, weighted {recorded}")
 
 
 if __name__ == "__main__":
