@@ -2,6 +2,7 @@
 
 use proptest::prelude::*;
 use wakesteer::turbine::Turbine;
+use wakesteer::wake::FlowBatch;
 use wakesteer::{RotorAverage, Variant, WakeModel, WindCondition};
 
 fn models() -> Vec<WakeModel> {
@@ -40,20 +41,31 @@ fn farm() -> impl Strategy<Value = (Vec<[f64; 2]>, Vec<f64>, WindCondition)> {
         })
 }
 
-fn powers(model: &WakeModel, xy: &[[f64; 2]], yaw: &[f64], wind: WindCondition) -> Vec<f64> {
-    model
-        .prepare(xy, wind)
-        .unwrap()
-        .evaluate(yaw)
-        .unwrap()
-        .power
+/// Effective wind speeds and powers of every turbine.
+fn flow(model: &WakeModel, xy: &[[f64; 2]], yaw: &[f64], wind: WindCondition) -> FlowBatch {
+    model.prepare(xy, wind).unwrap().evaluate(yaw).unwrap()
 }
 
-fn assert_close(a: &[f64], b: &[f64], what: &str) {
-    for (i, (x, y)) in a.iter().zip(b).enumerate() {
+/// The largest power in the turbine's table [W].
+fn rated_power(model: &WakeModel) -> f64 {
+    model.turbine.power.iter().copied().fold(0.0, f64::max)
+}
+
+/// The invariances hold to rounding. Wind speeds are compared relatively. Powers are
+/// compared against the rated power, not their own size: just above cut-in (773 W at
+/// 3.1 m/s in one case proptest found, a farm moved 6,900 km) the power curve's slope
+/// turns a 3e-11 relative wind-speed difference into a 7e-9 relative power difference.
+fn assert_close(a: &FlowBatch, b: &FlowBatch, rated: f64, what: &str) {
+    for (i, (x, y)) in a.ws_eff.iter().zip(&b.ws_eff).enumerate() {
         assert!(
-            (x - y).abs() <= 1e-9 * x.abs().max(y.abs()) + 1e-6,
-            "{what}: turbine {i}: {x} vs {y}"
+            (x - y).abs() <= 1e-9 * x.abs().max(y.abs()),
+            "{what}: turbine {i}: wind speed {x} vs {y} m/s"
+        );
+    }
+    for (i, (x, y)) in a.power.iter().zip(&b.power).enumerate() {
+        assert!(
+            (x - y).abs() <= 1e-9 * rated,
+            "{what}: turbine {i}: power {x} vs {y} W"
         );
     }
 }
@@ -74,10 +86,14 @@ proptest! {
         let xy_p: Vec<_> = perm.iter().map(|&i| xy[i]).collect();
         let yaw_p: Vec<_> = perm.iter().map(|&i| yaw[i]).collect();
         for m in models() {
-            let base = powers(&m, &xy, &yaw, wind);
-            let permuted = powers(&m, &xy_p, &yaw_p, wind);
-            let expect: Vec<f64> = perm.iter().map(|&i| base[i]).collect();
-            assert_close(&permuted, &expect, "permutation");
+            let rated = rated_power(&m);
+            let base = flow(&m, &xy, &yaw, wind);
+            let expect = FlowBatch {
+                ws_eff: perm.iter().map(|&i| base.ws_eff[i]).collect(),
+                power: perm.iter().map(|&i| base.power[i]).collect(),
+                ..base.clone()
+            };
+            assert_close(&flow(&m, &xy_p, &yaw_p, wind), &expect, rated, "permutation");
         }
     }
 
@@ -86,7 +102,8 @@ proptest! {
                                               dx in -5e5..5e5f64, dy in -7e6..7e6f64) {
         let moved: Vec<_> = xy.iter().map(|p| [p[0] + dx, p[1] + dy]).collect();
         for m in models() {
-            assert_close(&powers(&m, &moved, &yaw, wind), &powers(&m, &xy, &yaw, wind), "translation");
+            let rated = rated_power(&m);
+            assert_close(&flow(&m, &moved, &yaw, wind), &flow(&m, &xy, &yaw, wind), rated, "translation");
         }
     }
 
@@ -100,7 +117,8 @@ proptest! {
         }).collect();
         let flipped: Vec<f64> = yaw.iter().map(|y| -y).collect();
         for m in models() {
-            assert_close(&powers(&m, &mirrored, &flipped, wind), &powers(&m, &xy, &yaw, wind), "mirror");
+            let rated = rated_power(&m);
+            assert_close(&flow(&m, &mirrored, &flipped, wind), &flow(&m, &xy, &yaw, wind), rated, "mirror");
         }
     }
 
@@ -128,10 +146,33 @@ proptest! {
         for m in models() {
             let at = |s: f64| {
                 let xy = [[0.0, 0.0], [s * 80.0 * down[0], s * 80.0 * down[1]]];
-                powers(&m, &xy, &[0.0, 0.0], wind)[1]
+                flow(&m, &xy, &[0.0, 0.0], wind).power[1]
             };
             let (near, far) = (at(s1), at(s1 + extra));
             prop_assert!(far >= near - 1e-9, "{} D: {} W, {} D: {} W", s1, near, s1 + extra, far);
         }
+    }
+}
+
+/// The case proptest found in CI: a farm moved 6,900 km north, its turbine 1 just above
+/// cut-in (773 W), where the power's relative difference outgrows the wind speed's.
+#[test]
+fn a_farm_moved_to_utm_northings_keeps_its_powers_near_cut_in() {
+    let xy = [
+        [0.0, 0.0],
+        [738.3957225281905, 1606.0945442321847],
+        [0.0, 328.4743990668979],
+        [0.0, 2209.727297073829],
+        [635.4401241841505, 1756.6362860664788],
+    ];
+    let yaw = [0.0, 13.795275729909319, 0.0, 0.0, -2.2390115729705524];
+    let wind = WindCondition::new(7.850104054191194, 330.82037077935735, 0.04);
+    let moved: Vec<_> = xy
+        .iter()
+        .map(|p| [p[0], p[1] + 6932601.518070414])
+        .collect();
+    for m in models() {
+        let (at_origin, moved) = (flow(&m, &xy, &yaw, wind), flow(&m, &moved, &yaw, wind));
+        assert_close(&moved, &at_origin, rated_power(&m), "translation");
     }
 }
