@@ -110,6 +110,20 @@ impl Turbine {
             ct: interp(u, &self.ws, &self.ct) * cos_yaw * cos_yaw,
         }
     }
+
+    /// The most power [W] that any effective wind speed up to `ws_eff` gives, with the yaw
+    /// projection as in [`Self::operating_point`]. Wakes only slow the wind, so this bounds a
+    /// waked turbine's power; it is the power at `ws_eff` itself unless the table falls
+    /// somewhere below it (a cut-out).
+    pub fn max_power_up_to(&self, ws_eff: f64, cos_yaw: f64) -> f64 {
+        let u = ws_eff * cos_yaw;
+        self.ws
+            .iter()
+            .zip(&self.power)
+            .take_while(|(w, _)| **w <= u)
+            .map(|(_, p)| *p)
+            .fold(interp(u, &self.ws, &self.power), f64::max)
+    }
 }
 
 /// `numpy.interp`: piecewise linear, clamped to the end values outside the table.
@@ -141,6 +155,28 @@ mod tests {
         assert_eq!(t.operating_point(10.0, 1.0).power, 1_341_000.0);
         // Halfway between 3 and 4 m/s ct ramps, it does not jump.
         assert!((t.operating_point(3.5, 1.0).ct - 0.409).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_most_power_up_to_a_speed_sees_past_a_cut_out() {
+        let v80 = Turbine::v80();
+        for ws in [2.0, 3.5, 10.0, 14.2, 30.0] {
+            let cos_yaw = 20f64.to_radians().cos();
+            let at = v80.operating_point(ws, cos_yaw).power;
+            assert_eq!(
+                v80.max_power_up_to(ws, cos_yaw),
+                at,
+                "monotone V80 at {ws} m/s"
+            );
+        }
+        let cut_out = Turbine {
+            ws: vec![3.0, 12.0, 25.0, 25.1],
+            power: vec![0.0, 2e6, 2e6, 0.0],
+            ..v80
+        };
+        assert_eq!(cut_out.operating_point(26.0, 1.0).power, 0.0);
+        assert_eq!(cut_out.max_power_up_to(26.0, 1.0), 2e6);
+        assert_eq!(cut_out.max_power_up_to(7.5, 1.0), 1e6);
     }
 
     #[test]

@@ -1307,6 +1307,43 @@ fn the_shipped_model_loads_and_keeps_its_measured_accuracy() {
     }
 }
 
+/// Wakes only slow the wind, so every turbine's power lies between nothing and what it
+/// would make unwaked at its yaw. The shipped model's raw output overshoots that cap in
+/// free stream, so some turbines must sit on it exactly.
+#[test]
+fn no_turbine_makes_more_than_it_would_unwaked() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(Surrogate::DEFAULT_DIR);
+    let s = Surrogate::load(&dir, &Device::Cpu).unwrap();
+    let (_, xy) = wakesteer::surrogate::evaluate::sweep_farms()
+        .unwrap()
+        .remove(0);
+    let n = xy.len();
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let (mut on_cap, mut turbines) = (0, 0);
+    for (ws, wd) in [(6.0, 0.0), (10.0, 45.0), (12.5, 100.0), (16.0, 270.0)] {
+        let wind = WindCondition::new(ws, wd, 0.06);
+        let yaw: Vec<f64> = (0..4 * n).map(|_| rng.gen_range(-30.0..30.0)).collect();
+        let mut power = vec![0.0; yaw.len()];
+        s.prepare(&xy, wind)
+            .unwrap()
+            .turbine_power_batch(&yaw, &mut power)
+            .unwrap();
+        for (p, y) in power.iter().zip(&yaw) {
+            let cap = s.config.turbine.max_power_up_to(ws, y.to_radians().cos());
+            assert!(
+                (0.0..=cap).contains(p),
+                "{p} W outside 0..{cap} W at {ws} m/s"
+            );
+            on_cap += usize::from(*p == cap);
+            turbines += 1;
+        }
+    }
+    assert!(
+        on_cap > 0,
+        "none of {turbines} turbines on the cap: is it applied?"
+    );
+}
+
 /// Accuracy bounds for the shipped model, below its measured sweeps (README: mean
 /// 99.66 %, 99.82 % and 99.83 %, minimum 98.7 %, 99.5 % and 99.0 %). They are well below the
 /// issue's accuracy targets, so that they do not pin one model's figures; they guard against

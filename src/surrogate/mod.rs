@@ -103,6 +103,15 @@ impl SurrogateConfig {
         self.turbine.operating_point(ws, 1.0).power
     }
 
+    /// A turbine's power [W] from the model's output for it, in free stream `ws` at `yaw`
+    /// degrees. The wake model only slows the wind, so a turbine makes between nothing and
+    /// what it would unwaked at its yaw; the raw output overshoots both, slightly (above that
+    /// cap: 13 % of the turbines of stage 41 on the standard-deep test split).
+    pub fn turbine_power(&self, output: f64, ws: f64, yaw: f64) -> f64 {
+        let most = self.turbine.max_power_up_to(ws, yaw.to_radians().cos());
+        (output * self.reference_power(ws)).max(0.0).min(most)
+    }
+
     pub fn load(dir: &Path) -> Result<Self> {
         let path = dir.join("config.json");
         let config: SurrogateConfig =
@@ -340,7 +349,8 @@ pub struct SurrogateFarm<'a> {
     surrogate: &'a Surrogate,
     n: usize,
     base: Vec<f32>,
-    reference_power: f64,
+    /// The free stream's speed [m/s].
+    ws: f64,
 }
 
 impl FarmModel for Surrogate {
@@ -363,7 +373,7 @@ impl FarmModel for Surrogate {
             surrogate: self,
             n: xy.len(),
             base: self.config.normalisation.farm_features(xy, wind),
-            reference_power: self.config.reference_power(wind.ws),
+            ws: wind.ws,
         }))
     }
 }
@@ -382,7 +392,7 @@ impl FarmPower for SurrogateFarm<'_> {
                 "needs one value per turbine and configuration",
             ));
         }
-        let scale = self.reference_power;
+        let config = &self.surrogate.config;
         yaw.par_chunks(CHUNK * n)
             .zip(power.par_chunks_mut(CHUNK * n))
             .try_for_each(|(rows, out)| {
@@ -394,9 +404,8 @@ impl FarmPower for SurrogateFarm<'_> {
                     .and_then(|y| y.flatten_all())
                     .and_then(|y| y.to_vec1::<f32>())
                     .map_err(candle_err("forward"))?;
-                for (o, v) in out.iter_mut().zip(y) {
-                    // Power is never negative; the model's raw output can be, slightly.
-                    *o = (v as f64).max(0.0) * scale;
+                for ((o, v), yaw) in out.iter_mut().zip(y).zip(rows) {
+                    *o = config.turbine_power(v as f64, self.ws, *yaw);
                 }
                 Ok(())
             })

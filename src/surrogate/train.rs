@@ -458,10 +458,10 @@ pub fn accuracy_sums(
             let s = &samples[i];
             let reference = config.reference_power(s.wind.ws);
             let mut predicted = 0.0;
-            for (t, p) in s.power.iter().enumerate() {
-                let v = row[t] as f64;
+            for ((v, p), yaw) in row.iter().zip(&s.power).zip(&s.yaw) {
+                let v = *v as f64;
                 sums.squared_error += (v - fraction(*p, reference)).powi(2);
-                predicted += v.max(0.0) * reference;
+                predicted += config.turbine_power(v, s.wind.ws, *yaw);
             }
             sums.turbines += s.power.len();
             let acc = 1.0 - (predicted - s.farm_power).abs() / s.farm_power;
