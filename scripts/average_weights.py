@@ -1,6 +1,6 @@
 """Average the weights of surrogate models of one architecture (a "model soup", Wortsman et
-al. 2022): the shipped stage 41 and the README's probes. Models fine-tuned from one another lie
-in one basin, where the average of their weights is itself a model.
+al. 2022): stage 41, the shipped stage 45 and the README's probes. Models fine-tuned from one
+another lie in one basin, where the average of their weights is itself a model.
 
 --weights gives a weighted mean, one weight a model, summing to 1; a negative weight
 extrapolates past the others (task arithmetic, Ilharco et al. 2023: 2 B - 1 A is fine-tune B's
