@@ -46,16 +46,13 @@ fn flow(model: &WakeModel, xy: &[[f64; 2]], yaw: &[f64], wind: WindCondition) ->
     model.prepare(xy, wind).unwrap().evaluate(yaw).unwrap()
 }
 
-/// The largest power in the turbine's table [W].
-fn rated_power(model: &WakeModel) -> f64 {
-    model.turbine.power.iter().copied().fold(0.0, f64::max)
-}
-
 /// The invariances hold to rounding. Wind speeds are compared relatively. Powers are
-/// compared against the rated power, not their own size: just above cut-in (773 W at
-/// 3.1 m/s in one case proptest found, a farm moved 6,900 km) the power curve's slope
-/// turns a 3e-11 relative wind-speed difference into a 7e-9 relative power difference.
-fn assert_close(a: &FlowBatch, b: &FlowBatch, rated: f64, what: &str) {
+/// compared against the model's rated power (the largest in its table), not their own
+/// size: just above cut-in (773 W at 3.1 m/s in one case proptest found, a farm moved
+/// 6,900 km) the power curve's slope turns a 3e-11 relative wind-speed difference into a
+/// 7e-9 relative power difference.
+fn assert_close(model: &WakeModel, a: &FlowBatch, b: &FlowBatch, what: &str) {
+    let rated = model.turbine.power.iter().copied().fold(0.0, f64::max);
     for (i, (x, y)) in a.ws_eff.iter().zip(&b.ws_eff).enumerate() {
         assert!(
             (x - y).abs() <= 1e-9 * x.abs().max(y.abs()),
@@ -86,14 +83,13 @@ proptest! {
         let xy_p: Vec<_> = perm.iter().map(|&i| xy[i]).collect();
         let yaw_p: Vec<_> = perm.iter().map(|&i| yaw[i]).collect();
         for m in models() {
-            let rated = rated_power(&m);
             let base = flow(&m, &xy, &yaw, wind);
             let expect = FlowBatch {
                 ws_eff: perm.iter().map(|&i| base.ws_eff[i]).collect(),
                 power: perm.iter().map(|&i| base.power[i]).collect(),
                 ..base.clone()
             };
-            assert_close(&flow(&m, &xy_p, &yaw_p, wind), &expect, rated, "permutation");
+            assert_close(&m, &flow(&m, &xy_p, &yaw_p, wind), &expect, "permutation");
         }
     }
 
@@ -102,8 +98,7 @@ proptest! {
                                               dx in -5e5..5e5f64, dy in -7e6..7e6f64) {
         let moved: Vec<_> = xy.iter().map(|p| [p[0] + dx, p[1] + dy]).collect();
         for m in models() {
-            let rated = rated_power(&m);
-            assert_close(&flow(&m, &moved, &yaw, wind), &flow(&m, &xy, &yaw, wind), rated, "translation");
+            assert_close(&m, &flow(&m, &moved, &yaw, wind), &flow(&m, &xy, &yaw, wind), "translation");
         }
     }
 
@@ -117,8 +112,7 @@ proptest! {
         }).collect();
         let flipped: Vec<f64> = yaw.iter().map(|y| -y).collect();
         for m in models() {
-            let rated = rated_power(&m);
-            assert_close(&flow(&m, &mirrored, &flipped, wind), &flow(&m, &xy, &yaw, wind), rated, "mirror");
+            assert_close(&m, &flow(&m, &mirrored, &flipped, wind), &flow(&m, &xy, &yaw, wind), "mirror");
         }
     }
 
@@ -173,6 +167,6 @@ fn a_farm_moved_to_utm_northings_keeps_its_powers_near_cut_in() {
         .collect();
     for m in models() {
         let (at_origin, moved) = (flow(&m, &xy, &yaw, wind), flow(&m, &moved, &yaw, wind));
-        assert_close(&moved, &at_origin, rated_power(&m), "translation");
+        assert_close(&m, &moved, &at_origin, "translation");
     }
 }

@@ -103,13 +103,13 @@ impl SurrogateConfig {
         self.turbine.operating_point(ws, 1.0).power
     }
 
-    /// A turbine's power [W] from the model's output for it, in free stream `ws` at `yaw`
-    /// degrees. The wake model only slows the wind, so a turbine makes between nothing and
-    /// what it would unwaked at its yaw; the raw output overshoots both, slightly (above that
-    /// cap: 13 % of the turbines of stage 41 on the standard-deep test split).
-    pub fn turbine_power(&self, output: f64, ws: f64, yaw: f64) -> f64 {
+    /// A turbine's power [W] from the model's output for it, in free stream `ws` (whose
+    /// [`Self::reference_power`] is `reference`) at `yaw` degrees. The wake model only slows
+    /// the wind, so a turbine makes between nothing and what it would unwaked at its yaw;
+    /// the raw output overshoots both, slightly.
+    pub fn turbine_power(&self, output: f64, reference: f64, ws: f64, yaw: f64) -> f64 {
         let most = self.turbine.max_power_up_to(ws, yaw.to_radians().cos());
-        (output * self.reference_power(ws)).max(0.0).min(most)
+        (output * reference).max(0.0).min(most)
     }
 
     pub fn load(dir: &Path) -> Result<Self> {
@@ -349,8 +349,9 @@ pub struct SurrogateFarm<'a> {
     surrogate: &'a Surrogate,
     n: usize,
     base: Vec<f32>,
-    /// The free stream's speed [m/s].
+    /// The free stream's speed [m/s] and its reference power [W].
     ws: f64,
+    reference_power: f64,
 }
 
 impl FarmModel for Surrogate {
@@ -374,6 +375,7 @@ impl FarmModel for Surrogate {
             n: xy.len(),
             base: self.config.normalisation.farm_features(xy, wind),
             ws: wind.ws,
+            reference_power: self.config.reference_power(wind.ws),
         }))
     }
 }
@@ -405,7 +407,7 @@ impl FarmPower for SurrogateFarm<'_> {
                     .and_then(|y| y.to_vec1::<f32>())
                     .map_err(candle_err("forward"))?;
                 for ((o, v), yaw) in out.iter_mut().zip(y).zip(rows) {
-                    *o = config.turbine_power(v as f64, self.ws, *yaw);
+                    *o = config.turbine_power(v as f64, self.reference_power, self.ws, *yaw);
                 }
                 Ok(())
             })

@@ -461,7 +461,7 @@ pub fn accuracy_sums(
             for ((v, p), yaw) in row.iter().zip(&s.power).zip(&s.yaw) {
                 let v = *v as f64;
                 sums.squared_error += (v - fraction(*p, reference)).powi(2);
-                predicted += config.turbine_power(v, s.wind.ws, *yaw);
+                predicted += config.turbine_power(v, reference, s.wind.ws, *yaw);
             }
             sums.turbines += s.power.len();
             let acc = 1.0 - (predicted - s.farm_power).abs() / s.farm_power;
