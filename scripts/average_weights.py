@@ -1,5 +1,5 @@
 """Average the weights of surrogate models of one architecture (a "model soup", Wortsman et
-al. 2022): stage 41, the shipped stage 45 and the README's probes. Models fine-tuned from one
+al. 2022): stages 41, 45 and 48 and the README's probes. Models fine-tuned from one
 another lie in one basin, where the average of their weights is itself a model.
 
 --weights gives a weighted mean, one weight a model, summing to 1; a negative weight

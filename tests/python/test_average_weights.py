@@ -1,4 +1,4 @@
-"""`scripts/average_weights.py`, which made the shipped model from two trained ones: the mean
+"""`scripts/average_weights.py`, which made stages 45 and 48 from two trained ones each: the mean
 of a model and copies of it moved by +d and -d is the model again, and wakesteer loads the
 result and predicts what the model does; weights 2 and -1 take a step twice; models that do
 not match, and weights that do not sum to 1, are refused by name."""
