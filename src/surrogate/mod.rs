@@ -349,8 +349,9 @@ pub struct SurrogateFarm<'a> {
     surrogate: &'a Surrogate,
     n: usize,
     base: Vec<f32>,
-    /// The free stream's speed [m/s] and its reference power [W].
+    /// The free stream's speed [m/s].
     ws: f64,
+    /// [`SurrogateConfig::reference_power`] at `ws` [W], read once per farm and wind.
     reference_power: f64,
 }
 
