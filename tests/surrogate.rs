@@ -1345,7 +1345,7 @@ fn no_turbine_makes_more_than_it_would_unwaked() {
 }
 
 /// Accuracy bounds for the shipped model, below its measured sweeps (README: mean
-/// 99.72 %, 99.88 % and 99.87 %, minimum 98.9 %, 99.6 % and 99.1 %). They are well below the
+/// 99.71 %, 99.86 % and 99.87 %, minimum 98.8 %, 99.6 % and 99.4 %). They are well below the
 /// issue's accuracy targets, so that they do not pin one model's figures; they guard against
 /// a model that no longer loads or has lost what it learned (the first model, blind to deep
 /// wakes, fails them).
