@@ -1,7 +1,8 @@
 //! Farm-power throughput on Horns Rev 1: the wake simulator (one evaluation, and one GA
 //! generation of 200) and the surrogate (one GA generation of 200): the shipped model as it
 //! is, mirror average and all, and the `cpu`, `cpu-deflected`, `cpu-prior`, `cpu-prior-ti`,
-//! `cpu-prior-rotor` and `cpu-prior-thrust` presets without it, for what each addition costs
+//! `cpu-prior-rotor`, `cpu-prior-thrust` and `cpu-prior-power` presets without it, for what
+//! each addition costs
 //! (speed does not depend on the weights, so a freshly initialised model stands in for a
 //! trained one).
 
@@ -71,6 +72,7 @@ fn bench(c: &mut Criterion) {
         "cpu-prior-ti",
         "cpu-prior-rotor",
         "cpu-prior-thrust",
+        "cpu-prior-power",
     ] {
         let dir = std::env::temp_dir().join(format!("wakesteer-bench-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();

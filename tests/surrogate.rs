@@ -424,6 +424,59 @@ fn prior_thrust_passes_are_the_wake_simulators_cascade() {
     );
 }
 
+/// With `curve_power`, the output is the prior's own power plus the decoder's: with the
+/// decoder's output layer at zero, each turbine's power as a fraction of the free stream's
+/// is the wake simulator's, near rated and below, unyawed to f32 rounding and yawed within
+/// the closed-form deflection's error. The grid is four deep, so the preset's passes settle.
+#[test]
+fn prior_power_is_the_wake_simulators_power() {
+    let v80 = Turbine::v80();
+    let norm = Normalisation::v80();
+    let cfg = ModelConfig {
+        blocks: 1,
+        ..ModelConfig::preset("cpu-prior-power").unwrap()
+    };
+    let (vm, model) = fresh(&cfg);
+    {
+        let data = vm.data().lock().unwrap();
+        for name in ["decoder.fc2.weight", "decoder.fc2.bias"] {
+            data[name].set(&data[name].zeros_like().unwrap()).unwrap();
+        }
+    }
+    let simulator = WakeModel::new(v80.clone(), Variant::Niayifar, RotorAverage::Gq4x4);
+    let xy = partial_wakes_grid();
+    let n = xy.len();
+    for (ws, ti) in [(13.0, 0.06), (9.0, 0.12)] {
+        let wind = WindCondition::new(ws, 265.0, ti);
+        let flow = simulator.prepare(&xy, wind).unwrap();
+        let reference = v80.operating_point(ws, 1.0).power;
+        for (yaw, tolerance) in [(0.0, 2e-4), (25.0, 4e-3), (-20.0, 4e-3)] {
+            let mut f = norm.farm_features(&xy, wind);
+            for i in 0..n {
+                f[5 * i + 2] = (yaw / norm.yaw_scale) as f32;
+            }
+            let x = Tensor::from_vec(f, (1, n, 5), &Device::Cpu).unwrap();
+            let got = model.forward(&x, None).unwrap().squeeze(0).unwrap();
+            let got = got.to_vec1::<f32>().unwrap();
+            let truth = flow.evaluate(&vec![yaw; n]).unwrap().power;
+            let mut waked = 0;
+            for i in 0..n {
+                let want = truth[i] / reference;
+                waked += usize::from(want < 0.9);
+                assert!(
+                    (got[i] as f64 - want).abs() < tolerance,
+                    "{ws} m/s, yaw {yaw}°, turbine {i}: prior power {}, simulator {want}",
+                    got[i]
+                );
+            }
+            assert!(
+                waked >= 4,
+                "only {waked} turbines waked: the farm tests little"
+            );
+        }
+    }
+}
+
 /// The farm mirrored in the wind axis: cross-wind coordinate and yaw negated.
 fn mirrored(x: &Tensor) -> Tensor {
     let flip = Tensor::new(&[1f32, -1.0, -1.0, 1.0, 1.0], &Device::Cpu).unwrap();
@@ -1011,6 +1064,44 @@ fn growing_starts_from_the_models_outputs(
         assert!((a - b).abs() < 1e-6, "{a} grew into {b}");
     }
     assert_eq!(SurrogateConfig::load(&grown).unwrap().model, tiny());
+    // Grown into adding the prior's power, which the old output already approximates: the
+    // decoder's output layer starts at zero, so the model starts from the prior alone.
+    let mut with_power = tiny();
+    let cone = with_power.wake_cone.as_mut().unwrap();
+    cone.prior_thrust.as_mut().unwrap().curve_power = Some(Turbine::v80().power);
+    let powered = temp_dir("surrogate-grown-power");
+    train(
+        &data,
+        &powered,
+        with(with_power),
+        Some(InitFrom {
+            model: &grown,
+            grow: true,
+        }),
+        still.clone(),
+        &Device::Cpu,
+    )
+    .unwrap();
+    let output_layer =
+        candle_core::safetensors::load(powered.join("model.safetensors"), &Device::Cpu)
+            .unwrap()
+            .into_iter()
+            .filter(|(name, _)| name.starts_with("decoder.fc2"))
+            .map(|(_, t)| {
+                t.abs()
+                    .unwrap()
+                    .max_all()
+                    .unwrap()
+                    .to_scalar::<f32>()
+                    .unwrap()
+            })
+            .fold(0f32, f32::max);
+    assert!(output_layer < 1e-9, "decoder.fc2 grew in at {output_layer}");
+    let (old, new) = (predict(&grown), predict(&powered));
+    assert!(
+        old.iter().zip(&new).any(|(a, b)| (a - b).abs() > 1e-3),
+        "the prior alone predicts what the grown model did"
+    );
     // Narrowing is not growth, and the tensor is named.
     let narrow = temp_dir("surrogate-narrowed");
     let err = train(
@@ -1027,7 +1118,7 @@ fn growing_starts_from_the_models_outputs(
     .unwrap_err()
     .to_string();
     assert!(err.contains("tensor pair_bias.fc1"), "{err}");
-    for dir in [before, grown, narrow] {
+    for dir in [before, grown, powered, narrow] {
         std::fs::remove_dir_all(dir).unwrap();
     }
 }
@@ -1248,6 +1339,17 @@ fn bad_weights_are_named(model: &Path) {
         e.contains("prior_thrust's ct curve does not match turbine V80"),
         "{e}"
     );
+    // And so must the power curve the prior's power reads.
+    let mut config: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let mut power = Turbine::v80().power;
+    power[10] *= 1.01;
+    config["model"]["wake_cone"]["prior_thrust"]["curve_power"] = serde_json::json!(power);
+    std::fs::write(mismatched.join("config.json"), config.to_string()).unwrap();
+    let e = err(&mismatched);
+    assert!(
+        e.contains("prior_thrust's curve_power does not match turbine V80"),
+        "{e}"
+    );
     std::fs::remove_dir_all(dir).unwrap();
 }
 
@@ -1344,8 +1446,8 @@ fn no_turbine_makes_more_than_it_would_unwaked() {
     );
 }
 
-/// Accuracy bounds for the shipped model, below its measured sweeps (README: mean
-/// 99.71 %, 99.86 % and 99.87 %, minimum 98.8 %, 99.6 % and 99.4 %). They are well below the
+/// Accuracy bounds for the shipped model, below its measured sweeps (README: mean 99.996 %,
+/// 99.992 % and 99.997 %, minimum 99.99 %, 99.99 % and 99.98 %). They are well below the
 /// issue's accuracy targets, so that they do not pin one model's figures; they guard against
 /// a model that no longer loads or has lost what it learned (the first model, blind to deep
 /// wakes, fails them).

@@ -171,6 +171,12 @@ impl SurrogateConfig {
                     t.name
                 ));
             }
+            if thrust.curve_power.as_ref().is_some_and(|p| *p != t.power) {
+                return Err(format!(
+                    "wake_cone.prior_thrust's curve_power does not match turbine {}'s power table",
+                    t.name
+                ));
+            }
         }
         match restated
             .iter()

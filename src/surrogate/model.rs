@@ -20,6 +20,10 @@
 //!   encoding: the squared-sum superposition adds deficits, which a softmax, whose weights sum
 //!   to one, can only express indirectly. It starts at zero, so a model grown with it
 //!   computes what it did before.
+//! - With [`PriorThrust::curve_power`] (the `cpu-prior-power` preset) the output is the
+//!   prior's own power plus the decoder's, so the learned layers predict only the prior's
+//!   error. The prior is then most of the answer: measure the model against the prior alone
+//!   (the decoder's output layer at zero), not only against the wake simulator.
 //!
 //! Layer norms and the softmax use candle's unfused ops: the fused ones have no backward pass
 //! and would silently leave most parameters without a gradient (CANDLE_NOTES.md).
@@ -117,6 +121,13 @@ pub struct PriorThrust {
     pub curve_ct: Vec<f64>,
     /// Passes after the first, which reads every key's ct at the free stream.
     pub passes: usize,
+    /// The turbine's power at `curve_ws` (W). Given, the model's output is the prior's own
+    /// power plus the decoder's correction ([`PriorThrust::power_fraction`]): the decoder
+    /// then learns only where the prior errs (its passes, its closed-form deflection),
+    /// instead of re-deriving the power curve's steep knee from the deficit, which is
+    /// where the models without it erred most (strings near rated).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub curve_power: Option<Vec<f64>>,
 }
 
 impl PriorThrust {
@@ -127,29 +138,51 @@ impl PriorThrust {
             curve_ws: turbine.ws.clone(),
             curve_ct: turbine.ct.clone(),
             passes,
+            curve_power: None,
         }
     }
 
-    /// Wind speeds (m/s; any shape) → the curve's ct there, as `numpy.interp`: a sum of one
-    /// hinge per point, so a few elementwise ops on the tensor.
+    /// Wind speeds (m/s; any shape) → the curve's ct there.
     fn ct(&self, ws: &Tensor) -> Result<Tensor> {
-        let (xs, ys) = (&self.curve_ws, &self.curve_ct);
-        let mut ct = (ws.zeros_like()? + ys[0])?;
-        let mut slope_before = 0.0;
-        for k in 0..xs.len() {
-            let slope = match k + 1 < xs.len() {
-                true => (ys[k + 1] - ys[k]) / (xs[k + 1] - xs[k]),
-                false => 0.0, // clamped after the last point
-            };
-            if slope != slope_before {
-                ct = (ct + ((ws - xs[k])?.relu()? * (slope - slope_before))?)?;
-            }
-            slope_before = slope;
-        }
-        Ok(ct)
+        interp(ws, &self.curve_ws, &self.curve_ct)
+    }
+
+    /// With `curve_power`: the features x (B, N, F) and each turbine's rotor-averaged
+    /// Niayifar deficit (B, N) → its power as a fraction of the free stream's (B, N), as the
+    /// wake simulator computes it from the same deficit: P(ws (1 − d) cos γ) / P(ws)
+    /// (WAKE_MODEL.md §3.2). `degrees_per_unit` is the yaw feature's scale.
+    pub fn power_fraction(
+        &self,
+        x: &Tensor,
+        deficit: &Tensor,
+        degrees_per_unit: f64,
+    ) -> Result<Option<Tensor>> {
+        let Some(power) = &self.curve_power else {
+            return Ok(None);
+        };
+        let cos_yaw = (x.narrow(2, 2, 1)?.squeeze(2)? * degrees_per_unit.to_radians())?.cos()?;
+        let ws = ((x.narrow(2, 3, 1)?.squeeze(2)? * self.ws.scale)? + self.ws.mean)?;
+        let speed = ws.mul(&(deficit.neg()? + 1.0)?)?.mul(&cos_yaw)?;
+        // In units of the curve's highest power, so that f32 keeps the hinges' sums exact.
+        let top = power.iter().fold(f64::MIN_POSITIVE, |a, p| a.max(*p));
+        let power: Vec<f64> = power.iter().map(|p| p / top).collect();
+        // The free stream's power is > 0 above cut-in, and every dataset is well above it.
+        let reference = interp(&ws, &self.curve_ws, &power)?.maximum(1e-6)?;
+        Ok(Some(
+            interp(&speed, &self.curve_ws, &power)?.div(&reference)?,
+        ))
     }
 
     fn validate(&self) -> std::result::Result<(), String> {
+        if let Some(power) = &self.curve_power {
+            if power.len() != self.curve_ws.len() || power.iter().any(|p| !p.is_finite()) {
+                return Err(format!(
+                    "wake_cone.prior_thrust: curve_power has {} finite points, curve_ws {}",
+                    power.len(),
+                    self.curve_ws.len()
+                ));
+            }
+        }
         let (xs, ys) = (&self.curve_ws, &self.curve_ct);
         let ascending = xs.windows(2).all(|w| w[0] < w[1]);
         if xs.len() < 2 || xs.len() != ys.len() || !ascending || xs.iter().any(|v| !v.is_finite()) {
@@ -171,6 +204,24 @@ impl PriorThrust {
         }
         Ok(())
     }
+}
+
+/// Values t (any shape) → the curve (xs ascending, ys) at t, as `numpy.interp`: a sum of
+/// one hinge per point, so a few elementwise ops on the tensor.
+fn interp(t: &Tensor, xs: &[f64], ys: &[f64]) -> Result<Tensor> {
+    let mut y = (t.zeros_like()? + ys[0])?;
+    let mut slope_before = 0.0;
+    for k in 0..xs.len() {
+        let slope = match k + 1 < xs.len() {
+            true => (ys[k + 1] - ys[k]) / (xs[k + 1] - xs[k]),
+            false => 0.0, // clamped after the last point
+        };
+        if slope != slope_before {
+            y = (y + ((t - xs[k])?.relu()? * (slope - slope_before))?)?;
+        }
+        slope_before = slope;
+    }
+    Ok(y)
 }
 
 /// How a feature was normalised: value = mean + scale · feature (restating the
@@ -401,6 +452,10 @@ impl WakeCone {
 /// Passes of `cpu-prior-thrust`'s prior: the first four turbines of a string exactly.
 const PRIOR_THRUST_PASSES: usize = 3;
 
+/// Passes of `cpu-prior-power`'s prior: its power is the output's bulk, and near rated the
+/// deep turbines of a long string need more than three to settle (see the README).
+const PRIOR_POWER_PASSES: usize = 8;
+
 /// The V80's ct curve for a ws feature normalised as Normalisation::v80 does.
 fn v80_thrust(passes: usize) -> PriorThrust {
     let ws = FeatureScale {
@@ -489,6 +544,14 @@ impl ModelConfig {
             "cpu-prior-thrust" => with_cone("cpu-prior-rotor", |cone| {
                 cone.prior_thrust = Some(v80_thrust(PRIOR_THRUST_PASSES))
             })?,
+            // `cpu-prior-thrust` with its output the prior's own power plus the decoder's:
+            // the same tensors, so a `cpu-prior-thrust` model grows into it by a plain copy,
+            // but for the decoder's output layer, which starts at zero (train::train).
+            "cpu-prior-power" => with_cone("cpu-prior-thrust", |cone| {
+                let thrust = cone.prior_thrust.as_mut().expect("cpu-prior-thrust's");
+                thrust.curve_power = Some(crate::turbine::Turbine::v80().power);
+                thrust.passes = PRIOR_POWER_PASSES;
+            })?,
             "tiny" => ModelConfig {
                 features: 5,
                 hidden: 16,
@@ -527,7 +590,7 @@ impl ModelConfig {
         self.features + self.wake_cone.as_ref().map_or(0, |c| c.spreads.len())
     }
 
-    pub const PRESETS: [&'static str; 9] = [
+    pub const PRESETS: [&'static str; 10] = [
         "paper-small",
         "paper-final",
         "cpu",
@@ -536,8 +599,18 @@ impl ModelConfig {
         "cpu-prior-ti",
         "cpu-prior-rotor",
         "cpu-prior-thrust",
+        "cpu-prior-power",
         "tiny",
     ];
+
+    /// Whether the output adds the prior's own power (`prior_thrust.curve_power`).
+    pub fn adds_prior_power(&self) -> bool {
+        let thrust = self
+            .wake_cone
+            .as_ref()
+            .and_then(|c| c.prior_thrust.as_ref());
+        thrust.is_some_and(|t| t.curve_power.is_some())
+    }
 
     pub fn validate(&self) -> std::result::Result<(), String> {
         if self.features == 0
@@ -947,6 +1020,8 @@ pub struct GraphTransformer {
     blocks: Vec<Block>,
     ln_out: LayerNorm,
     decoder: Mlp,
+    /// With `prior_thrust.curve_power`: the prior's thrust and the yaw feature's scale.
+    prior_power: Option<(PriorThrust, f64)>,
     mirror_average: bool,
 }
 
@@ -972,6 +1047,12 @@ impl GraphTransformer {
                 .collect::<Result<_>>()?,
             ln_out: LayerNorm::load(vb.pp("ln_out"), cfg.hidden, cfg.layer_norm_eps)?,
             decoder: Mlp::load(vb.pp("decoder"), cfg.hidden, cfg.mlp, 1)?,
+            prior_power: cfg.wake_cone.as_ref().and_then(|cone| {
+                let thrust = cone.prior_thrust.as_ref()?;
+                thrust.curve_power.as_ref()?;
+                // Validate: prior_thrust needs the prior, which needs the deflection.
+                Some((thrust.clone(), cone.deflection.as_ref()?.degrees_per_unit))
+            }),
             mirror_average: cfg.mirror_average,
         })
     }
@@ -1038,10 +1119,18 @@ impl GraphTransformer {
             h = next;
             last = Some(weights);
         }
-        let y = self
+        let mut y = self
             .decoder
             .forward(&self.ln_out.forward(&h)?)?
             .squeeze(D::Minus1)?;
+        if let (Some((thrust, degrees_per_unit)), Some(deficits)) = (&self.prior_power, &deficits) {
+            // The last channel is the one the thrust's passes read (WakeCone::forward).
+            let all = WakePrior::deficits(deficits, mask)?;
+            let deficit = all.narrow(2, all.dim(2)? - 1, 1)?.squeeze(2)?;
+            if let Some(power) = thrust.power_fraction(x, &deficit, *degrees_per_unit)? {
+                y = (y + power)?;
+            }
+        }
         Ok((y, last))
     }
 
@@ -1116,6 +1205,7 @@ mod tests {
         for (from, to) in [
             ("cpu", "cpu-deflected"),
             ("cpu-prior-rotor", "cpu-prior-thrust"),
+            ("cpu-prior-thrust", "cpu-prior-power"),
         ] {
             assert_ne!(ModelConfig::preset(from), ModelConfig::preset(to));
             assert_eq!(preset_shapes(from), preset_shapes(to), "{from} -> {to}");

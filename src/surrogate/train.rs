@@ -528,6 +528,16 @@ pub fn grow(
     Ok(())
 }
 
+/// Sets the decoder's output layer to zero, so that the model's output is its prior's power.
+fn zero_output_layer(vm: &VarMap) -> candle_core::Result<()> {
+    let vars = vm.data().lock().expect("not poisoned");
+    for name in ["decoder.fc2.weight", "decoder.fc2.bias"] {
+        let var = &vars[name];
+        var.set(&var.zeros_like()?)?;
+    }
+    Ok(())
+}
+
 fn read_metrics(dir: &Path) -> Result<Metrics> {
     let path = dir.join("metrics.json");
     serde_json::from_str(&read_file(&path)?).map_err(|e| Error::Parse {
@@ -622,6 +632,11 @@ pub fn train(
         let tensors = super::load_weights(&w, &bytes, &own.model, device)?;
         // Into the model's own architecture this is a plain copy of every tensor.
         grow(&vm, &tensors).map_err(|reason| Error::Parse { path: w, reason })?;
+        if config.model.adds_prior_power() && !own.model.adds_prior_power() {
+            // The old output already approximates the prior's power, which is now added to
+            // it: the grown model starts from the prior alone instead of twice that.
+            zero_output_layer(&vm).map_err(candle_err("zeroing the decoder's output"))?;
+        }
     }
     let mut metrics = if resuming {
         Metrics {
