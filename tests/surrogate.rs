@@ -15,8 +15,8 @@ use wakesteer::surrogate::model::{
     Deflection, FeatureScale, PairInputs, PriorThrust, WakeCone, WakePrior,
 };
 use wakesteer::surrogate::train::{
-    accuracy, batch, load_samples, loss, train, Accuracy, InitFrom, TrainSettings,
-    MIN_ACCURACY_TARGET,
+    accuracy, batch, load_samples, loss, train, zero_output_layer, Accuracy, InitFrom,
+    TrainSettings, MIN_ACCURACY_TARGET,
 };
 use wakesteer::surrogate::{
     GraphTransformer, ModelConfig, Normalisation, Surrogate, SurrogateConfig,
@@ -437,12 +437,7 @@ fn prior_power_is_the_wake_simulators_power() {
         ..ModelConfig::preset("cpu-prior-power").unwrap()
     };
     let (vm, model) = fresh(&cfg);
-    {
-        let data = vm.data().lock().unwrap();
-        for name in ["decoder.fc2.weight", "decoder.fc2.bias"] {
-            data[name].set(&data[name].zeros_like().unwrap()).unwrap();
-        }
-    }
+    zero_output_layer(&vm).unwrap();
     let simulator = WakeModel::new(v80.clone(), Variant::Niayifar, RotorAverage::Gq4x4);
     let xy = partial_wakes_grid();
     let n = xy.len();

@@ -122,7 +122,7 @@ pub struct PriorThrust {
     /// Passes after the first, which reads every key's ct at the free stream.
     pub passes: usize,
     /// The turbine's power at `curve_ws` (W). Given, the model's output is the prior's own
-    /// power plus the decoder's correction ([`PriorThrust::power_fraction`]): the decoder
+    /// power plus the decoder's correction ([`PriorPower`]): the decoder
     /// then learns only where the prior errs (its passes, its closed-form deflection),
     /// instead of re-deriving the power curve's steep knee from the deficit, which is
     /// where the models without it erred most (strings near rated).
@@ -145,32 +145,6 @@ impl PriorThrust {
     /// Wind speeds (m/s; any shape) → the curve's ct there.
     fn ct(&self, ws: &Tensor) -> Result<Tensor> {
         interp(ws, &self.curve_ws, &self.curve_ct)
-    }
-
-    /// With `curve_power`: the features x (B, N, F) and each turbine's rotor-averaged
-    /// Niayifar deficit (B, N) → its power as a fraction of the free stream's (B, N), as the
-    /// wake simulator computes it from the same deficit: P(ws (1 − d) cos γ) / P(ws)
-    /// (WAKE_MODEL.md §3.2). `degrees_per_unit` is the yaw feature's scale.
-    pub fn power_fraction(
-        &self,
-        x: &Tensor,
-        deficit: &Tensor,
-        degrees_per_unit: f64,
-    ) -> Result<Option<Tensor>> {
-        let Some(power) = &self.curve_power else {
-            return Ok(None);
-        };
-        let cos_yaw = (x.narrow(2, 2, 1)?.squeeze(2)? * degrees_per_unit.to_radians())?.cos()?;
-        let ws = ((x.narrow(2, 3, 1)?.squeeze(2)? * self.ws.scale)? + self.ws.mean)?;
-        let speed = ws.mul(&(deficit.neg()? + 1.0)?)?.mul(&cos_yaw)?;
-        // In units of the curve's highest power, so that f32 keeps the hinges' sums exact.
-        let top = power.iter().fold(f64::MIN_POSITIVE, |a, p| a.max(*p));
-        let power: Vec<f64> = power.iter().map(|p| p / top).collect();
-        // The free stream's power is > 0 above cut-in, and every dataset is well above it.
-        let reference = interp(&ws, &self.curve_ws, &power)?.maximum(1e-6)?;
-        Ok(Some(
-            interp(&speed, &self.curve_ws, &power)?.div(&reference)?,
-        ))
     }
 
     fn validate(&self) -> std::result::Result<(), String> {
@@ -203,6 +177,49 @@ impl PriorThrust {
             ));
         }
         Ok(())
+    }
+}
+
+/// The prior's own power ([`PriorThrust::curve_power`]), as the wake simulator computes
+/// power from the same deficit (WAKE_MODEL.md §3.2).
+#[derive(Debug, Clone)]
+struct PriorPower {
+    ws: FeatureScale,
+    curve_ws: Vec<f64>,
+    /// The power curve in units of its highest point, so that f32 keeps the hinges' sums
+    /// exact.
+    curve_power: Vec<f64>,
+    /// The yaw feature's scale.
+    degrees_per_unit: f64,
+}
+
+impl PriorPower {
+    /// From a config whose prior has `curve_power`; `None` otherwise.
+    fn new(cfg: &ModelConfig) -> Option<Self> {
+        let cone = cfg.wake_cone.as_ref()?;
+        let thrust = cone.prior_thrust.as_ref()?;
+        let power = thrust.curve_power.as_ref()?;
+        let top = power.iter().fold(f64::MIN_POSITIVE, |a, p| a.max(*p));
+        Some(PriorPower {
+            ws: thrust.ws,
+            curve_ws: thrust.curve_ws.clone(),
+            curve_power: power.iter().map(|p| p / top).collect(),
+            // Validate: prior_thrust needs the prior, which needs the deflection.
+            degrees_per_unit: cone.deflection.as_ref()?.degrees_per_unit,
+        })
+    }
+
+    /// The features x (B, N, F) and each turbine's rotor-averaged Niayifar deficit (B, N)
+    /// → its power as a fraction of the free stream's (B, N): P(ws (1 − d) cos γ) / P(ws).
+    fn forward(&self, x: &Tensor, deficit: &Tensor) -> Result<Tensor> {
+        let yaw = x.narrow(2, 2, 1)?.squeeze(2)?;
+        let cos_yaw = (yaw * self.degrees_per_unit.to_radians())?.cos()?;
+        let ws = ((x.narrow(2, 3, 1)?.squeeze(2)? * self.ws.scale)? + self.ws.mean)?;
+        let speed = ws.mul(&(deficit.neg()? + 1.0)?)?.mul(&cos_yaw)?;
+        let (xs, ys) = (&self.curve_ws, &self.curve_power);
+        // The free stream's power is > 0 above cut-in, and every dataset is well above it.
+        let reference = interp(&ws, xs, ys)?.maximum(1e-6)?;
+        interp(&speed, xs, ys)?.div(&reference)
     }
 }
 
@@ -1002,10 +1019,9 @@ impl WakePrior {
         sum_over_keys(&deficits.sqr()?, mask)?.sqrt()
     }
 
-    /// The channels' deficits (B, N, N, channels), key mask (B, N) → (B, N, d).
-    pub fn forward(&self, deficits: &Tensor, mask: Option<&Tensor>) -> Result<Tensor> {
-        self.out
-            .forward(&(Self::deficits(deficits, mask)? * PRIOR_SCALE)?)
+    /// The squared-sum deficits (B, N, channels; [`Self::deficits`]) → (B, N, d).
+    pub fn forward(&self, deficits: &Tensor) -> Result<Tensor> {
+        self.out.forward(&(deficits * PRIOR_SCALE)?)
     }
 }
 
@@ -1020,8 +1036,8 @@ pub struct GraphTransformer {
     blocks: Vec<Block>,
     ln_out: LayerNorm,
     decoder: Mlp,
-    /// With `prior_thrust.curve_power`: the prior's thrust and the yaw feature's scale.
-    prior_power: Option<(PriorThrust, f64)>,
+    /// With `prior_thrust.curve_power`.
+    prior_power: Option<PriorPower>,
     mirror_average: bool,
 }
 
@@ -1047,12 +1063,7 @@ impl GraphTransformer {
                 .collect::<Result<_>>()?,
             ln_out: LayerNorm::load(vb.pp("ln_out"), cfg.hidden, cfg.layer_norm_eps)?,
             decoder: Mlp::load(vb.pp("decoder"), cfg.hidden, cfg.mlp, 1)?,
-            prior_power: cfg.wake_cone.as_ref().and_then(|cone| {
-                let thrust = cone.prior_thrust.as_ref()?;
-                thrust.curve_power.as_ref()?;
-                // Validate: prior_thrust needs the prior, which needs the deflection.
-                Some((thrust.clone(), cone.deflection.as_ref()?.degrees_per_unit))
-            }),
+            prior_power: PriorPower::new(cfg),
             mirror_average: cfg.mirror_average,
         })
     }
@@ -1105,8 +1116,12 @@ impl GraphTransformer {
         if let (Some(message), Some(hidden)) = (&self.message, &pair_hidden) {
             h = (h + message.forward(hidden, mask)?)?;
         }
+        // The squared-sum deficits (B, N, channels), shared by the prior's map and its power.
+        let deficits = deficits
+            .map(|d| WakePrior::deficits(&d, mask))
+            .transpose()?;
         if let (Some(prior), Some(deficits)) = (&self.wake_prior, &deficits) {
-            h = (h + prior.forward(deficits, mask)?)?;
+            h = (h + prior.forward(deficits)?)?;
         }
         let mut last = None;
         for (l, block) in self.blocks.iter().enumerate() {
@@ -1123,13 +1138,10 @@ impl GraphTransformer {
             .decoder
             .forward(&self.ln_out.forward(&h)?)?
             .squeeze(D::Minus1)?;
-        if let (Some((thrust, degrees_per_unit)), Some(deficits)) = (&self.prior_power, &deficits) {
+        if let (Some(power), Some(deficits)) = (&self.prior_power, &deficits) {
             // The last channel is the one the thrust's passes read (WakeCone::forward).
-            let all = WakePrior::deficits(deficits, mask)?;
-            let deficit = all.narrow(2, all.dim(2)? - 1, 1)?.squeeze(2)?;
-            if let Some(power) = thrust.power_fraction(x, &deficit, *degrees_per_unit)? {
-                y = (y + power)?;
-            }
+            let last = deficits.narrow(2, deficits.dim(2)? - 1, 1)?.squeeze(2)?;
+            y = (y + power.forward(x, &last)?)?;
         }
         Ok((y, last))
     }

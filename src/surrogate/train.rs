@@ -528,8 +528,9 @@ pub fn grow(
     Ok(())
 }
 
-/// Sets the decoder's output layer to zero, so that the model's output is its prior's power.
-fn zero_output_layer(vm: &VarMap) -> candle_core::Result<()> {
+/// Sets the decoder's output layer to zero: with the prior's own power
+/// (`prior_thrust.curve_power`), the model's output is then the prior alone.
+pub fn zero_output_layer(vm: &VarMap) -> candle_core::Result<()> {
     let vars = vm.data().lock().expect("not poisoned");
     for name in ["decoder.fc2.weight", "decoder.fc2.bias"] {
         let var = &vars[name];
