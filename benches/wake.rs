@@ -13,11 +13,11 @@ use candle_nn::{VarBuilder, VarMap};
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use wakesteer::layout::Layout;
+use wakesteer::farm::layout::Layout;
+use wakesteer::farm::turbine::Turbine;
 use wakesteer::surrogate::{
     GraphTransformer, ModelConfig, Normalisation, Surrogate, SurrogateConfig,
 };
-use wakesteer::turbine::Turbine;
 use wakesteer::{FarmModel, FarmPower, RotorAverage, Variant, WakeModel, WindCondition};
 
 fn bench(c: &mut Criterion) {
@@ -65,15 +65,8 @@ fn bench(c: &mut Criterion) {
     group.bench_function("shipped", |b| {
         b.iter(|| farm_model.farm_power_batch(&yaw, &mut farm).unwrap())
     });
-    for preset in [
-        "cpu",
-        "cpu-deflected",
-        "cpu-prior",
-        "cpu-prior-ti",
-        "cpu-prior-rotor",
-        "cpu-prior-thrust",
-        "cpu-prior-power",
-    ] {
+    // The presets a CPU can run in a benchmark's time: the `cpu` family.
+    for &preset in ModelConfig::PRESETS.iter().filter(|p| p.starts_with("cpu")) {
         let dir = std::env::temp_dir().join(format!("wakesteer-bench-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let config = SurrogateConfig {

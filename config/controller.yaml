@@ -4,7 +4,7 @@
 # The farm: a layout file (YAML or CSV); its `turbine:` key names the turbine type.
 layout: layouts/hornsrev1.yaml
 
-# Topic names (ROS2_INTERFACE.md). QoS: inputs and decisions reliable, volatile, keep last
+# Topic names (docs/ros.md). QoS: inputs and decisions reliable, volatile, keep last
 # `depth`; setpoints reliable, transient local, keep last 1.
 topics:
   wind_condition: /wind_farm/wind_condition

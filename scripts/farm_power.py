@@ -1,5 +1,5 @@
 """`wakesteer farm-power` from the Python scripts: flow cases in PyWake's golden-case schema
-(shared/reference/WAKE_MODEL.md §0) in, the same cases with power computed out."""
+(docs/wake-model.md §0) in, the same cases with power computed out."""
 import json
 import pathlib
 import subprocess

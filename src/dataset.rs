@@ -38,10 +38,10 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use crate::error::{write_file, Error, Result};
-use crate::layout::playgen::{self, Limits, Style, TurbineCount, PLAYGEN_SPACING};
+use crate::farm::playgen::{self, Limits, Style, TurbineCount, PLAYGEN_SPACING};
+use crate::farm::turbine::Turbine;
 use crate::objective::{FarmModel, WindCondition};
 use crate::optimise::{Budget, GaSettings, Optimiser, Problem};
-use crate::turbine::Turbine;
 use crate::wake::{RotorAverage, Variant, WakeModel};
 
 pub const FORMAT: &str = "wakesteer-dataset";
@@ -54,6 +54,15 @@ pub const SPLITS: [&str; 3] = ["train", "validation", "test"];
 pub enum Kind {
     Standard,
     Enhanced,
+}
+
+impl Kind {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Kind::Standard => "standard",
+            Kind::Enhanced => "enhanced",
+        }
+    }
 }
 
 /// How a scenario draws its wind direction and (standard kind) its yaws.
@@ -259,6 +268,19 @@ impl Spec {
     /// The wake model that labels every sample.
     pub fn wake_model(&self) -> WakeModel {
         WakeModel::new(self.turbine.clone(), self.variant, self.rotor_average)
+    }
+
+    /// This shard's part files and the scenarios in them.
+    pub fn shard_share(&self, shard: Shard) -> (u64, u64) {
+        let mine = (shard.index..self.n_files()).step_by(shard.count as usize);
+        let scenarios = mine
+            .clone()
+            .map(|f| {
+                self.scenarios_per_file
+                    .min(self.scenarios - f * self.scenarios_per_file)
+            })
+            .sum();
+        (mine.count() as u64, scenarios)
     }
 
     pub fn n_files(&self) -> u64 {

@@ -20,6 +20,10 @@ pub enum Error {
     /// A file was read but its contents do not parse.
     #[error("{}: {reason}", path.display())]
     Parse { path: PathBuf, reason: String },
+
+    /// DDS or ROS 2 refused or failed: what was being done, and the middleware's reason.
+    #[error("{what}: {reason}")]
+    Ros { what: String, reason: String },
 }
 
 impl Error {
@@ -35,6 +39,15 @@ impl Error {
     pub fn io(path: impl Into<PathBuf>) -> impl FnOnce(std::io::Error) -> Self {
         let path = path.into();
         move |error| Error::Io { path, error }
+    }
+
+    /// Maps a middleware failure while doing `what` to [`Error::Ros`], for `map_err`. The
+    /// middleware's errors have no `Display`, hence their debug text.
+    pub fn ros<E: std::fmt::Debug>(what: impl std::fmt::Display) -> impl FnOnce(E) -> Self {
+        move |e| Error::Ros {
+            what: what.to_string(),
+            reason: format!("{e:?}"),
+        }
     }
 
     /// Prefixes the field name with its context, e.g. `yaw[3]` becomes `case "x": yaw[3]`.

@@ -3,22 +3,18 @@
 //! The physics and models ([`turbine`], [`layout`], [`wake`]) know nothing of ROS; the
 //! [`objective`] trait is the seam every optimiser and controller works through.
 
-pub mod cases;
-pub mod config;
 pub mod control;
 pub mod dataset;
 pub mod error;
-pub mod layout;
-pub mod msgs;
+pub mod farm;
+pub mod io;
 pub mod objective;
 pub mod optimise;
 pub mod plant;
 pub mod plot;
-pub mod record;
-pub mod replay;
+pub mod report;
 pub mod ros;
 pub mod surrogate;
-pub mod turbine;
 pub mod wake;
 
 pub use error::{Error, Result};

@@ -45,7 +45,7 @@ impl WindCondition {
     }
 }
 
-/// The wind frame of WAKE_MODEL.md §2.1: downwind and cross-wind (left-positive) axes.
+/// The wind frame of docs/wake-model.md §2.1: downwind and cross-wind (left-positive) axes.
 #[derive(Debug, Clone, Copy)]
 pub struct WindFrame {
     c: f64,
@@ -91,7 +91,7 @@ pub fn angle_diff(a: f64, b: f64) -> f64 {
 /// A model prepared for one farm and one wind condition: evaluates batches of yaw vectors.
 ///
 /// `yaw` holds B configurations of N turbines, row-major (`yaw[b * N + i]`), in degrees with
-/// PyWake's sign (WAKE_MODEL.md §2.3). Implementations must give the same answer for a
+/// PyWake's sign (docs/wake-model.md §2.3). Implementations must give the same answer for a
 /// configuration whatever else is in the batch and however many threads run.
 pub trait FarmPower: Sync {
     /// N, the number of turbines in the prepared farm.

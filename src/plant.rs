@@ -12,10 +12,10 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
-use crate::config::Topics;
+use crate::control::config::Topics;
 use crate::error::{read_file, Error, Result};
-use crate::layout::Layout;
-use crate::msgs::{self, Header, Time};
+use crate::farm::layout::Layout;
+use crate::io::msgs::{self, Header, Time};
 use crate::objective::{angle_diff, available_power_batch, WindCondition};
 use crate::wake::{RotorAverage, Variant, WakeModel};
 
@@ -475,7 +475,7 @@ impl Plant {
 
     /// Takes commanded offsets. A message naming an unknown turbine, or with non-finite or
     /// mismatched values, is refused whole; turbines it does not name keep their command.
-    pub fn command(&mut self, sp: &msgs::YawSetpoints) -> Result<(), String> {
+    pub fn command(&mut self, sp: &msgs::YawSetpoints) -> Result<()> {
         let problem = if sp.turbine_ids.len() != sp.yaw_offset.len() {
             Some(format!(
                 "{} ids for {} offsets",
@@ -496,7 +496,7 @@ impl Plant {
         };
         if let Some(reason) = problem {
             self.rejected += 1;
-            return Err(format!("setpoints refused: {reason}"));
+            return Err(Error::invalid("setpoints", reason));
         }
         for (id, y) in sp.turbine_ids.iter().zip(&sp.yaw_offset) {
             self.command[self.index[id]] = *y;

@@ -1,6 +1,6 @@
 //! The wake simulator: PyWake 2.6.20's `PropagateDownwind` with the Bastankhah or Niayifar
 //! Gaussian deficit, Jiménez deflection and squared-sum superposition, reproduced to
-//! round-off (the specification is `shared/reference/WAKE_MODEL.md`; section numbers below
+//! round-off (docs/wake-model.md describes the model; section numbers below
 //! refer to it). It is the ground truth for data, tests, replay and the simulated plant.
 //!
 //! Speed comes from splitting the work by what it depends on. [`WakeModel::prepare`] takes a
@@ -15,9 +15,9 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::layout::validate_positions;
+use crate::farm::layout::validate_positions;
+use crate::farm::turbine::Turbine;
 use crate::objective::{check_yaw_batch, FarmModel, FarmPower, WindCondition, WindFrame};
-use crate::turbine::Turbine;
 
 /// The deficit model's expansion rate (§4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -836,7 +836,7 @@ mod tests {
 
     #[test]
     fn two_turbine_sanity_numbers() {
-        // WAKE_MODEL.md §10.
+        // docs/wake-model.md §10.
         let wind = WindCondition::new(10.0, 270.0, 0.06);
         for (variant, ws_down, p_down) in [
             (Variant::Bastankhah, 7.52680146, 584_325.145),

@@ -4,7 +4,7 @@
 
 use std::process::Command;
 
-use wakesteer::replay::{replay, Recording, ScoreOptions};
+use wakesteer::control::replay::{replay, Recording, ScoreOptions};
 
 #[test]
 fn steering_beats_greedy_in_aligned_wind_and_the_recording_replays() {

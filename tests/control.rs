@@ -3,7 +3,7 @@
 
 use proptest::prelude::*;
 use wakesteer::control::{ControlConfig, Controller};
-use wakesteer::msgs::{Header, TurbineState, TurbineStates, WindCondition};
+use wakesteer::io::msgs::{Header, TurbineState, TurbineStates, WindCondition};
 use wakesteer::optimise::{GeometricSettings, Optimiser};
 use wakesteer::{FarmPower, WakeModel};
 
@@ -358,5 +358,5 @@ proptest! {
 }
 
 thread_local! {
-    static MODEL: WakeModel = WakeModel::new(wakesteer::turbine::Turbine::v80(), wakesteer::Variant::Niayifar, wakesteer::RotorAverage::Centre);
+    static MODEL: WakeModel = WakeModel::new(wakesteer::farm::turbine::Turbine::v80(), wakesteer::Variant::Niayifar, wakesteer::RotorAverage::Centre);
 }

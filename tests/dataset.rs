@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use wakesteer::dataset::{self, Kind, Sampling, Shard, Spec, WindRanges};
-use wakesteer::layout::playgen::{LayoutStats, Style, PLAYGEN_SPACING};
+use wakesteer::farm::playgen::{LayoutStats, Style, PLAYGEN_SPACING};
 
 fn tmp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("wakesteer-ds-{}-{name}", std::process::id()));

@@ -1,12 +1,14 @@
 //! Golden-file tests: every PyWake 2.6.20 case (rotor centre and gq4x4) through the library
 //! and through the `farm-power` command-line contract.
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
 
 use serde_json::Value;
-use wakesteer::cases::CaseFile;
-use wakesteer::turbine::Turbine;
+use wakesteer::farm::turbine::Turbine;
+use wakesteer::io::cases::CaseFile;
 use wakesteer::WakeModel;
 
 const FILES: [&str; 2] = [
@@ -14,7 +16,7 @@ const FILES: [&str; 2] = [
     "tests/golden/pywake_cases_rotoravg.json",
 ];
 
-/// 1e-7 relative, or 1e-3 absolute where PyWake's value is zero (WAKE_MODEL.md §0).
+/// 1e-7 relative, or 1e-3 absolute where PyWake's value is zero (docs/wake-model.md §0).
 fn close(ours: f64, pywake: f64) -> bool {
     if pywake == 0.0 {
         ours.abs() <= 1e-3
@@ -86,16 +88,8 @@ fn library_matches_every_pywake_case() {
 #[test]
 fn cli_contract_reproduces_the_golden_file() {
     for file in FILES {
-        let out = Command::new(env!("CARGO_BIN_EXE_wakesteer"))
-            .args(["farm-power", "--cases", file])
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let ours: Value = serde_json::from_slice(&out.stdout).unwrap();
+        let ours: Value =
+            serde_json::from_slice(&common::wakesteer_ok(["farm-power", "--cases", file])).unwrap();
         let golden: Value = serde_json::from_str(&std::fs::read_to_string(file).unwrap()).unwrap();
         let (ours, golden) = (
             ours["cases"].as_array().unwrap(),

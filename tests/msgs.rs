@@ -2,7 +2,7 @@
 //! cannot drift apart. The Rust side is read by tracing the serde structs, not from a list.
 
 use serde_reflection::{ContainerFormat, Format, Registry, Samples, Tracer, TracerConfig};
-use wakesteer::msgs::{self, Decision, TurbineStates, WindCondition, YawSetpoints};
+use wakesteer::io::msgs::{self, Decision, TurbineStates, WindCondition, YawSetpoints};
 
 /// ROS field type → the serde format our struct must have.
 fn ros_format(ty: &str) -> Format {

@@ -2,11 +2,11 @@
 //! removal of unavailable turbines and budgets.
 
 use proptest::prelude::*;
+use wakesteer::farm::turbine::Turbine;
 use wakesteer::optimise::{
     optimise_farm, wake_reaches, AnytimeSettings, Budget, GaSettings, GeometricSettings, Optimiser,
     Outcome, Problem, SerialRefineSettings,
 };
-use wakesteer::turbine::Turbine;
 use wakesteer::{FarmPower, RotorAverage, Variant, WakeModel, WindCondition};
 
 fn model() -> WakeModel {

@@ -3,7 +3,7 @@
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use wakesteer::layout::playgen::{
+use wakesteer::farm::playgen::{
     generate, generate_unfiltered, median, nearest_neighbour, LayoutStats, Limits, Style,
     TurbineCount, PLAYGEN_SPACING,
 };

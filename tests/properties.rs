@@ -1,7 +1,7 @@
 //! Physical invariants of the wake simulator, checked over random farms with proptest.
 
 use proptest::prelude::*;
-use wakesteer::turbine::Turbine;
+use wakesteer::farm::turbine::Turbine;
 use wakesteer::wake::FlowBatch;
 use wakesteer::{RotorAverage, Variant, WakeModel, WindCondition};
 

@@ -1,11 +1,14 @@
 //! Recordings: round trip through the mcap reader, and a `kill -9` loses at most the last
 //! decision period.
 
+mod common;
+
+use std::ffi::OsStr;
 use std::io::BufRead;
 use std::process::{Command, Stdio};
 
-use wakesteer::msgs::Decision;
-use wakesteer::record::from_cdr;
+use wakesteer::io::msgs::Decision;
+use wakesteer::io::record::from_cdr;
 
 fn wind_csv(path: &std::path::Path, seconds: usize) {
     let mut text = String::from("t,speed,direction,ti\n");
@@ -39,18 +42,13 @@ fn dry_run_recording_round_trips() {
     let dir = std::env::temp_dir().join(format!("wakesteer-rec-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     wind_csv(&dir.join("wind.csv"), 200);
-    let out = Command::new(env!("CARGO_BIN_EXE_wakesteer"))
-        .args(["dry-run", "--wind"])
-        .arg(dir.join("wind.csv"))
-        .arg("-o")
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let wind = dir.join("wind.csv");
+    let args = [
+        OsStr::new("dry-run"),
+        OsStr::new("--wind"),
+        wind.as_os_str(),
+    ];
+    common::wakesteer_ok(args.into_iter().chain([OsStr::new("-o"), dir.as_os_str()]));
     let bytes = std::fs::read(dir.join("dry_run_000.mcap")).unwrap();
     let summary = mcap::Summary::read(&bytes)
         .unwrap()
@@ -127,8 +125,8 @@ fn kill_9_loses_at_most_the_last_decision_period() {
 }
 
 mod decoding {
-    use wakesteer::msgs::{Decision, YawSetpoints};
-    use wakesteer::record::{from_cdr, to_cdr};
+    use wakesteer::io::msgs::{Decision, YawSetpoints};
+    use wakesteer::io::record::{from_cdr, to_cdr};
 
     #[test]
     fn cdr_round_trips_and_refuses_damage() {
@@ -171,10 +169,10 @@ mod decoding {
 /// allocate on a corrupt length.
 mod fuzz {
     use proptest::prelude::*;
-    use wakesteer::msgs::{
+    use wakesteer::io::msgs::{
         Decision, Header, TurbineState, TurbineStates, WindCondition, YawSetpoints,
     };
-    use wakesteer::record::{from_cdr, to_cdr};
+    use wakesteer::io::record::{from_cdr, to_cdr};
 
     fn valid_encodings() -> Vec<Vec<u8>> {
         let header = Header {

@@ -2,20 +2,18 @@
 //! same inputs and seed give the same decision records, replay(A) reproduces A, and damaged
 //! or foreign files get a clear message.
 
+mod common;
+
+use common::temp_dir;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use serde_json::Value;
-use wakesteer::msgs::Decision;
-use wakesteer::record::{from_cdr, to_cdr, Recorder, Rotation};
-use wakesteer::replay::{replay, Recording, ScoreOptions};
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("wakesteer-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use wakesteer::control::replay::{replay, Recording, ScoreOptions};
+use wakesteer::io::msgs::Decision;
+use wakesteer::io::record::{from_cdr, to_cdr, Recorder, Rotation};
 
 /// Equal JSON, numbers within a relative 1e-9 (the golden files were written by a release
 /// build; the arithmetic is the same, but the margin costs nothing).

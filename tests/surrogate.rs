@@ -2,6 +2,10 @@
 //! padding invariance, a tiny model learns, checkpoints round-trip, bad weights are named, and
 //! the optimisers take it unchanged.
 
+mod common;
+
+use common::temp_dir;
+
 use std::path::{Path, PathBuf};
 
 use candle_core::{DType, Device, Tensor};
@@ -9,6 +13,7 @@ use candle_nn::{VarBuilder, VarMap};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use wakesteer::dataset::{self, Kind, Shard, Spec};
+use wakesteer::farm::turbine::Turbine;
 use wakesteer::optimise::{optimise_farm, Budget, Optimiser};
 use wakesteer::surrogate::evaluate::{evaluate, Report, YawQualitySettings};
 use wakesteer::surrogate::model::{
@@ -21,15 +26,7 @@ use wakesteer::surrogate::train::{
 use wakesteer::surrogate::{
     GraphTransformer, ModelConfig, Normalisation, Surrogate, SurrogateConfig,
 };
-use wakesteer::turbine::Turbine;
 use wakesteer::{FarmModel, RotorAverage, Variant, WakeModel, WindCondition};
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("wakesteer-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 /// A fresh model whose parameters all come from one seeded generator (candle's own
 /// initialisation is unseeded on the CPU), away from their neat initial values (unit norms,
@@ -1150,18 +1147,18 @@ fn the_controller_decides_and_replays_with_it(model: &Path) {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let rec = wakesteer::replay::Recording::read(&dir.join("dry_run_000.mcap")).unwrap();
-    let decision: wakesteer::msgs::Decision = rec
+    let rec = wakesteer::control::replay::Recording::read(&dir.join("dry_run_000.mcap")).unwrap();
+    let decision: wakesteer::io::msgs::Decision = rec
         .messages
         .iter()
         .find(|m| m.topic == rec.config.topics.decision)
-        .map(|m| wakesteer::record::from_cdr(&m.data).unwrap())
+        .map(|m| wakesteer::io::record::from_cdr(&m.data).unwrap())
         .unwrap();
     assert_eq!(decision.objective, "surrogate");
     assert!(decision.fallback.is_empty(), "{}", decision.fallback);
-    let report = wakesteer::replay::replay(
+    let report = wakesteer::control::replay::replay(
         &[rec],
-        wakesteer::replay::ScoreOptions {
+        wakesteer::control::replay::ScoreOptions {
             bound_evaluations: 0,
         },
     )

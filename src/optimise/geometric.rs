@@ -1,7 +1,7 @@
 //! Geometric yaw (Stanley et al., WES 8, 1341, 2023): offsets from the layout alone, no power
 //! model. Each turbine looks for its nearest downstream neighbour inside a Jensen-like cone
 //! and yaws by a bilinear function of that neighbour's (dx, dy) over a trapezoid
-//! (YAW_OPTIMISERS.md §4.2). A cheap seed for the other optimisers.
+//! (docs/architecture.md, Optimisers). A cheap seed for the other optimisers.
 
 use serde::{Deserialize, Serialize};
 

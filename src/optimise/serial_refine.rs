@@ -1,6 +1,6 @@
 //! Serial-Refine (Fleming et al. 2022, as in FLORIS 4): sweep the turbines front to back,
 //! trying a few yaws for each with the others held at their current best, then narrow each
-//! turbine's range around its best and sweep again (YAW_OPTIMISERS.md §4.1).
+//! turbine's range around its best and sweep again (docs/architecture.md, Optimisers).
 
 use serde::{Deserialize, Serialize};
 

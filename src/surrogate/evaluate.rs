@@ -14,8 +14,8 @@ use super::train::{accuracy_sums, Accuracy, AccuracySums};
 use super::Surrogate;
 use crate::dataset::load_split;
 use crate::error::{write_file, Error, Result};
-use crate::layout::playgen::{self, Limits, Style, TurbineCount, PLAYGEN_SPACING};
-use crate::layout::Layout;
+use crate::farm::layout::Layout;
+use crate::farm::playgen::{self, Limits, Style, TurbineCount, PLAYGEN_SPACING};
 use crate::objective::{FarmModel, WindCondition};
 use crate::optimise::{optimise_farm, Budget, GaSettings, Optimiser};
 use crate::plot::{AttentionFigure, Panel, RGBColor, Series, TimeSeriesFigure};
@@ -185,7 +185,7 @@ pub fn evaluate(
             .collect(),
     };
     let truth = WakeModel::new(
-        crate::turbine::Turbine::v80(),
+        crate::farm::turbine::Turbine::v80(),
         Variant::Niayifar,
         RotorAverage::Gq4x4,
     );

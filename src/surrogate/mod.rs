@@ -30,8 +30,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{read_bytes, read_file, write_file, Error, Result};
+use crate::farm::turbine::Turbine;
 use crate::objective::{check_yaw_batch, FarmModel, FarmPower, WindCondition, WindFrame};
-use crate::turbine::Turbine;
 pub use model::{GraphTransformer, ModelConfig};
 
 /// How raw quantities become features and targets.
@@ -281,9 +281,38 @@ pub struct Surrogate {
 /// fixed, so that outputs do not depend on the number of threads.
 const CHUNK: usize = 32;
 
+/// Where candle runs a model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum DeviceKind {
+    Cpu,
+    /// Needs a build with `--features cuda`.
+    Cuda,
+}
+
+impl DeviceKind {
+    pub fn device(self) -> Result<Device> {
+        match self {
+            DeviceKind::Cpu => Ok(Device::Cpu),
+            DeviceKind::Cuda => Device::new_cuda(0).map_err(|e| {
+                Error::invalid(
+                    "device",
+                    format!(
+                        "no CUDA device (is this a --features cuda build on a GPU machine?): {e}"
+                    ),
+                )
+            }),
+        }
+    }
+}
+
 impl Surrogate {
     /// The model shipped in `models/` (used when none is named).
     pub const DEFAULT_DIR: &'static str = "models/wakesteer-cpu";
+
+    /// The model in `dir` on the CPU, or the shipped one when none is named.
+    pub fn load_or_shipped(dir: Option<&Path>) -> Result<Self> {
+        Self::load(dir.unwrap_or(Path::new(Self::DEFAULT_DIR)), &Device::Cpu)
+    }
 
     pub fn load(dir: &Path, device: &Device) -> Result<Self> {
         let config = SurrogateConfig::load(dir)?;
@@ -376,7 +405,7 @@ impl FarmModel for Surrogate {
         wind: WindCondition,
     ) -> Result<Box<dyn FarmPower + 'a>> {
         wind.validate()?;
-        crate::layout::validate_positions(xy)?;
+        crate::farm::layout::validate_positions(xy)?;
         Ok(Box::new(SurrogateFarm {
             surrogate: self,
             n: xy.len(),

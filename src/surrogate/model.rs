@@ -84,20 +84,20 @@ pub struct WakeCone {
     /// the deflection, whose thrust and yaw scale it uses.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub prior: bool,
-    /// Give the prior one more spread: Niayifar's k = 0.38 TI + 0.004 (WAKE_MODEL.md §4.2),
+    /// Give the prior one more spread: Niayifar's k = 0.38 TI + 0.004 (docs/wake-model.md §4.2),
     /// from the key's TI feature, so that it is the wake simulator's k at every TI rather
     /// than an interpolation between the fixed spreads. Needs `prior`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub prior_ti: Option<FeatureScale>,
     /// Give every prior channel a second copy, its deficit averaged over PyWake's `gq4x4`
     /// nodes on the query's rotor before the squared sum, as the wake simulator's rotor
-    /// average does (WAKE_MODEL.md §7). In the near wake (2.5–3 D) the rotor-centre deficit
+    /// average does (docs/wake-model.md §7). In the near wake (2.5–3 D) the rotor-centre deficit
     /// is far deeper than the rotor's mean, and that is where the models erred most. Needs
     /// `prior`.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub prior_rotor_average: bool,
     /// Read each key's thrust from the turbine's ct curve at its own wind speed, as the wake
-    /// simulator does (WAKE_MODEL.md §3.2), instead of the deflection's constant. Needs
+    /// simulator does (docs/wake-model.md §3.2), instead of the deflection's constant. Needs
     /// `prior_ti`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub prior_thrust: Option<PriorThrust>,
@@ -132,7 +132,7 @@ pub struct PriorThrust {
 
 impl PriorThrust {
     /// The turbine's ct curve at these passes, for a ws feature normalised as `ws`.
-    pub fn new(turbine: &crate::turbine::Turbine, ws: FeatureScale, passes: usize) -> Self {
+    pub fn new(turbine: &crate::farm::turbine::Turbine, ws: FeatureScale, passes: usize) -> Self {
         PriorThrust {
             ws,
             curve_ws: turbine.ws.clone(),
@@ -181,7 +181,7 @@ impl PriorThrust {
 }
 
 /// The prior's own power ([`PriorThrust::curve_power`]), as the wake simulator computes
-/// power from the same deficit (WAKE_MODEL.md §3.2).
+/// power from the same deficit (docs/wake-model.md §3.2).
 #[derive(Debug, Clone)]
 struct PriorPower {
     ws: FeatureScale,
@@ -250,7 +250,7 @@ pub struct FeatureScale {
     pub scale: f64,
 }
 
-/// Jiménez's deflection (WAKE_MODEL.md §5) at a nominal thrust, in closed form: with the
+/// Jiménez's deflection (docs/wake-model.md §5) at a nominal thrust, in closed form: with the
 /// skew angle's decay α0 / (1 + β x)² integrated without the tan, the wake centre stands
 /// δ = α0 · x / (1 + β x) across from the rotor axis (x and δ in D, β = 0.1), with
 /// α0 = ½ ct cos⁴γ sin γ (ct reduced by cos²γ) on the side away from positive yaw. At the
@@ -268,7 +268,7 @@ pub struct Deflection {
     pub degrees_per_unit: f64,
 }
 
-/// Jiménez's β (WAKE_MODEL.md §5).
+/// Jiménez's β (docs/wake-model.md §5).
 const JIMENEZ_BETA: f64 = 0.1;
 
 impl Deflection {
@@ -293,7 +293,7 @@ fn jimenez_centre(gamma: &Tensor, dx: &Tensor, thrust: &Tensor) -> Result<Tensor
     alpha0.mul(dx)?.div(&decay)? * -1.0
 }
 
-/// The yawed rotor's thrust and Bastankhah's initial width for it (WAKE_MODEL.md §4.1).
+/// The yawed rotor's thrust and Bastankhah's initial width for it (docs/wake-model.md §4.1).
 struct YawedThrust {
     /// ct cos²γ (B, N, N, 1).
     ct: Tensor,
@@ -479,7 +479,7 @@ fn v80_thrust(passes: usize) -> PriorThrust {
         mean: 11.5,
         scale: 3.5,
     };
-    PriorThrust::new(&crate::turbine::Turbine::v80(), ws, passes)
+    PriorThrust::new(&crate::farm::turbine::Turbine::v80(), ws, passes)
 }
 
 impl ModelConfig {
@@ -566,7 +566,7 @@ impl ModelConfig {
             // but for the decoder's output layer, which starts at zero (train::train).
             "cpu-prior-power" => with_cone("cpu-prior-thrust", |cone| {
                 let thrust = cone.prior_thrust.as_mut().expect("cpu-prior-thrust's");
-                thrust.curve_power = Some(crate::turbine::Turbine::v80().power);
+                thrust.curve_power = Some(crate::farm::turbine::Turbine::v80().power);
                 thrust.passes = PRIOR_POWER_PASSES;
             })?,
             "tiny" => ModelConfig {
@@ -996,7 +996,7 @@ impl Message {
 pub const PRIOR_SCALE: f64 = 16.0;
 
 /// The wake prior: for each spread, √(Σ over keys j of the cone's deficit d_ij²), the
-/// squared-sum superposition of WAKE_MODEL.md §6, mapped by W·(·) + b onto each query's
+/// squared-sum superposition of docs/wake-model.md §6, mapped by W·(·) + b onto each query's
 /// encoding. The softmax's weights sum to one, so attention expresses a sum over a deep
 /// array's wakes only indirectly, and the models without it erred most in the deepest rows.
 #[derive(Debug, Clone)]
@@ -1156,7 +1156,7 @@ mod tests {
     use super::*;
     use candle_core::Device;
 
-    /// WAKE_MODEL.md §10's Jiménez δ for yaw 25° and ct 0.662139 (the V80's, reduced by
+    /// docs/wake-model.md §10's Jiménez δ for yaw 25° and ct 0.662139 (the V80's, reduced by
     /// cos²γ), at 1, 3, 5, 7 and 10 D: the closed form is within 0.5 % of PyWake's trapezoid.
     #[test]
     fn deflected_centre_follows_jimenez() -> Result<()> {
@@ -1188,13 +1188,13 @@ mod tests {
     /// and clamped outside.
     #[test]
     fn prior_thrust_reads_the_ct_curve_like_the_turbine() -> Result<()> {
-        let v80 = crate::turbine::Turbine::v80();
+        let v80 = crate::farm::turbine::Turbine::v80();
         let curve = v80_thrust(0);
         let ws: Vec<f32> = (0..600).map(|i| i as f32 * 0.05).collect();
         let t = Tensor::new(ws.as_slice(), &Device::Cpu)?;
         let ct = curve.ct(&t)?.to_vec1::<f32>()?;
         for (u, got) in ws.iter().zip(ct) {
-            let want = crate::turbine::interp(*u as f64, &v80.ws, &v80.ct);
+            let want = crate::farm::turbine::interp(*u as f64, &v80.ws, &v80.ct);
             assert!(
                 (got as f64 - want).abs() < 1e-5,
                 "{u} m/s: {got} against {want}"

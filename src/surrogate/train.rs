@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 use super::{candle_err, GraphTransformer, SurrogateConfig};
 use crate::dataset::{load_split, Sample};
 use crate::error::{read_file, write_file, Error, Result};
-use crate::layout::playgen::Style;
+use crate::farm::playgen::Style;
 use crate::WindCondition;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -108,6 +108,19 @@ impl TrainSettings {
         let span = self.steps.saturating_sub(self.warmup).max(1) as f64;
         let t = ((step - self.warmup) as f64 / span).min(1.0);
         floor + 0.5 * (self.lr - floor) * (1.0 + (std::f64::consts::PI * t).cos())
+    }
+}
+
+/// candle allocates a fresh buffer for every op's output, and glibc serves the large ones
+/// with mmap and unmaps them on free, so every training step page-faulted its tensors in
+/// anew: 25 s of 83 s CPU time over 40 steps went to the kernel. Serving everything from the
+/// heap, and keeping what is freed, cut that to 5 s.
+pub fn keep_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only sets allocator parameters; any value is valid to pass.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_MAX, 0);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, libc::c_int::MAX);
     }
 }
 

@@ -40,7 +40,7 @@ impl Turbine {
     /// The Vestas V80 as shipped in `config/turbines/v80.yaml`, built in so that
     /// examples and tests need no file.
     pub fn v80() -> Self {
-        serde_norway::from_str(include_str!("../config/turbines/v80.yaml"))
+        serde_norway::from_str(include_str!("../../config/turbines/v80.yaml"))
             .expect("built-in V80 table parses")
     }
 
@@ -181,7 +181,7 @@ mod tests {
 
     #[test]
     fn yawed_v80_matches_pywake_sanity_numbers() {
-        // WAKE_MODEL.md §10: 10 m/s, 25 deg gives 1 017 761.865 W and ct 0.662139436.
+        // docs/wake-model.md §10: 10 m/s, 25 deg gives 1 017 761.865 W and ct 0.662139436.
         let t = Turbine::v80();
         let op = t.operating_point(10.0, (25.0f64 * std::f64::consts::PI / 180.0).cos());
         assert!((op.power - 1_017_761.865).abs() < 1e-3);

@@ -2,7 +2,7 @@
 //!
 //! The ROS layer feeds it messages with their receive times and asks for a decision every
 //! control period and for setpoints every setpoint period; tests drive it directly. It
-//! follows the operational practice of ROS2_INTERFACE.md:
+//! follows the operational practice of docs/ros.md:
 //! - wind is filtered over a window (circular mean of direction, means of speed and TI);
 //! - it re-optimises only when the filtered wind moves past thresholds or the set of
 //!   available turbines changes, otherwise it holds;
@@ -17,7 +17,8 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use crate::msgs::{self, Header, Time};
+use crate::error::Error;
+use crate::io::msgs::{self, Header, Time};
 use crate::objective::{angle_diff, available_power_batch, FarmModel, WindCondition};
 use crate::optimise::{optimise_farm, AnytimeSettings, Budget, Optimiser};
 
@@ -109,7 +110,7 @@ impl Default for ControlConfig {
 }
 
 impl ControlConfig {
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> crate::Result<()> {
         let finite = [
             ("yaw_min", self.yaw_min),
             ("yaw_max", self.yaw_max),
@@ -120,20 +121,26 @@ impl ControlConfig {
             ("turbine_timeout", self.turbine_timeout),
         ];
         if let Some((name, v)) = finite.iter().find(|(_, v)| !v.is_finite()) {
-            return Err(format!("{name}: {v} is not finite"));
+            return Err(Error::invalid(*name, format!("{v} is not finite")));
         }
         if !(self.yaw_min <= 0.0 && 0.0 <= self.yaw_max) {
-            return Err(format!(
-                "yaw bounds [{}, {}] must contain 0",
-                self.yaw_min, self.yaw_max
+            return Err(Error::invalid(
+                "yaw_min, yaw_max",
+                format!(
+                    "yaw bounds [{}, {}] must contain 0",
+                    self.yaw_min, self.yaw_max
+                ),
             ));
         }
         if self.max_step <= 0.0 || self.filter_seconds < 0.0 || self.hysteresis < 0.0 {
-            return Err("max_step must be > 0; filter_seconds and hysteresis ≥ 0".into());
+            return Err(Error::invalid(
+                "max_step, filter_seconds, hysteresis",
+                "max_step must be > 0; filter_seconds and hysteresis ≥ 0",
+            ));
         }
         let r = &self.ramp;
         if !(r.start < r.full && r.full <= r.fade && r.fade < r.stop) {
-            return Err("ramp: need start < full <= fade < stop".into());
+            return Err(Error::invalid("ramp", "need start < full <= fade < stop"));
         }
         Ok(())
     }
@@ -199,10 +206,13 @@ impl<'m> Controller<'m> {
         ids: Vec<String>,
         xy: Vec<[f64; 2]>,
         model: &'m dyn FarmModel,
-    ) -> Result<Self, String> {
+    ) -> crate::Result<Self> {
         config.validate()?;
         if ids.len() != xy.len() || ids.is_empty() {
-            return Err(format!("{} ids for {} positions", ids.len(), xy.len()));
+            return Err(Error::invalid(
+                "turbine ids",
+                format!("{} ids for {} positions", ids.len(), xy.len()),
+            ));
         }
         let index: HashMap<String, usize> = ids
             .iter()
@@ -211,7 +221,7 @@ impl<'m> Controller<'m> {
             .map(|(i, id)| (id, i))
             .collect();
         if index.len() != ids.len() {
-            return Err("turbine ids are not unique".into());
+            return Err(Error::invalid("turbine ids", "not unique"));
         }
         let n = ids.len();
         Ok(Controller {

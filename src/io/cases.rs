@@ -1,12 +1,61 @@
-//! Flow cases in PyWake's golden-case JSON schema (WAKE_MODEL.md §0): parsing with errors that
+//! Flow cases in PyWake's golden-case JSON schema (docs/wake-model.md §0): parsing with errors that
 //! name the case and the field, and writing the same schema back with computed outputs.
 
+use rayon::prelude::*;
 use serde_json::{Map, Value};
 
 use crate::error::{Error, Result};
-use crate::layout::validate_positions;
-use crate::objective::WindCondition;
-use crate::wake::{RotorAverage, Variant};
+use crate::farm::layout::validate_positions;
+use crate::farm::turbine::Turbine;
+use crate::objective::{FarmModel, WindCondition};
+use crate::surrogate::Surrogate;
+use crate::wake::{RotorAverage, Variant, WakeModel};
+
+/// What computes a case file's outputs.
+pub enum CaseModel<'a> {
+    /// The wake simulator with this turbine, each case's variant and rotor average.
+    Wake(Turbine),
+    /// The surrogate: power only (ws_eff and ct come out NaN, written as null), and the
+    /// variant is the model's whatever the case says.
+    Surrogate(&'a Surrogate),
+}
+
+impl CaseModel<'_> {
+    /// The `engine` the output file names.
+    pub fn engine(&self) -> &'static str {
+        match self {
+            CaseModel::Wake(_) => "wakesteer wake",
+            CaseModel::Surrogate(_) => "wakesteer surrogate",
+        }
+    }
+
+    /// One case's outputs.
+    pub fn evaluate(&self, case: &Case) -> Result<CaseOutput> {
+        match self {
+            CaseModel::Wake(turbine) => {
+                let model = WakeModel::new(turbine.clone(), case.variant, case.rotor_average);
+                let r = model.prepare(&case.xy, case.wind)?.evaluate(&case.yaw)?;
+                Ok(CaseOutput {
+                    ws_eff: r.ws_eff,
+                    power: r.power,
+                    ct: r.ct,
+                    farm_power: r.farm_power[0],
+                })
+            }
+            CaseModel::Surrogate(s) => {
+                let mut power = vec![0.0; case.yaw.len()];
+                s.prepare(&case.xy, case.wind)?
+                    .turbine_power_batch(&case.yaw, &mut power)?;
+                Ok(CaseOutput {
+                    ws_eff: vec![f64::NAN; power.len()],
+                    ct: vec![f64::NAN; power.len()],
+                    farm_power: power.iter().sum(),
+                    power,
+                })
+            }
+        }
+    }
+}
 
 /// The inputs of one case; any outputs already in the file are ignored.
 #[derive(Debug, Clone, PartialEq)]
@@ -71,6 +120,11 @@ impl CaseFile {
             cases.push(case);
         }
         Ok(CaseFile { objects, cases })
+    }
+
+    /// Every case's outputs, in parallel, in file order.
+    pub fn evaluate(&self, model: &CaseModel) -> Result<Vec<CaseOutput>> {
+        self.cases.par_iter().map(|c| model.evaluate(c)).collect()
     }
 
     /// The schema with each case's outputs replaced by `outputs` (same order as `cases`).

@@ -1,6 +1,6 @@
 """How deep the wakes in a wakesteer dataset are: per sample, the farm's mean ws_eff / ws.
 
-Usage: .venv/bin/python scripts/dataset_wake_depth.py DATA_DIR [PARTS]
+Usage: .venv/bin/python scripts/diagnostics/dataset_wake_depth.py DATA_DIR [PARTS]
 Reads the first PARTS part files (default 3) and prints the count and percentiles.
 """
 import glob

@@ -2,7 +2,7 @@
 whether the wake model at the rotor centre (the physics its wake prior starts from) errs
 there too.
 
-Usage: .venv/bin/python scripts/test_tail.py DATA... [--model DIR] [--worst K]
+Usage: .venv/bin/python scripts/diagnostics/test_tail.py DATA... [--model DIR] [--worst K]
                                              [--wakesteer BIN]
 
 Reads the test split (split 2) of each dataset directory, scores every sample with
@@ -21,7 +21,7 @@ from safetensors.numpy import load_file
 
 from farm_power import farm_power
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
+ROOT = pathlib.Path(__file__).resolve().parents[2]
 TEST_SPLIT = 2
 # The `style` codes of src/dataset.rs's part layout.
 STYLES = ["cluster", "single-string", "multiple-string", "parallel-string", "grid"]

@@ -1,7 +1,7 @@
 """Move a model's wake-prior weights from its rotor-centre channels onto their rotor-averaged
 copies, for the start of a fine-tuning run (stage 34 in the README).
 
-Usage: .venv/bin/python scripts/prior_to_rotor.py FROM_DIR TO_DIR
+Usage: .venv/bin/python scripts/diagnostics/prior_to_rotor.py FROM_DIR TO_DIR
 
 A model grown into `prior_rotor_average` starts its rotor-averaged columns of
 `wake_prior.weight` at zero, and 1,200 steps left them at a tenth of the rotor-centre ones:

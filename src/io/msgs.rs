@@ -1,4 +1,4 @@
-//! The `wakesteer_msgs` messages (`msg/*.msg`, the fixed contract of ROS2_INTERFACE.md) as
+//! The `wakesteer_msgs` messages (`msg/*.msg`, the fixed contract of docs/ros.md) as
 //! plain serde structs, fields in .msg order because CDR is positional. No DDS here: the
 //! control core takes and returns these, and the ROS layer only moves them over the wire.
 //! A test parses `msg/` and checks every struct against its file, field for field.
@@ -115,23 +115,23 @@ pub struct Decision {
 pub const DEFINITIONS: [(&str, &str); 5] = [
     (
         "wakesteer_msgs/msg/WindCondition",
-        include_str!("../msg/WindCondition.msg"),
+        include_str!("../../msg/WindCondition.msg"),
     ),
     (
         "wakesteer_msgs/msg/TurbineState",
-        include_str!("../msg/TurbineState.msg"),
+        include_str!("../../msg/TurbineState.msg"),
     ),
     (
         "wakesteer_msgs/msg/TurbineStates",
-        include_str!("../msg/TurbineStates.msg"),
+        include_str!("../../msg/TurbineStates.msg"),
     ),
     (
         "wakesteer_msgs/msg/YawSetpoints",
-        include_str!("../msg/YawSetpoints.msg"),
+        include_str!("../../msg/YawSetpoints.msg"),
     ),
     (
         "wakesteer_msgs/msg/Decision",
-        include_str!("../msg/Decision.msg"),
+        include_str!("../../msg/Decision.msg"),
     ),
 ];
 

@@ -11,15 +11,17 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::NodeConfig;
+use crate::control::config::NodeConfig;
+use crate::control::session::Session;
 use crate::control::Controller;
 use crate::error::{Error, Result};
-use crate::layout::Layout;
-use crate::msgs;
+use crate::farm::layout::Layout;
+use crate::farm::turbine::Turbine;
+use crate::io::msgs;
+use crate::io::record::{from_cdr, to_cdr, RECORDING_FORMAT_VERSION, SESSION_METADATA};
 use crate::objective::{available_power_batch, WindCondition};
 use crate::optimise::{optimise_farm, Budget, Optimiser};
-use crate::record::{from_cdr, to_cdr, RECORDING_FORMAT_VERSION, SESSION_METADATA};
-use crate::turbine::Turbine;
+use crate::plot::{Panel, RGBColor, Series, TimeSeriesFigure};
 use crate::wake::WakeModel;
 
 /// One recorded message, in file order.
@@ -192,6 +194,31 @@ impl Report {
     pub fn reproduced(&self) -> bool {
         self.decisions_reproduced == self.decisions && self.setpoints_reproduced == self.setpoints
     }
+
+    /// Farm power per decision by the wake simulator: decided, zero yaw and the upper bound.
+    pub fn figure(&self) -> TimeSeriesFigure {
+        let line = |label: &str, colour, f: fn(&DecisionReport) -> Option<f64>| Series {
+            label: label.into(),
+            colour,
+            points: self
+                .per_decision
+                .iter()
+                .filter_map(|d| Some((d.t / 60.0, f(d)? / 1e6)))
+                .collect(),
+        };
+        TimeSeriesFigure {
+            title: format!("replay of {}", self.recordings.first().map_or("", |r| r)),
+            x_desc: "time since the first message [min]".into(),
+            panels: vec![Panel {
+                y_desc: "farm power by the wake simulator [MW]".into(),
+                series: vec![
+                    line("upper bound", RGBColor(40, 120, 40), |d| d.power_bound),
+                    line("decided", RGBColor(200, 40, 40), |d| d.power_decided),
+                    line("zero yaw", RGBColor(60, 60, 60), |d| d.power_zero),
+                ],
+            }],
+        }
+    }
 }
 
 /// Replays recordings of one session, in order, through a fresh control core.
@@ -223,9 +250,10 @@ pub fn replay(recordings: &[Recording], score: ScoreOptions) -> Result<Report> {
     );
     let ids = first.layout.ids();
     let xy = first.layout.positions();
-    let mut controller =
-        Controller::new(config.control.clone(), ids, xy.clone(), objective.as_ref())
-            .map_err(|e| Error::invalid("recorded config", e))?;
+    let controller = Controller::new(config.control.clone(), ids, xy.clone(), objective.as_ref())
+        .map_err(|e| e.within("recorded config"))?;
+    // The recorded clock drives the session: it decides and publishes where the recording did.
+    let mut session = Session::new(config, controller, None);
     let topics = &config.topics;
     let mut report = Report {
         recordings: recordings
@@ -270,21 +298,26 @@ pub fn replay(recordings: &[Recording], score: ScoreOptions) -> Result<Report> {
         report.messages += 1;
         let now = m.log_time as i64;
         let topic = m.topic.as_str();
+        // A refused input is the controller's business, counted in its decisions.
         let ok = if topic == topics.wind_condition {
-            from_cdr::<msgs::WindCondition>(&m.data)
-                .map(|w| {
-                    let _ = controller.on_wind(now, &w);
-                })
-                .is_ok()
+            match from_cdr::<msgs::WindCondition>(&m.data) {
+                Ok(w) => {
+                    let _refused = session.on_wind(now, &w)?;
+                    true
+                }
+                Err(_) => false,
+            }
         } else if topic == topics.turbine_states {
-            from_cdr::<msgs::TurbineStates>(&m.data)
-                .map(|s| {
-                    let _ = controller.on_turbines(now, &s);
-                })
-                .is_ok()
+            match from_cdr::<msgs::TurbineStates>(&m.data) {
+                Ok(s) => {
+                    let _refused = session.on_turbines(now, &s)?;
+                    true
+                }
+                Err(_) => false,
+            }
         } else if topic == topics.decision {
             // The node decided here whatever became of the record: so does the replay.
-            let mut ours = controller.decide(now).decision;
+            let mut ours = session.decide(now)?.decision;
             let recorded = from_cdr::<msgs::Decision>(&m.data).ok();
             if let Some(r) = &recorded {
                 ours.compute_seconds = r.compute_seconds;
@@ -309,7 +342,7 @@ pub fn replay(recordings: &[Recording], score: ScoreOptions) -> Result<Report> {
             ok
         } else if topic == topics.yaw_setpoints {
             report.setpoints += 1;
-            let ours = controller.setpoints(now);
+            let ours = session.setpoints(now)?;
             let reproduced = to_cdr(&ours)? == m.data;
             report.setpoints_reproduced += reproduced as u64;
             true

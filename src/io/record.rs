@@ -1,4 +1,4 @@
-//! MCAP recordings the ROS 2 world can read (rosbag2's MCAP conventions, ROS2_INTERFACE.md):
+//! MCAP recordings the ROS 2 world can read (rosbag2's MCAP conventions, docs/ros.md):
 //! profile `ros2`, one `ros2msg` schema per type with its dependencies, one `cdr` channel per
 //! topic with its QoS, small zstd chunks flushed at every decision so that a killed process
 //! loses at most the last decision period, and the controller's configuration and seed in a
@@ -13,7 +13,7 @@ use byteorder::LittleEndian;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::msgs;
+use crate::io::msgs;
 
 /// Version of what wakesteer puts in its recordings (metadata keys, topics).
 pub const RECORDING_FORMAT_VERSION: u32 = 1;

@@ -1,6 +1,6 @@
 """Horns Rev 1 scaled to other spacings: the surrogate's direction sweep against the wake model.
 
-Usage: .venv/bin/python scripts/hr1_spacing_sweep.py [--model DIR | --rotor-centre]
+Usage: .venv/bin/python scripts/diagnostics/hr1_spacing_sweep.py [--model DIR | --rotor-centre]
                                                     [--wakesteer BIN] [--detail]
 
 Horns Rev 1 (7 D) is scaled about its centre to 4, 5, 6, 7, 8 and 9 D and swept at 10 m/s,
@@ -15,7 +15,7 @@ the error's range outside them, and at 270° the error of each column (the wind 
 1 first; PyWake's order is column by column, 8 turbines each).
 
 --rotor-centre scores the wake model at the rotor centre in place of the surrogate: the
-physics the surrogate's wake prior starts from (WAKE_MODEL.md §7), as a baseline.
+physics the surrogate's wake prior starts from (docs/wake-model.md §7), as a baseline.
 """
 import argparse
 import pathlib
@@ -24,7 +24,7 @@ import yaml
 
 from farm_power import farm_power
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
+ROOT = pathlib.Path(__file__).resolve().parents[2]
 HR1_SPACING_D = 7
 HR1_ROWS = 8
 DIP_HALF_WIDTH_DEG = 10

@@ -6,9 +6,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{read_file, Error, Result};
-use crate::turbine::Turbine;
-
-pub mod playgen;
+use crate::farm::turbine::Turbine;
 
 /// One turbine position in a layout. x is east and y north, in metres.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

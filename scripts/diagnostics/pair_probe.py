@@ -1,6 +1,6 @@
 """Turbines in a row: the surrogate's error deep in a wake, by wind speed, TI and spacing.
 
-Usage: .venv/bin/python scripts/pair_probe.py [--grid] [--wakesteer BIN] [MODEL_DIR ...]
+Usage: .venv/bin/python scripts/diagnostics/pair_probe.py [--grid] [--wakesteer BIN] [MODEL_DIR ...]
 
 The simplest wake there is, one V80 straight behind another at 5, 7 and 9 D, unyawed, at
 8, 10 and 12 m/s and TI 0.05-0.10, with niayifar and gq4x4. Both backends of `wakesteer
@@ -16,7 +16,7 @@ import pathlib
 
 from farm_power import farm_power
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
+ROOT = pathlib.Path(__file__).resolve().parents[2]
 DIAMETER_M = 80.0
 GRID_ROWS, GRID_COLUMNS = 8, 10
 

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::control::ControlConfig;
 use crate::error::{read_file, Error, Result};
-use crate::record::{Qos, Rotation, Topic};
+use crate::io::record::{Qos, Rotation, Topic};
 use crate::wake::{RotorAverage, Variant};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -41,10 +41,15 @@ pub struct Topics {
     pub depth: u32,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+/// The model an optimiser maximises.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum ObjectiveKind {
+    /// The PyWake-exact wake simulator.
+    #[value(name = "wake")]
     WakeModel,
+    /// The graph-transformer surrogate (`--model`, default the shipped one). It predicts
+    /// power only: ws_eff and ct come out null, and the case's variant is the model's.
     Surrogate,
 }
 
@@ -112,7 +117,7 @@ impl ObjectiveConfig {
     /// (the shipped one when not named).
     pub fn load(
         &self,
-        turbine: &crate::turbine::Turbine,
+        turbine: &crate::farm::turbine::Turbine,
     ) -> Result<Box<dyn crate::objective::FarmModel>> {
         Ok(match self.kind {
             ObjectiveKind::WakeModel => Box::new(crate::wake::WakeModel::new(
@@ -120,16 +125,10 @@ impl ObjectiveConfig {
                 self.variant,
                 self.rotor_average,
             )),
-            ObjectiveKind::Surrogate => {
-                let dir = self
-                    .model
-                    .clone()
-                    .unwrap_or_else(|| PathBuf::from(crate::surrogate::Surrogate::DEFAULT_DIR));
-                Box::new(
-                    crate::surrogate::Surrogate::load(&dir, &candle_core::Device::Cpu)
-                        .map_err(|e| e.within("objective.model"))?,
-                )
-            }
+            ObjectiveKind::Surrogate => Box::new(
+                crate::surrogate::Surrogate::load_or_shipped(self.model.as_deref())
+                    .map_err(|e| e.within("objective.model"))?,
+            ),
         })
     }
 }
@@ -173,9 +172,7 @@ impl NodeConfig {
                 ));
             }
         }
-        self.control
-            .validate()
-            .map_err(|e| Error::invalid("control", e))?;
+        self.control.validate().map_err(|e| e.within("control"))?;
         let minutes = self.recording.rotate_minutes;
         if self.recording.rotate_megabytes == 0 || minutes.is_nan() || minutes <= 0.0 {
             return Err(Error::invalid(
@@ -190,16 +187,16 @@ impl NodeConfig {
     pub fn load_farm(
         &self,
     ) -> Result<(
-        crate::layout::Layout,
-        crate::turbine::Turbine,
+        crate::farm::layout::Layout,
+        crate::farm::turbine::Turbine,
         Box<dyn crate::objective::FarmModel>,
     )> {
-        let (layout, turbine) = crate::layout::Layout::load_with_turbine(&self.layout)?;
+        let (layout, turbine) = crate::farm::layout::Layout::load_with_turbine(&self.layout)?;
         let model = self.objective.load(&turbine)?;
         Ok((layout, turbine, model))
     }
 
-    /// The recorded topics with their QoS (ROS2_INTERFACE.md's defaults).
+    /// The recorded topics with their QoS (docs/ros.md's defaults).
     pub fn recorded_topics(&self) -> Vec<Topic> {
         let t = &self.topics;
         let volatile = Qos {
@@ -236,14 +233,14 @@ impl NodeConfig {
     /// What a recording stores about its session, so that a replay needs nothing else.
     pub fn session_metadata(
         &self,
-        layout: &crate::layout::Layout,
-        turbine: &crate::turbine::Turbine,
+        layout: &crate::farm::layout::Layout,
+        turbine: &crate::farm::turbine::Turbine,
         source: &str,
     ) -> std::collections::BTreeMap<String, String> {
         std::collections::BTreeMap::from([
             (
                 "format_version".to_string(),
-                crate::record::RECORDING_FORMAT_VERSION.to_string(),
+                crate::io::record::RECORDING_FORMAT_VERSION.to_string(),
             ),
             (
                 "config".to_string(),

@@ -1,6 +1,6 @@
 """Where the surrogate's yaw quality goes: each backend's GA optima scored by both backends.
 
-Usage: .venv/bin/python scripts/yaw_gap.py [--model DIR] [--wakesteer BIN]
+Usage: .venv/bin/python scripts/diagnostics/yaw_gap.py [--model DIR] [--wakesteer BIN]
            [--layout FILE] [--ws 8 --wd 270 --ti 0.06] [--seeds 1 2 3]
            [--population 100 --generations 50]
 
@@ -21,7 +21,7 @@ import yaml
 
 from farm_power import farm_power, model_args
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
+ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 parser = argparse.ArgumentParser()
 parser.add_argument("--model", help="surrogate model directory (default: the shipped one)")

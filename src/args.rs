@@ -1,0 +1,406 @@
+//! The `wakesteer` command line's arguments (clap), one struct per command. The library's
+//! enums are the value types, so the CLI has no copies of them.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+use wakesteer::control::config::ObjectiveKind;
+use wakesteer::dataset::Kind;
+use wakesteer::farm::playgen::{Style, PLAYGEN_SPACING};
+use wakesteer::surrogate::evaluate::YawQualitySettings;
+use wakesteer::surrogate::train::TrainSettings;
+use wakesteer::surrogate::DeviceKind;
+use wakesteer::{RotorAverage, Variant};
+
+/// The default log filter. rustdds warns on every send to a peer that is still being
+/// discovered, and on loopback it cannot leave the multicast groups it never joined; hence
+/// its own levels.
+pub const DEFAULT_LOG: &str =
+    "warn,wakesteer=info,rustdds=error,rustdds::network::udp_listener=off,ros2_client::distributions=error";
+
+#[derive(Parser)]
+#[command(
+    name = "wakesteer",
+    version,
+    about = "Wind-farm wake steering: simulate, optimise, control"
+)]
+pub struct Cli {
+    /// Log filter (tracing's env-filter syntax), e.g. `debug` or `wakesteer=trace`; else
+    /// `RUST_LOG`; else wakesteer's INFO lines and its dependencies' warnings (see
+    /// [`DEFAULT_LOG`]).
+    #[arg(long, global = true, env = "WAKESTEER_LOG")]
+    pub log: Option<String>,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Farm power for flow cases in PyWake's golden-case JSON schema, or for a built-in
+    /// Horns Rev 1 example when no cases are given.
+    FarmPower(FarmPowerArgs),
+    /// Optimise yaw for one wind condition and print the result.
+    Optimise(OptimiseArgs),
+    /// Generate a random farm layout in one of PLayGen's styles, or a regular grid.
+    Layout(LayoutArgs),
+    /// Generate a training dataset (or one shard of it).
+    Datagen(DatagenArgs),
+    /// Check or combine datasets.
+    #[command(subcommand)]
+    Dataset(DatasetCommand),
+    /// Run the control core on a recorded wind time series, offline, recording every input
+    /// and decision to MCAP as the node would.
+    DryRun(DryRunArgs),
+    /// Start the ROS 2 controller node `wakesteer_controller` (until Ctrl-C).
+    Run {
+        #[arg(long, default_value = "config/controller.yaml")]
+        config: PathBuf,
+    },
+    /// Start the simulated wind farm, the ROS 2 node `wakesteer_plant`, for its configured
+    /// duration (or until Ctrl-C).
+    Plant {
+        #[arg(long, default_value = "config/plant.yaml")]
+        config: PathBuf,
+    },
+    /// The closed loop on loopback DDS in sim time: the plant steered by the controller,
+    /// then the same wind with steering off; energy, gain and a plot.
+    Demo(DemoArgs),
+    /// Re-run the control core on recordings (files of one session, in order): check every
+    /// decision and setpoint byte for byte and score the decisions with the wake simulator.
+    /// Exits with status 3 when something was not reproduced.
+    Replay(ReplayArgs),
+    /// Train (or resume) the graph-transformer surrogate on wakesteer datasets.
+    Train(TrainArgs),
+    /// The paper's metrics of a trained surrogate: test-split accuracy, direction sweeps,
+    /// attention maps (JSON and PNG).
+    Evaluate(EvaluateArgs),
+}
+
+#[derive(Args)]
+pub struct TrainArgs {
+    /// Dataset directories (train and validation splits are used).
+    #[arg(long, required = true, num_args = 1..)]
+    pub data: Vec<PathBuf>,
+    /// Architecture: paper-small, paper-final, cpu, cpu-deflected, cpu-prior, cpu-prior-ti,
+    /// cpu-prior-rotor, cpu-prior-thrust or tiny (ignored when resuming).
+    #[arg(long, default_value = "cpu")]
+    pub preset: String,
+    /// Total optimiser steps of the run (a resumed run continues to this).
+    #[arg(long, default_value_t = TrainSettings::default().steps)]
+    pub steps: u64,
+    /// Farms per batch.
+    #[arg(long, default_value_t = TrainSettings::default().batch)]
+    pub batch: usize,
+    /// Peak learning rate, reached after the warm-up; a cosine then takes it to 1e-5.
+    #[arg(long, default_value_t = TrainSettings::default().lr)]
+    pub lr: f64,
+    /// Steps of the linear warm-up.
+    #[arg(long, default_value_t = TrainSettings::default().warmup)]
+    pub warmup: u64,
+    /// Validate and checkpoint every this many steps.
+    #[arg(long, default_value_t = TrainSettings::default().validate_every)]
+    pub validate_every: u64,
+    /// Adds this weight times the mean squared relative error of farm power to the
+    /// per-turbine MSE (the accuracy metric is a farm sum); 0: MSE only.
+    #[arg(long, default_value_t = TrainSettings::default().farm_weight)]
+    pub farm_loss_weight: f64,
+    #[arg(long, value_enum, default_value = "cpu")]
+    pub device: DeviceKind,
+    /// Seeds the initial weights, the validation subset and the batch order: on the CPU the
+    /// same data, settings and seed give the same weights, to the bit.
+    #[arg(long, default_value_t = TrainSettings::default().seed)]
+    pub seed: u64,
+    /// Start a new run from this model's weights and config (fine-tuning) instead of
+    /// fresh ones; `--preset` is then ignored, unless `--grow`.
+    #[arg(long)]
+    pub init: Option<PathBuf>,
+    /// With `--init`: take `--preset`'s architecture, a superset of the model's (more pair
+    /// inputs, a message path, deflected wake cones), starting from the model's outputs.
+    #[arg(long, requires = "init")]
+    pub grow: bool,
+    /// Model directory; an existing checkpoint there is resumed.
+    #[arg(short, long)]
+    pub output: PathBuf,
+}
+
+#[derive(Args)]
+pub struct EvaluateArgs {
+    #[arg(long, default_value = wakesteer::surrogate::Surrogate::DEFAULT_DIR)]
+    pub model: PathBuf,
+    /// Dataset directories (their test splits are used).
+    #[arg(long, required = true, num_args = 1..)]
+    pub data: Vec<PathBuf>,
+    /// Directory for the JSON report and the PNG figures.
+    #[arg(long, default_value = "evaluation")]
+    pub plots: PathBuf,
+    #[arg(long, value_enum, default_value = "cpu")]
+    pub device: DeviceKind,
+    /// The yaw-quality GA's population and generations (the paper's 100 and 50).
+    #[arg(long, default_value_t = YawQualitySettings::default().population)]
+    pub yaw_population: usize,
+    #[arg(long, default_value_t = YawQualitySettings::default().generations)]
+    pub yaw_generations: usize,
+    /// The yaw-quality GA's seeds; the report gives their mean and each one's ratio.
+    #[arg(long, num_args = 1.., default_values_t = YawQualitySettings::default().seeds)]
+    pub yaw_seeds: Vec<u64>,
+}
+
+#[derive(Args)]
+pub struct ReplayArgs {
+    #[arg(required = true)]
+    pub recordings: Vec<PathBuf>,
+    /// Write the report as JSON to this file (`-` or no value: standard output, no table).
+    #[arg(long, num_args = 0..=1, default_missing_value = "-")]
+    pub json: Option<PathBuf>,
+    /// Farm power per decision (decided, zero yaw, upper bound) to this PNG.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Evaluations of the strong optimiser behind the upper bound; 0 skips scoring.
+    #[arg(long, default_value_t = 20_000)]
+    pub bound_evaluations: u64,
+}
+
+#[derive(Args)]
+pub struct DemoArgs {
+    /// Sim minutes to run.
+    #[arg(long, default_value_t = 60.0)]
+    pub minutes: f64,
+    /// Sim seconds per wall second.
+    #[arg(long, default_value_t = 60.0)]
+    pub speed: f64,
+    #[arg(long, default_value = "config/controller.yaml")]
+    pub config: PathBuf,
+    #[arg(long, default_value = "config/plant.yaml")]
+    pub plant_config: PathBuf,
+    /// Recording directory (default: the controller configuration's).
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Farm power and yaw offsets over time (default: demo.png in the recording directory).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Also write the summary as JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+}
+
+#[derive(Args)]
+pub struct DryRunArgs {
+    #[arg(long, default_value = "config/controller.yaml")]
+    pub config: PathBuf,
+    /// Wind time series, CSV with the columns t (s), speed (m/s), direction (deg), ti.
+    #[arg(long)]
+    pub wind: PathBuf,
+    /// Turbine ids unavailable throughout.
+    #[arg(long, value_delimiter = ',')]
+    pub unavailable: Vec<String>,
+    /// Recording directory (default: the configuration's).
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+}
+
+#[derive(Args)]
+pub struct DatagenArgs {
+    #[arg(long, value_enum)]
+    pub kind: Kind,
+    /// Number of scenarios (one layout and wind condition each).
+    #[arg(long)]
+    pub scenarios: u64,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    #[arg(long, value_enum, default_value = "niayifar")]
+    pub variant: Variant,
+    #[arg(long, value_enum, default_value = "gq4x4")]
+    pub rotor_average: RotorAverage,
+    #[arg(long, default_value_t = 2)]
+    pub min_turbines: usize,
+    #[arg(long, default_value_t = 100)]
+    pub max_turbines: usize,
+    /// Standard: yaw vectors per scenario (1). Enhanced: GA configurations sampled (100).
+    #[arg(long)]
+    pub samples_per_scenario: Option<usize>,
+    /// Enhanced: GA population and generations (100, 50).
+    #[arg(long)]
+    pub population: Option<usize>,
+    #[arg(long)]
+    pub generations: Option<usize>,
+    /// Scenarios per part file (5000 standard, 50 enhanced).
+    #[arg(long)]
+    pub scenarios_per_file: Option<u64>,
+    /// Write only part files I, I+N, ... (`I/N`), for a cluster's job array.
+    #[arg(long, default_value = "0/1")]
+    pub shard: wakesteer::dataset::Shard,
+    /// Layout styles, drawn uniformly (PLayGen's four when absent).
+    #[arg(long, value_enum, num_args = 1..)]
+    pub styles: Vec<Style>,
+    #[command(flatten)]
+    pub spacing: SpacingArg,
+    /// How wind directions and (standard) yaws are drawn: the paper's, or rich in deep wakes.
+    #[arg(long, value_enum, default_value = "paper")]
+    pub sampling: wakesteer::dataset::Sampling,
+    /// Free-stream wind speeds [m/s] drawn uniformly from LO..HI (the paper's 8 15).
+    #[arg(long, num_args = 2, value_names = ["LO", "HI"], default_values_t = [8.0, 15.0])]
+    pub ws_range: Vec<f64>,
+    /// Turbulence intensities drawn uniformly from LO..HI (the paper's 0.05 0.15).
+    #[arg(long, num_args = 2, value_names = ["LO", "HI"], default_values_t = [0.05, 0.15])]
+    pub ti_range: Vec<f64>,
+    /// Enhanced: the model the GA optimises. With `surrogate`, the GA searches the
+    /// surrogate's optima and the wake model labels them: data where the surrogate is wrong.
+    #[arg(long, value_enum, default_value = "wake")]
+    pub ga_backend: ObjectiveKind,
+    /// Surrogate model directory (with `--ga-backend surrogate`).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Worker threads (default: all cores). The output does not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    #[arg(short, long)]
+    pub output: PathBuf,
+}
+
+#[derive(Subcommand)]
+pub enum DatasetCommand {
+    /// Check checksums, shapes, counts and splits of a dataset directory.
+    Verify { dir: PathBuf },
+    /// Combine shard directories into one dataset.
+    Merge {
+        #[arg(short, long)]
+        output: PathBuf,
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+    },
+}
+
+#[derive(Args)]
+pub struct LayoutArgs {
+    /// Layout style; one of PLayGen's four, drawn at random, when absent.
+    #[arg(long, value_enum)]
+    pub style: Option<Style>,
+    /// Number of turbines; drawn from --min-turbines..=--max-turbines when absent.
+    #[arg(long)]
+    pub turbines: Option<usize>,
+    #[arg(long, default_value_t = 2)]
+    pub min_turbines: usize,
+    #[arg(long, default_value_t = 100)]
+    pub max_turbines: usize,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    #[command(flatten)]
+    pub spacing: SpacingArg,
+    /// Turbine type whose rotor diameter scales the spacings; the V80 when absent.
+    #[arg(long)]
+    pub turbine: Option<PathBuf>,
+    /// Output layout file (YAML, the config/layouts format).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Also draw the layout to this PNG.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+}
+
+#[derive(Args)]
+pub struct SpacingArg {
+    /// A layout's spacing [D], drawn uniformly from LO..HI (PLayGen's 2.5 7).
+    #[arg(long = "spacing-range", num_args = 2, value_names = ["LO", "HI"], default_values_t = PLAYGEN_SPACING)]
+    pub range: Vec<f64>,
+}
+
+impl SpacingArg {
+    pub fn get(&self) -> [f64; 2] {
+        [self.range[0], self.range[1]]
+    }
+}
+
+#[derive(Args)]
+pub struct FarmPowerArgs {
+    /// Case file (docs/wake-model.md §0 schema); `-` reads stdin.
+    #[arg(long)]
+    pub cases: Option<PathBuf>,
+    /// Output file; stdout when absent.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Turbine type file; the built-in V80 when absent.
+    #[arg(long)]
+    pub turbine: Option<PathBuf>,
+    #[arg(long, value_enum, default_value = "wake")]
+    pub backend: ObjectiveKind,
+    /// Surrogate model directory (with `--backend surrogate`).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum OptimiserKind {
+    /// The paper's genetic algorithm.
+    Ga,
+    /// FLORIS-style Serial-Refine.
+    SerialRefine,
+    /// Geometric yaw: no power model.
+    Geometric,
+    /// Seeded Serial-Refine rounds until the budget ends (the controller's default).
+    Anytime,
+}
+
+#[derive(Args)]
+pub struct OptimiseArgs {
+    /// Layout file (YAML or CSV).
+    #[arg(long, default_value = "config/layouts/hornsrev1.yaml")]
+    pub layout: PathBuf,
+    /// Free-stream wind speed [m/s].
+    #[arg(long)]
+    pub ws: f64,
+    /// Wind direction, where the wind comes from [deg].
+    #[arg(long)]
+    pub wd: f64,
+    /// Ambient turbulence intensity [-].
+    #[arg(long)]
+    pub ti: f64,
+    #[arg(long, value_enum, default_value = "niayifar")]
+    pub variant: Variant,
+    #[arg(long, value_enum, default_value = "gq4x4")]
+    pub rotor_average: RotorAverage,
+    #[arg(long, value_enum, default_value = "wake")]
+    pub backend: ObjectiveKind,
+    /// Surrogate model directory (with `--backend surrogate`).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    #[arg(long, value_enum, default_value = "ga")]
+    pub optimiser: OptimiserKind,
+    /// GA population.
+    #[arg(long, default_value_t = 200)]
+    pub population: usize,
+    /// GA generations.
+    #[arg(long, default_value_t = 500)]
+    pub generations: usize,
+    /// GA crossover probability.
+    #[arg(long, default_value_t = 0.7)]
+    pub crossover: f64,
+    /// GA mutation probability.
+    #[arg(long, default_value_t = 0.1)]
+    pub mutation: f64,
+    /// Serial-Refine points per pass.
+    #[arg(long, value_delimiter = ',', default_value = "5,4")]
+    pub passes: Vec<usize>,
+    /// Stop after this many seconds (returns the best so far).
+    #[arg(long)]
+    pub budget_seconds: Option<f64>,
+    /// Stop after this many farm-power evaluations.
+    #[arg(long)]
+    pub budget_evaluations: Option<u64>,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Yaw bounds [deg].
+    #[arg(long, default_value_t = -30.0, allow_hyphen_values = true)]
+    pub yaw_min: f64,
+    #[arg(long, default_value_t = 30.0, allow_hyphen_values = true)]
+    pub yaw_max: f64,
+    /// Turbine ids to treat as unavailable (removed from the farm, commanded 0).
+    #[arg(long, value_delimiter = ',')]
+    pub unavailable: Vec<String>,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Draw the farm with its yawed rotors and the convergence curve to this PNG.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+}

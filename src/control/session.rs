@@ -1,0 +1,186 @@
+//! The session driver: one control core, its schedule and its recorder, clocked by the caller.
+//!
+//! The node (wall or `/clock` time), the dry run (a wind series, tick by tick) and replay (the
+//! recorded log times) all drive a [`Session`], so they share one schedule, one way of
+//! recording and one way of feeding the core. The clock is the `now` each call passes [ns].
+
+use std::path::PathBuf;
+
+use crate::control::config::{NodeConfig, Topics};
+use crate::control::{Controller, Counters, Output, Rejected};
+use crate::error::Result;
+use crate::io::msgs;
+use crate::io::record::Recorder;
+
+/// When setpoints and decisions fall due [ns].
+#[derive(Debug, Clone)]
+pub struct Schedule {
+    control_ns: i64,
+    setpoint_ns: i64,
+    next_decision: Option<i64>,
+    next_setpoint: i64,
+    last: i64,
+}
+
+impl Schedule {
+    pub fn new(control_period: f64, setpoint_period: f64) -> Self {
+        Schedule {
+            control_ns: ((control_period * 1e9).round() as i64).max(1),
+            setpoint_ns: ((setpoint_period * 1e9).round() as i64).max(1),
+            next_decision: None,
+            next_setpoint: 0,
+            last: i64::MIN,
+        }
+    }
+
+    /// (decide, publish setpoints) at `now`. The first decision comes one control period
+    /// after the first call; a late call decides once and skips the periods it missed; time
+    /// running backwards (a restarted simulation) starts the schedule over.
+    pub fn due(&mut self, now: i64) -> (bool, bool) {
+        if now < self.last {
+            tracing::warn!(
+                "time went back by {} s: schedule restarted",
+                (self.last - now) as f64 / 1e9
+            );
+            self.next_decision = None;
+        }
+        self.last = now;
+        let next = *self.next_decision.get_or_insert_with(|| {
+            self.next_setpoint = now;
+            now + self.control_ns
+        });
+        let decide = now >= next;
+        if decide {
+            let behind = (now - next) / self.control_ns;
+            self.next_decision = Some(next + (behind + 1) * self.control_ns);
+        }
+        let publish = decide || now >= self.next_setpoint;
+        if publish {
+            self.next_setpoint = now + self.setpoint_ns;
+        }
+        (decide, publish)
+    }
+}
+
+/// What a [`Session::tick`] produced, for the caller to publish.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Tick {
+    /// Nothing fell due.
+    Idle,
+    /// The setpoints fell due (no decision).
+    Setpoints(msgs::YawSetpoints),
+    /// A decision fell due: its record and the setpoints that go with it.
+    Decision(Box<Output>),
+}
+
+/// What a session did, once finished.
+#[derive(Debug, Clone, Default)]
+pub struct SessionReport {
+    pub decisions: u64,
+    pub counters: Counters,
+    /// The recording's files, in order (none when not recording).
+    pub files: Vec<PathBuf>,
+}
+
+/// One control session: the core, its schedule, and (optionally) the recording of every input
+/// and output.
+pub struct Session<'m> {
+    controller: Controller<'m>,
+    schedule: Schedule,
+    recorder: Option<Recorder>,
+    topics: Topics,
+}
+
+/// Log and publish times in a recording are unsigned; a clock before 1970 records as 0.
+fn log_time(ns: i64) -> u64 {
+    ns.max(0) as u64
+}
+
+impl<'m> Session<'m> {
+    /// A session with `config`'s periods and topics over `controller`, recording to
+    /// `recorder` if given.
+    pub fn new(
+        config: &NodeConfig,
+        controller: Controller<'m>,
+        recorder: Option<Recorder>,
+    ) -> Self {
+        Session {
+            controller,
+            schedule: Schedule::new(config.control_period, config.setpoint_period),
+            recorder,
+            topics: config.topics.clone(),
+        }
+    }
+
+    pub fn controller(&self) -> &Controller<'m> {
+        &self.controller
+    }
+
+    /// Records a wind message received at `now` and feeds it to the core. The outer error is
+    /// the recording's; the inner one says why the core refused the message.
+    pub fn on_wind(&mut self, now: i64, msg: &msgs::WindCondition) -> Result<Result<(), Rejected>> {
+        if let Some(rec) = &mut self.recorder {
+            let stamp = log_time(msg.header.stamp.as_nanos());
+            rec.write(&self.topics.wind_condition, log_time(now), stamp, msg)?;
+        }
+        Ok(self.controller.on_wind(now, msg))
+    }
+
+    /// As [`Session::on_wind`], for turbine states.
+    pub fn on_turbines(
+        &mut self,
+        now: i64,
+        msg: &msgs::TurbineStates,
+    ) -> Result<Result<(), Rejected>> {
+        if let Some(rec) = &mut self.recorder {
+            let stamp = log_time(msg.header.stamp.as_nanos());
+            rec.write(&self.topics.turbine_states, log_time(now), stamp, msg)?;
+        }
+        Ok(self.controller.on_turbines(now, msg))
+    }
+
+    /// Whatever the schedule says is due at `now`: a decision, setpoints, or nothing.
+    pub fn tick(&mut self, now: i64) -> Result<Tick> {
+        Ok(match self.schedule.due(now) {
+            (true, _) => Tick::Decision(Box::new(self.decide(now)?)),
+            (false, true) => Tick::Setpoints(self.setpoints(now)?),
+            (false, false) => Tick::Idle,
+        })
+    }
+
+    /// A decision at `now`, recorded with its setpoints and flushed, so that a killed process
+    /// loses nothing already decided. Replay calls it where the recording decided.
+    pub fn decide(&mut self, now: i64) -> Result<Output> {
+        let out = self.controller.decide(now);
+        if let Some(rec) = &mut self.recorder {
+            let t = log_time(now);
+            rec.write(&self.topics.decision, t, t, &out.decision)?;
+            rec.write(&self.topics.yaw_setpoints, t, t, &out.setpoints)?;
+            rec.flush()?;
+        }
+        Ok(out)
+    }
+
+    /// The setpoints commanded at `now`, recorded.
+    pub fn setpoints(&mut self, now: i64) -> Result<msgs::YawSetpoints> {
+        let sp = self.controller.setpoints(now);
+        if let Some(rec) = &mut self.recorder {
+            let t = log_time(now);
+            rec.write(&self.topics.yaw_setpoints, t, t, &sp)?;
+        }
+        Ok(sp)
+    }
+
+    /// Ends the session, closing the recording.
+    pub fn finish(self) -> Result<SessionReport> {
+        let files = match self.recorder {
+            Some(rec) => rec.finish()?,
+            None => Vec::new(),
+        };
+        Ok(SessionReport {
+            decisions: self.controller.decisions(),
+            counters: self.controller.counters,
+            files,
+        })
+    }
+}

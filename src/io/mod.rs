@@ -1,0 +1,7 @@
+//! What crosses the project's edges as files or bytes: the `wakesteer_msgs` messages
+//! ([`msgs`]), MCAP recordings of them ([`record`]) and flow-case files in PyWake's golden-case
+//! schema ([`cases`]).
+
+pub mod cases;
+pub mod msgs;
+pub mod record;

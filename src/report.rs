@@ -1,0 +1,336 @@
+//! What the commands print: each result as the text (or JSON) a person reads, built here so
+//! that `main.rs` only parses arguments and calls the library.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use crate::control::dry_run::{predicted_gain, DryRunReport};
+use crate::control::replay::Report as ReplayReport;
+use crate::dataset::{Manifest, RunReport, Spec};
+use crate::error::Result;
+use crate::farm::layout::Layout;
+use crate::farm::playgen::{LayoutStats, Style};
+use crate::farm::turbine::Turbine;
+use crate::io::msgs;
+use crate::objective::{FarmModel, WindCondition};
+use crate::optimise::{FarmOutcome, Optimiser};
+use crate::ros::DemoSummary;
+use crate::wake::{RotorAverage, Variant, WakeModel};
+
+/// `farm-power` with no cases: Horns Rev 1 at 8 m/s from the west, each variant and rotor
+/// average, unyawed.
+pub fn hornsrev1_example(turbine: &Turbine) -> Result<String> {
+    let layout: Layout =
+        serde_norway::from_str(include_str!("../config/layouts/hornsrev1.yaml"))
+            .map_err(|e| crate::Error::invalid("built-in Horns Rev 1 layout", e.to_string()))?;
+    let wind = WindCondition::new(8.0, 270.0, 0.06);
+    let mut s = format!(
+        "Horns Rev 1, {} x {}, ws {} m/s, wd {} deg, TI {}\n",
+        layout.len(),
+        turbine.name,
+        wind.ws,
+        wind.wd,
+        wind.ti
+    );
+    let _ = writeln!(
+        s,
+        "{:<11} {:<7} {:>14} {:>14} {:>8}",
+        "variant", "rotor", "farm power MW", "free MW", "eff %"
+    );
+    for variant in [Variant::Niayifar, Variant::Bastankhah] {
+        for ra in [RotorAverage::Gq4x4, RotorAverage::Centre] {
+            let model = WakeModel::new(turbine.clone(), variant, ra);
+            let r = model
+                .prepare(&layout.positions(), wind)?
+                .evaluate(&vec![0.0; layout.len()])?;
+            let free = turbine.operating_point(wind.ws, 1.0).power * layout.len() as f64;
+            crate::error::ensure_finite("farm power", &r.farm_power)?;
+            let _ = writeln!(
+                s,
+                "{:<11} {:<7} {:>14.4} {:>14.4} {:>8.2}",
+                variant.as_str(),
+                ra.as_str(),
+                r.farm_power[0] / 1e6,
+                free / 1e6,
+                100.0 * r.farm_power[0] / free
+            );
+        }
+    }
+    Ok(s)
+}
+
+/// One `optimise` run, for its table, its JSON and its figure.
+pub struct OptimiseRun<'a> {
+    pub layout: &'a Layout,
+    pub available: &'a [bool],
+    pub wind: WindCondition,
+    pub optimiser: &'a Optimiser,
+    pub model: &'a dyn FarmModel,
+    pub variant: Variant,
+    pub rotor_average: RotorAverage,
+    pub result: &'a FarmOutcome,
+}
+
+impl OptimiseRun<'_> {
+    pub fn json(&self) -> serde_json::Value {
+        let o = &self.result.outcome;
+        serde_json::json!({
+            "turbine_ids": self.layout.ids(),
+            "yaw": self.result.yaw,
+            "available": self.available,
+            "farm_power": o.farm_power,
+            "baseline_farm_power": o.baseline_farm_power,
+            "gain": o.gain(),
+            "evaluations": o.evaluations,
+            "seconds": o.seconds,
+            "history": o.history,
+            "optimiser": self.optimiser.name(),
+            "backend": self.model.name(),
+            "variant": self.variant.as_str(),
+            "rotor_average": self.rotor_average.as_str(),
+            "wind": self.wind,
+        })
+    }
+
+    /// The yawed turbines (the others stay at 0) and the totals.
+    pub fn table(&self) -> String {
+        let (o, w) = (&self.result.outcome, &self.wind);
+        let mut s = format!(
+            "{}: {} turbines ({} available), ws {} m/s, wd {} deg, TI {}; {} / {} / {}\n",
+            self.layout.name,
+            self.layout.len(),
+            self.available.iter().filter(|a| **a).count(),
+            w.ws,
+            w.wd,
+            w.ti,
+            self.model.name(),
+            self.variant.as_str(),
+            self.rotor_average.as_str()
+        );
+        let _ = writeln!(s, "{:<8} {:>9}", "turbine", "yaw deg");
+        let ids = self.layout.ids();
+        for ((id, y), a) in ids.iter().zip(&self.result.yaw).zip(self.available) {
+            if *y != 0.0 || !a {
+                let note = if *a { "" } else { "  (unavailable)" };
+                let _ = writeln!(s, "{id:<8} {y:>9.2}{note}");
+            }
+        }
+        let _ = writeln!(s, "(turbines not listed stay at 0)");
+        let _ = writeln!(
+            s,
+            "{}: farm power {:.4} MW, baseline {:.4} MW, gain {:+.3} %, {} evaluations in {:.2} s",
+            self.optimiser.name(),
+            o.farm_power / 1e6,
+            o.baseline_farm_power / 1e6,
+            100.0 * o.gain(),
+            o.evaluations,
+            o.seconds
+        );
+        s
+    }
+
+    /// The farm with its yawed rotors and the convergence curve, as PNG.
+    pub fn save_figure(&self, xy: &[[f64; 2]], path: &Path) -> Result<()> {
+        let shown: Vec<f64> = self
+            .result
+            .yaw
+            .iter()
+            .zip(self.available)
+            .map(|(y, a)| if *a { *y } else { f64::NAN })
+            .collect();
+        let title = format!(
+            "{}: {} at {} m/s, gain {:+.2} %",
+            self.layout.name,
+            self.optimiser.name(),
+            self.wind.ws,
+            100.0 * self.result.outcome.gain()
+        );
+        crate::plot::FarmFigure {
+            title: &title,
+            xy,
+            yaw: &shown,
+            wd: Some(self.wind.wd),
+            rotor_diameter: self.model.rotor_diameter(),
+            history: &self.result.outcome.history,
+        }
+        .save(path)
+    }
+}
+
+pub fn layout_made(style: Style, stats: &LayoutStats, turbines: usize, output: &Path) -> String {
+    format!(
+        "{}: {} turbines, nearest-neighbour spacing {:.2}..{:.2} D (median {:.2}), extent {:.1} D -> {}",
+        style.as_str(),
+        turbines,
+        stats.min_spacing,
+        stats.max_spacing,
+        stats.median_spacing,
+        stats.extent,
+        output.display()
+    )
+}
+
+/// `datagen`'s closing line: `mine` of the dataset's `files` were this shard's.
+pub fn dataset_made(spec: &Spec, r: &RunReport, mine: u64, files: u64, output: &Path) -> String {
+    format!(
+        "{} dataset: {} scenarios, {} samples in {} of {} files -> {} ({:.1} s, {:.1} scenarios/s)",
+        spec.kind.as_str(),
+        r.scenarios,
+        r.manifest.totals.samples,
+        mine,
+        files,
+        output.display(),
+        r.seconds,
+        r.scenarios as f64 / r.seconds.max(1e-9)
+    )
+}
+
+pub fn dataset_verified(dir: &Path, m: &Manifest) -> String {
+    let splits: Vec<String> = m
+        .totals
+        .split_samples
+        .iter()
+        .map(|(k, v)| format!("{k} {v}"))
+        .collect();
+    format!(
+        "{}: OK, {} files, {} scenarios, {} samples ({}), {}",
+        dir.display(),
+        m.files.len(),
+        m.totals.scenarios,
+        m.totals.samples,
+        splits.join(", "),
+        if m.complete {
+            "complete"
+        } else {
+            "partial (a shard)"
+        }
+    )
+}
+
+pub fn dataset_merged(output: &Path, m: &Manifest) -> String {
+    format!(
+        "merged {} files ({} scenarios, {} samples) into {}{}",
+        m.files.len(),
+        m.totals.scenarios,
+        m.totals.samples,
+        output.display(),
+        if m.complete {
+            ""
+        } else {
+            "; some parts are still missing"
+        }
+    )
+}
+
+/// One dry-run decision, `t` seconds after the start.
+pub fn decision_line(d: &msgs::Decision, t: f64) -> String {
+    format!(
+        "decision {} t={:.0}s wd={:.1} ws={:.2} gain={:+.2}% evaluations={}{}",
+        d.sequence,
+        t,
+        d.wind.direction,
+        d.wind.speed,
+        100.0 * predicted_gain(d),
+        d.evaluations,
+        if d.fallback.is_empty() {
+            String::new()
+        } else {
+            format!(" fallback: {}", d.fallback)
+        }
+    )
+}
+
+pub fn dry_run_summary(r: &DryRunReport) -> String {
+    let (s, c) = (&r.session, &r.session.counters);
+    format!(
+        "{} decisions ({} fallbacks), mean predicted gain {:+.2} %, invalid messages: {} wind, {} turbine states; recorded {}",
+        s.decisions,
+        c.fallbacks,
+        100.0 * r.mean_gain,
+        c.invalid_wind,
+        c.invalid_turbines,
+        s.files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(", ")
+    )
+}
+
+pub fn demo_summary(s: &DemoSummary) -> String {
+    let mut out = format!(
+        "{:.1} sim-minutes in {:.1} s of wall time ({:.0}x)\n",
+        s.sim_seconds / 60.0,
+        s.wall_seconds,
+        s.sim_seconds / s.wall_seconds
+    );
+    let _ = writeln!(
+        out,
+        "energy with steering {:.4} MWh, without {:.4} MWh: gain {:+.2} %",
+        s.energy_steering_mwh,
+        s.energy_greedy_mwh,
+        100.0 * s.gain
+    );
+    let _ = writeln!(
+        out,
+        "{} decisions, {} fallbacks; invalid messages: {} wind, {} turbine states",
+        s.decisions, s.fallbacks, s.invalid_wind, s.invalid_turbine_states
+    );
+    for f in &s.recordings {
+        let _ = writeln!(out, "recorded {}", f.display());
+    }
+    out
+}
+
+/// The replay's table, one row a decision, and its totals; `seconds` is the replay's wall time.
+pub fn replay_table(r: &ReplayReport, seconds: f64) -> String {
+    let mw = |p: Option<f64>| p.map_or("-".to_string(), |p| format!("{:.3}", p / 1e6));
+    let mut s = format!(
+        "{:>5} {:>8} {:>6} {:>5} {:>11} {:>9} {:>9}  {:<10} fallback\n",
+        "seq", "t [s]", "wd", "ws", "decided MW", "zero MW", "bound MW", "reproduced"
+    );
+    for d in &r.per_decision {
+        let _ = writeln!(
+            s,
+            "{:>5} {:>8.1} {:>6} {:>5} {:>11} {:>9} {:>9}  {:<10} {}",
+            d.sequence,
+            d.t,
+            d.wind.map_or("-".into(), |w| format!("{:.1}", w.wd)),
+            d.wind.map_or("-".into(), |w| format!("{:.2}", w.ws)),
+            mw(d.power_decided),
+            mw(d.power_zero),
+            mw(d.power_bound),
+            if d.reproduced { "yes" } else { "NO" },
+            d.fallback
+        );
+    }
+    let pct = |g: Option<f64>| g.map_or("-".to_string(), |g| format!("{:+.2} %", 100.0 * g));
+    let _ = writeln!(
+        s,
+        "{} messages ({} undecodable); decisions reproduced {}/{}, setpoints {}/{}; {} fallbacks",
+        r.messages,
+        r.undecodable,
+        r.decisions_reproduced,
+        r.decisions,
+        r.setpoints_reproduced,
+        r.setpoints,
+        r.fallbacks
+    );
+    let _ = writeln!(
+        s,
+        "scored by {}: mean gain over zero yaw {} decided, {} bound ({} evaluations); captured {}",
+        r.scoring_model,
+        pct(r.mean_gain_decided),
+        pct(r.mean_gain_bound),
+        r.bound_evaluations,
+        r.captured
+            .map_or("-".to_string(), |c| format!("{:.1} %", 100.0 * c))
+    );
+    let _ = writeln!(
+        s,
+        "replayed in {seconds:.2} s ({:.1} decisions/s{})",
+        r.decisions as f64 / seconds,
+        if r.bound_evaluations > 0 {
+            ", scoring included"
+        } else {
+            ""
+        }
+    );
+    s
+}

@@ -1,0 +1,112 @@
+//! The plant node `wakesteer_plant`: the simulated farm ([`crate::plant`]) on DDS, with the
+//! sim clock it publishes on `/clock`.
+
+use std::future::Future;
+use std::time::Duration;
+
+use futures::StreamExt;
+
+use super::{clock_qos, context_from_env, create_node, create_topic, qos};
+use crate::error::{Error, Result};
+use crate::io::msgs;
+use crate::plant::{Plant, PlantConfig, Trace};
+
+/// Runs the plant node `wakesteer_plant` for its configured duration (or until `stop`):
+/// sim time advances one step per `step / speed` wall seconds and goes out on `/clock`, with
+/// wind and turbine states every publish period. Returns the plant's trace.
+pub async fn run_plant(config: PlantConfig, stop: impl Future<Output = ()>) -> Result<Trace> {
+    let (layout, model) = config.load_farm()?;
+    let mut plant = Plant::new(&config, &layout, model)?;
+    let context = context_from_env()?;
+    let mut node = create_node(&context, "wakesteer_plant")?;
+    let t = &config.topics;
+    let pkg = "wakesteer_msgs";
+    let output = qos(t.depth, false);
+    let wind_topic = create_topic(&mut node, &t.wind_condition, pkg, "WindCondition", &output)?;
+    let states_topic = create_topic(&mut node, &t.turbine_states, pkg, "TurbineStates", &output)?;
+    let setpoints_topic = create_topic(
+        &mut node,
+        &t.yaw_setpoints,
+        pkg,
+        "YawSetpoints",
+        &qos(1, true),
+    )?;
+    let clock_topic = create_topic(
+        &mut node,
+        &t.clock,
+        "rosgraph_msgs",
+        "Clock",
+        &clock_qos(true),
+    )?;
+    let wind_pub = node
+        .create_publisher::<msgs::WindCondition>(&wind_topic, None)
+        .map_err(Error::ros("publisher of wind"))?;
+    let states_pub = node
+        .create_publisher::<msgs::TurbineStates>(&states_topic, None)
+        .map_err(Error::ros("publisher of turbine states"))?;
+    let clock_pub = node
+        .create_publisher::<msgs::Clock>(&clock_topic, None)
+        .map_err(Error::ros("publisher of the clock"))?;
+    let setpoints_sub = node
+        .create_subscription::<msgs::YawSetpoints>(&setpoints_topic, None)
+        .map_err(Error::ros("subscribing to setpoints"))?;
+    let mut setpoints = Box::pin(setpoints_sub.async_stream());
+    let publish_clock = |now: i64| {
+        clock_pub.async_publish(msgs::Clock {
+            clock: msgs::Time::from_nanos(now),
+        })
+    };
+    tokio::pin!(stop);
+
+    if config.wait_for_controller > 0.0 {
+        // Hold sim time at 0 until setpoints show that a controller hears the clock.
+        let deadline =
+            tokio::time::Instant::now() + Duration::from_secs_f64(config.wait_for_controller);
+        let mut tick = tokio::time::interval(Duration::from_millis(100));
+        loop {
+            tokio::select! {
+                Some(r) = setpoints.next() => if let Ok((sp, _)) = r {
+                    if let Err(e) = plant.command(&sp) { tracing::warn!("{e}"); }
+                    break;
+                },
+                _ = tick.tick() => {
+                    if tokio::time::Instant::now() > deadline {
+                        tracing::warn!("no controller after {} s: starting without one", config.wait_for_controller);
+                        break;
+                    }
+                    publish_clock(0).await.map_err(Error::ros("publishing clock"))?;
+                }
+                _ = &mut stop => return Ok(plant.trace),
+            }
+        }
+    }
+    tracing::info!(
+        "wakesteer_plant up: {} turbines, {} s of sim time at {}x",
+        layout.len(),
+        config.duration,
+        config.speed
+    );
+    let mut tick = tokio::time::interval(Duration::from_secs_f64(config.step / config.speed));
+    tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    while !plant.finished() {
+        tokio::select! {
+            Some(r) = setpoints.next() => match r {
+                Ok((sp, _)) => if let Err(e) = plant.command(&sp) { tracing::warn!("{e}"); },
+                Err(e) => tracing::warn!("setpoints not decoded: {e:?}"),
+            },
+            _ = tick.tick() => {
+                publish_clock(plant.now()).await.map_err(Error::ros("publishing clock"))?;
+                if let Some(m) = plant.advance()? {
+                    wind_pub.async_publish(m.wind).await.map_err(Error::ros("publishing wind"))?;
+                    states_pub.async_publish(m.states).await.map_err(Error::ros("publishing turbine states"))?;
+                }
+            }
+            _ = &mut stop => break,
+        }
+    }
+    drop(setpoints);
+    drop((setpoints_sub, wind_pub, states_pub, clock_pub));
+    drop(node);
+    drop(context);
+    Ok(plant.trace)
+}

@@ -1,0 +1,34 @@
+//! Helpers shared by the integration tests: scratch directories and the `wakesteer` binary.
+#![allow(dead_code)] // each test binary uses its own subset
+
+use std::ffi::OsStr;
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+/// A fresh, empty directory for one test, unique to this process.
+pub fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("wakesteer-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Runs the `wakesteer` binary built for these tests.
+pub fn wakesteer<S: AsRef<OsStr>>(args: impl IntoIterator<Item = S>) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_wakesteer"))
+        .args(args)
+        .output()
+        .expect("the wakesteer binary runs")
+}
+
+/// Runs `wakesteer` and returns its standard output, failing the test (with its standard
+/// error) if it did not succeed.
+pub fn wakesteer_ok<S: AsRef<OsStr>>(args: impl IntoIterator<Item = S>) -> Vec<u8> {
+    let out = wakesteer(args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out.stdout
+}
