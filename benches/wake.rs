@@ -66,7 +66,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| farm_model.farm_power_batch(&yaw, &mut farm).unwrap())
     });
     // The presets a CPU can run in a benchmark's time: the `cpu` family.
-    for &preset in ModelConfig::PRESETS.iter().filter(|p| p.starts_with("cpu")) {
+    for preset in ModelConfig::preset_names().filter(|p| p.starts_with("cpu")) {
         let dir = std::env::temp_dir().join(format!("wakesteer-bench-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let config = SurrogateConfig {

@@ -82,8 +82,8 @@ pub struct TrainArgs {
     /// Dataset directories (train and validation splits are used).
     #[arg(long, required = true, num_args = 1..)]
     pub data: Vec<PathBuf>,
-    /// Architecture: paper-small, paper-final, cpu, cpu-deflected, cpu-prior, cpu-prior-ti,
-    /// cpu-prior-rotor, cpu-prior-thrust or tiny (ignored when resuming).
+    /// Architecture: one of the presets (docs/surrogate.md; `cpu-prior-power` is the shipped
+    /// model's), ignored when resuming.
     #[arg(long, default_value = "cpu")]
     pub preset: String,
     /// Total optimiser steps of the run (a resumed run continues to this).

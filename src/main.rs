@@ -434,7 +434,7 @@ fn train(args: TrainArgs) -> Result<()> {
         format!(
             "unknown preset {:?}; presets: {}",
             args.preset,
-            ModelConfig::PRESETS.join(", ")
+            ModelConfig::preset_names().collect::<Vec<_>>().join(", ")
         )
     })?;
     let settings = TrainSettings {

@@ -17,7 +17,7 @@ use wakesteer::farm::turbine::Turbine;
 use wakesteer::optimise::{optimise_farm, Budget, Optimiser};
 use wakesteer::surrogate::evaluate::{evaluate, Report, YawQualitySettings};
 use wakesteer::surrogate::model::{
-    Deflection, FeatureScale, PairInputs, PriorThrust, WakeCone, WakePrior,
+    Deflection, FeatureScale, NiayifarChannel, PairInputs, Prior, PriorThrust, WakeCone, WakePrior,
 };
 use wakesteer::surrogate::train::{
     accuracy, batch, load_samples, loss, train, zero_output_layer, Accuracy, InitFrom,
@@ -27,6 +27,12 @@ use wakesteer::surrogate::{
     GraphTransformer, ModelConfig, Normalisation, Surrogate, SurrogateConfig,
 };
 use wakesteer::{FarmModel, RotorAverage, Variant, WakeModel, WindCondition};
+
+/// The prior's thrust of cones that have the Niayifar channel.
+fn prior_thrust_mut(cone: &mut WakeCone) -> &mut Option<PriorThrust> {
+    let prior = cone.deflection.as_mut().unwrap().prior.as_mut().unwrap();
+    &mut prior.niayifar.as_mut().unwrap().thrust
+}
 
 /// A fresh model whose parameters all come from one seeded generator (candle's own
 /// initialisation is unseeded on the CPU), away from their neat initial values (unit norms,
@@ -205,6 +211,7 @@ fn deflected_wake_cones_follow_the_wake_simulators_wake() {
             Some(Deflection {
                 thrust: 0.8,
                 degrees_per_unit: norm.yaw_scale,
+                prior: None,
             }),
             wake_centre,
         ),
@@ -214,10 +221,6 @@ fn deflected_wake_cones_follow_the_wake_simulators_wake() {
                 diameters_per_unit: norm.coordinate_scale / d,
                 spreads: vec![0.04],
                 deflection,
-                prior: false,
-                prior_ti: None,
-                prior_rotor_average: false,
-                prior_thrust: None,
             }),
             ..tiny()
         };
@@ -277,14 +280,17 @@ fn wake_prior_is_the_wake_simulators_squared_sum() {
             deflection: Some(Deflection {
                 thrust: ct,
                 degrees_per_unit: norm.yaw_scale,
+                prior: Some(Prior {
+                    rotor_average: true,
+                    niayifar: Some(NiayifarChannel {
+                        ti: FeatureScale {
+                            mean: norm.ti_mean,
+                            scale: norm.ti_scale,
+                        },
+                        thrust: None,
+                    }),
+                }),
             }),
-            prior: true,
-            prior_ti: Some(FeatureScale {
-                mean: norm.ti_mean,
-                scale: norm.ti_scale,
-            }),
-            prior_rotor_average: true,
-            prior_thrust: None,
         }),
         ..tiny()
     };
@@ -375,7 +381,7 @@ fn prior_thrust_passes_are_the_wake_simulators_cascade() {
     let with_passes = |passes| {
         let cfg = ModelConfig::preset("cpu-prior-thrust").unwrap();
         let mut cone = cfg.wake_cone.unwrap();
-        cone.prior_thrust = Some(PriorThrust::new(&v80, ws_scale, passes));
+        *prior_thrust_mut(&mut cone) = Some(PriorThrust::new(&v80, ws_scale, passes));
         PairInputs::new(&ModelConfig {
             wake_cone: Some(cone),
             ..tiny()
@@ -1060,7 +1066,7 @@ fn growing_starts_from_the_models_outputs(
     // decoder's output layer starts at zero, so the model starts from the prior alone.
     let mut with_power = tiny();
     let cone = with_power.wake_cone.as_mut().unwrap();
-    cone.prior_thrust.as_mut().unwrap().curve_power = Some(Turbine::v80().power);
+    prior_thrust_mut(cone).as_mut().unwrap().curve_power = Some(Turbine::v80().power);
     let powered = temp_dir("surrogate-grown-power");
     train(
         &data,

@@ -17,8 +17,11 @@
 //! `model.safetensors`, `config.json` (architecture, normalisation, turbine) and
 //! `metrics.json`.
 
+pub mod config;
 pub mod evaluate;
+pub mod layers;
 pub mod model;
+pub mod prior;
 pub mod train;
 
 use std::collections::HashMap;
@@ -32,7 +35,8 @@ use serde::{Deserialize, Serialize};
 use crate::error::{read_bytes, read_file, write_file, Error, Result};
 use crate::farm::turbine::Turbine;
 use crate::objective::{check_yaw_batch, FarmModel, FarmPower, WindCondition, WindFrame};
-pub use model::{GraphTransformer, ModelConfig};
+pub use config::{ModelConfig, PRESETS};
+pub use model::GraphTransformer;
 
 /// How raw quantities become features and targets.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -153,11 +157,11 @@ impl SurrogateConfig {
                 n.yaw_scale,
             ));
         }
-        if let Some(ti) = &cone.prior_ti {
+        if let Some(ti) = cone.niayifar().map(|c| c.ti) {
             restated.push(("wake_cone.prior_ti.mean", ti.mean, n.ti_mean));
             restated.push(("wake_cone.prior_ti.scale", ti.scale, n.ti_scale));
         }
-        if let Some(thrust) = &cone.prior_thrust {
+        if let Some(thrust) = cone.prior_thrust() {
             restated.push(("wake_cone.prior_thrust.ws.mean", thrust.ws.mean, n.ws_mean));
             restated.push((
                 "wake_cone.prior_thrust.ws.scale",
