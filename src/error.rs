@@ -85,6 +85,14 @@ pub fn read_file(path: &std::path::Path) -> Result<String> {
     std::fs::read_to_string(path).map_err(Error::io(path))
 }
 
+/// Reads a YAML file into `T`; a syntax or schema error names the file.
+pub fn read_yaml<T: serde::de::DeserializeOwned>(path: &std::path::Path) -> Result<T> {
+    serde_norway::from_str(&read_file(path)?).map_err(|e| Error::Parse {
+        path: path.to_owned(),
+        reason: e.to_string(),
+    })
+}
+
 /// Writes a whole file, mapping the failure to [`Error::Io`] with its path.
 pub fn write_file(path: &std::path::Path, contents: impl AsRef<[u8]>) -> Result<()> {
     std::fs::write(path, contents).map_err(Error::io(path))

@@ -13,7 +13,7 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use crate::control::config::Topics;
-use crate::error::{read_file, Error, Result};
+use crate::error::{read_yaml, Error, Result};
 use crate::farm::layout::Layout;
 use crate::io::msgs::{self, Header, Time};
 use crate::objective::{angle_diff, available_power_batch, WindCondition};
@@ -157,11 +157,7 @@ impl Default for WindGenerator {
 impl PlantConfig {
     /// Reads and validates a configuration; relative paths are resolved against its folder.
     pub fn load(path: &Path) -> Result<Self> {
-        let text = read_file(path)?;
-        let mut config: PlantConfig = serde_norway::from_str(&text).map_err(|e| Error::Parse {
-            path: path.to_owned(),
-            reason: e.to_string(),
-        })?;
+        let mut config: PlantConfig = read_yaml(path)?;
         let dir = path.parent().unwrap_or(Path::new("."));
         config.layout = dir.join(&config.layout);
         if let WindSource::Csv { path: csv } = &mut config.wind {

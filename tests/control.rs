@@ -50,18 +50,23 @@ fn controller(m: &WakeModel, config: ControlConfig) -> Controller<'_> {
     Controller::new(config, ids, xy, m).unwrap()
 }
 
+/// A controller free to steer in one decision (a 30° step), fed aligned wind at 8 m/s and
+/// turbine states with `available` at t = 0.
+fn fed<'m>(m: &'m WakeModel, available: &[bool]) -> Controller<'m> {
+    let config = ControlConfig {
+        max_step: 30.0,
+        ..Default::default()
+    };
+    let mut c = controller(m, config);
+    c.on_wind(0, &wind(8.0, 270.0)).unwrap();
+    c.on_turbines(0, &states(available)).unwrap();
+    c
+}
+
 #[test]
 fn aligned_wind_steers_with_a_predicted_gain_within_bounds() {
     let m = model();
-    let mut c = controller(
-        &m,
-        ControlConfig {
-            max_step: 30.0,
-            ..Default::default()
-        },
-    );
-    c.on_wind(0, &wind(8.0, 270.0)).unwrap();
-    c.on_turbines(0, &states(&[true; 3])).unwrap();
+    let mut c = fed(&m, &[true; 3]);
     let out = c.decide(S);
     let d = &out.decision;
     assert_eq!(d.fallback, "");
@@ -102,15 +107,7 @@ fn aligned_wind_steers_with_a_predicted_gain_within_bounds() {
 #[test]
 fn unavailable_turbines_are_commanded_zero_and_absent_from_the_farm() {
     let m = model();
-    let mut c = controller(
-        &m,
-        ControlConfig {
-            max_step: 30.0,
-            ..Default::default()
-        },
-    );
-    c.on_wind(0, &wind(8.0, 270.0)).unwrap();
-    c.on_turbines(0, &states(&[false, true, true])).unwrap();
+    let mut c = fed(&m, &[false, true, true]);
     let d = c.decide(S).decision;
     assert_eq!(d.available, [false, true, true]);
     assert_eq!(d.yaw_offset[0], 0.0);
@@ -129,6 +126,14 @@ fn unavailable_turbines_are_commanded_zero_and_absent_from_the_farm() {
     assert!(d.yaw_offset[1] != 0.0, "B now leads and steers");
 }
 
+/// Decides at `now`: a fallback whose reason says `why`, every offset 0.
+fn falls_back(c: &mut Controller, now: i64, why: &str) {
+    let out = c.decide(now);
+    let reason = &out.decision.fallback;
+    assert!(reason.contains(why), "{reason:?} lacks {why:?}");
+    assert_eq!(out.setpoints.yaw_offset, [0.0; 3]);
+}
+
 #[test]
 fn stale_or_invalid_wind_falls_back_to_zero_with_a_reason() {
     let m = model();
@@ -138,13 +143,7 @@ fn stale_or_invalid_wind_falls_back_to_zero_with_a_reason() {
     c.on_wind(0, &wind(8.0, 270.0)).unwrap();
     assert!(c.decide(S).setpoints.yaw_offset.iter().any(|y| *y != 0.0));
     c.on_turbines(40 * S, &states(&[true; 3])).unwrap();
-    let out = c.decide(40 * S);
-    assert!(
-        out.decision.fallback.contains("stale wind data"),
-        "{}",
-        out.decision.fallback
-    );
-    assert_eq!(out.setpoints.yaw_offset, [0.0; 3]);
+    falls_back(&mut c, 40 * S, "stale wind data");
 
     for (bad, field) in [
         (wind(f64::NAN, 270.0), "ws"),
@@ -154,13 +153,7 @@ fn stale_or_invalid_wind_falls_back_to_zero_with_a_reason() {
         c.on_wind(41 * S, &wind(8.0, 270.0)).unwrap();
         let e = c.on_wind(41 * S, &bad).unwrap_err();
         assert!(e.0.contains(field), "{e}");
-        let out = c.decide(41 * S);
-        assert!(
-            out.decision.fallback.contains("invalid wind message"),
-            "{}",
-            out.decision.fallback
-        );
-        assert_eq!(out.setpoints.yaw_offset, [0.0; 3]);
+        falls_back(&mut c, 41 * S, "invalid wind message");
     }
     assert_eq!(c.counters.invalid_wind, 3);
     c.on_wind(42 * S, &wind(8.0, 270.0)).unwrap();

@@ -1,7 +1,8 @@
 //! Datasets: byte-identical regardless of threads and sharding, verified, and physically right.
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use wakesteer::dataset::{self, Kind, Sampling, Shard, Spec, WindRanges};
 use wakesteer::farm::playgen::{LayoutStats, Style, PLAYGEN_SPACING};
@@ -325,18 +326,13 @@ fn a_manifest_from_before_sampling_existed_reads_as_the_papers() {
     std::fs::remove_dir_all(dir).unwrap();
 }
 
-fn wakesteer(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_wakesteer"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+use common::wakesteer;
 
 #[test]
 fn verify_catches_corruption_and_missing_parts() {
     let dir = tmp("verify");
     let d = dir.to_str().unwrap();
-    let out = wakesteer(&[
+    let out = wakesteer([
         "datagen",
         "--kind",
         "standard",
@@ -357,7 +353,7 @@ fn verify_catches_corruption_and_missing_parts() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(String::from_utf8_lossy(&out.stdout).contains("scenarios/s"));
-    let ok = wakesteer(&["dataset", "verify", d]);
+    let ok = wakesteer(["dataset", "verify", d]);
     assert!(ok.status.success());
     assert!(String::from_utf8_lossy(&ok.stdout).contains("9 scenarios"));
 
@@ -367,12 +363,12 @@ fn verify_catches_corruption_and_missing_parts() {
     let last = bad.len() - 1;
     bad[last] ^= 1;
     std::fs::write(&part, &bad).unwrap();
-    let e = wakesteer(&["dataset", "verify", d]);
+    let e = wakesteer(["dataset", "verify", d]);
     assert!(!e.status.success());
     assert!(String::from_utf8_lossy(&e.stderr).contains("part-00001.safetensors: checksum"));
 
     std::fs::remove_file(&part).unwrap();
-    let e = wakesteer(&["dataset", "verify", d]);
+    let e = wakesteer(["dataset", "verify", d]);
     assert!(String::from_utf8_lossy(&e.stderr).contains("part-00001.safetensors"));
 
     std::fs::write(&part, &original).unwrap();
@@ -383,10 +379,10 @@ fn verify_catches_corruption_and_missing_parts() {
         text.replace("\"format_version\": 1", "\"format_version\": 99"),
     )
     .unwrap();
-    let e = wakesteer(&["dataset", "verify", d]);
+    let e = wakesteer(["dataset", "verify", d]);
     assert!(String::from_utf8_lossy(&e.stderr).contains("version 99"));
     std::fs::write(&manifest, &text[..text.len() / 2]).unwrap();
-    let e = wakesteer(&["dataset", "verify", d]);
+    let e = wakesteer(["dataset", "verify", d]);
     assert!(String::from_utf8_lossy(&e.stderr).contains("manifest.json"));
     std::fs::remove_dir_all(dir).unwrap();
 }

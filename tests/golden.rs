@@ -146,11 +146,7 @@ fn cli_refuses_bad_cases_with_a_named_error() {
         }
         let expect = std::fs::read_to_string(&expect_path)
             .unwrap_or_else(|_| panic!("{} has no .expect file", path.display()));
-        let out = Command::new(env!("CARGO_BIN_EXE_wakesteer"))
-            .args(["farm-power", "--cases"])
-            .arg(&path)
-            .output()
-            .unwrap();
+        let out = common::wakesteer(["farm-power", "--cases", path.to_str().unwrap()]);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success(), "{} was accepted", path.display());
         assert!(out.stdout.is_empty(), "{} wrote output", path.display());
@@ -173,13 +169,10 @@ fn cli_refuses_bad_cases_with_a_named_error() {
 fn cli_names_an_unreadable_file_and_its_reason_once() {
     let missing =
         std::env::temp_dir().join(format!("wakesteer-missing-{}.yaml", std::process::id()));
-    let out = Command::new(env!("CARGO_BIN_EXE_wakesteer"))
-        .args([
-            "optimise", "--ws", "8", "--wd", "270", "--ti", "0.06", "--layout",
-        ])
-        .arg(&missing)
-        .output()
-        .unwrap();
+    let layout = missing.to_str().unwrap();
+    let out = common::wakesteer([
+        "optimise", "--ws", "8", "--wd", "270", "--ti", "0.06", "--layout", layout,
+    ]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success());
     assert!(

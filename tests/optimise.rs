@@ -1,6 +1,8 @@
 //! Yaw optimisers against the wake simulator: determinism, bounds, a brute-force check,
 //! removal of unavailable turbines and budgets.
 
+mod common;
+
 use proptest::prelude::*;
 use wakesteer::farm::turbine::Turbine;
 use wakesteer::optimise::{
@@ -262,17 +264,12 @@ proptest! {
     }
 }
 
-fn wakesteer(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_wakesteer"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+use common::wakesteer;
 
 #[test]
 fn cli_json_contract_and_plot() {
     let png = std::env::temp_dir().join(format!("wakesteer-opt-{}.png", std::process::id()));
-    let out = wakesteer(&[
+    let out = wakesteer([
         "optimise",
         "--layout",
         "config/layouts/grid45.yaml",
@@ -369,7 +366,7 @@ fn cli_names_bad_optimise_inputs() {
         assert!(!out.status.success(), "{extra:?} accepted");
         assert!(err.contains(fragment), "{extra:?}: {err}");
     }
-    let out = wakesteer(&[
+    let out = wakesteer([
         "optimise",
         "--layout",
         "no/such.yaml",

@@ -8,7 +8,6 @@ use common::temp_dir;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use serde_json::Value;
 use wakesteer::control::replay::{replay, Recording, ScoreOptions};
@@ -95,18 +94,16 @@ fn wind_csv(path: &Path) {
 }
 
 fn dry_run(wind: &Path, out: &Path) -> PathBuf {
-    let status = Command::new(env!("CARGO_BIN_EXE_wakesteer"))
-        .args(["dry-run", "--unavailable", "WT07", "--wind"])
-        .arg(wind)
-        .arg("-o")
-        .arg(out)
-        .output()
-        .unwrap();
-    assert!(
-        status.status.success(),
-        "{}",
-        String::from_utf8_lossy(&status.stderr)
-    );
+    let (wind, dir) = (wind.to_str().unwrap(), out.to_str().unwrap());
+    common::wakesteer_ok([
+        "dry-run",
+        "--unavailable",
+        "WT07",
+        "--wind",
+        wind,
+        "-o",
+        dir,
+    ]);
     out.join("dry_run_000.mcap")
 }
 
@@ -172,11 +169,7 @@ fn a_truncated_recording_replays_as_far_as_it_goes() {
     assert!(report.decisions > 10 && report.reproduced(), "{report:?}");
     assert_eq!(report.truncated.len(), 1);
 
-    let out = Command::new(env!("CARGO_BIN_EXE_wakesteer"))
-        .args(["replay", "--bound-evaluations", "0"])
-        .arg(&cut)
-        .output()
-        .unwrap();
+    let out = common::wakesteer(["replay", "--bound-evaluations", "0", cut.to_str().unwrap()]);
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("truncated recording"));
     std::fs::remove_dir_all(dir).unwrap();
@@ -226,11 +219,7 @@ fn foreign_files_and_other_versions_are_refused_by_name() {
         "{e}"
     );
 
-    let out = Command::new(env!("CARGO_BIN_EXE_wakesteer"))
-        .arg("replay")
-        .arg(&future)
-        .output()
-        .unwrap();
+    let out = common::wakesteer(["replay", future.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("format version 99"));
     std::fs::remove_dir_all(dir).unwrap();

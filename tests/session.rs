@@ -8,7 +8,6 @@ use std::path::Path;
 use wakesteer::control::config::NodeConfig;
 use wakesteer::control::dry_run::dry_run;
 use wakesteer::control::session::{Schedule, Session, Tick};
-use wakesteer::control::Controller;
 use wakesteer::io::msgs::{self, Header, Time};
 use wakesteer::optimise::{GeometricSettings, Optimiser};
 use wakesteer::WindCondition;
@@ -75,14 +74,7 @@ fn the_dry_run_decides_where_a_session_on_a_scripted_clock_does() {
 
     let (layout, _, model) = config.load_farm().unwrap();
     let ids = layout.ids();
-    let controller = Controller::new(
-        config.control.clone(),
-        ids.clone(),
-        layout.positions(),
-        model.as_ref(),
-    )
-    .unwrap();
-    let mut session = Session::new(&config, controller, None);
+    let mut session = Session::new(&config, &layout, model.as_ref(), None).unwrap();
     let header = |t: i64| Header {
         stamp: Time::from_nanos(t),
         frame_id: String::new(),

@@ -7,6 +7,7 @@ mod common;
 use common::temp_dir;
 
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 use candle_core::{DType, Device, Tensor};
 use candle_nn::{VarBuilder, VarMap};
@@ -20,7 +21,7 @@ use wakesteer::surrogate::model::{
     Deflection, FeatureScale, NiayifarChannel, PairInputs, Prior, PriorThrust, WakeCone, WakePrior,
 };
 use wakesteer::surrogate::train::{
-    accuracy, batch, load_samples, loss, train, zero_output_layer, Accuracy, InitFrom,
+    accuracy, batch, load_samples, loss, train, zero_output_layer, Accuracy, InitFrom, Metrics,
     TrainSettings, MIN_ACCURACY_TARGET,
 };
 use wakesteer::surrogate::{
@@ -69,7 +70,7 @@ fn tiny() -> ModelConfig {
     }
 }
 
-/// A small dataset of small farms, made once per test binary run.
+/// A small dataset of small farms (for the trained fixture).
 fn tiny_data() -> PathBuf {
     let dir = temp_dir("surrogate-data");
     let spec = Spec {
@@ -575,20 +576,18 @@ fn training_settings_that_no_run_can_use_are_refused() {
     }
     // The command line's flags reach the same check.
     let out = temp_dir("surrogate-bad-flag").join("model");
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_wakesteer"))
-        .args([
-            "train",
-            "--preset",
-            "tiny",
-            "--validate-every",
-            "0",
-            "--data",
-        ])
-        .arg(out.join("no-data"))
-        .arg("-o")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let no_data = out.join("no-data");
+    let run = common::wakesteer([
+        "train",
+        "--preset",
+        "tiny",
+        "--validate-every",
+        "0",
+        "--data",
+        no_data.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert!(
         !run.status.success() && stderr.contains("validate_every"),
@@ -597,12 +596,20 @@ fn training_settings_that_no_run_can_use_are_refused() {
     assert!(!out.exists(), "nothing written: {stderr}");
 }
 
-#[test]
-fn a_tiny_model_learns_round_trips_and_optimises() {
-    let data = tiny_data();
-    let out = temp_dir("surrogate-model");
-    let config = tiny_config();
-    let settings = TrainSettings {
+/// The tiny model, trained once for every test that uses it: 60 steps, then resumed to 120.
+struct Trained {
+    data: PathBuf,
+    dir: PathBuf,
+    config: SurrogateConfig,
+    settings: TrainSettings,
+    /// The weights after the first 60 steps.
+    half_weights: Vec<u8>,
+    metrics: Metrics,
+    model: Surrogate,
+}
+
+fn settings() -> TrainSettings {
+    TrainSettings {
         steps: 120,
         batch: 32,
         lr: 3e-3,
@@ -610,39 +617,67 @@ fn a_tiny_model_learns_round_trips_and_optimises() {
         validate_every: 60,
         validation_samples: 0,
         ..TrainSettings::default()
-    };
-    let half = TrainSettings {
-        steps: 60,
-        ..settings.clone()
-    };
-    let run = |dir: &Path, settings: &TrainSettings| {
-        train(
-            std::slice::from_ref(&data),
-            dir,
-            config.clone(),
-            None,
-            settings.clone(),
-            &Device::Cpu,
-        )
-        .unwrap();
-        std::fs::read(dir.join("model.safetensors")).unwrap()
-    };
-    let weights = run(&out, &half);
-    // The seed fixes the run: the same settings give the same weights to the bit, another
-    // seed other weights.
-    assert!(weights == run(&temp_dir("surrogate-twin"), &half));
-    let other = TrainSettings { seed: 2, ..half };
-    assert!(weights != run(&temp_dir("surrogate-other-seed"), &other));
-    // Resumes from the checkpoint at step 60.
+    }
+}
+
+/// Trains `steps` of `settings` into `dir`; the weights written.
+fn train_tiny(data: &Path, dir: &Path, settings: TrainSettings) -> (Metrics, Vec<u8>) {
     let m = train(
-        std::slice::from_ref(&data),
-        &out,
-        config.clone(),
+        std::slice::from_ref(&data.to_owned()),
+        dir,
+        tiny_config(),
         None,
-        settings.clone(),
+        settings,
         &Device::Cpu,
     )
     .unwrap();
+    (m, std::fs::read(dir.join("model.safetensors")).unwrap())
+}
+
+fn trained() -> &'static Trained {
+    static TRAINED: OnceLock<Trained> = OnceLock::new();
+    TRAINED.get_or_init(|| {
+        let data = tiny_data();
+        let dir = temp_dir("surrogate-model");
+        let half = TrainSettings {
+            steps: 60,
+            ..settings()
+        };
+        let (_, half_weights) = train_tiny(&data, &dir, half);
+        let (metrics, _) = train_tiny(&data, &dir, settings());
+        Trained {
+            model: Surrogate::load(&dir, &Device::Cpu).unwrap(),
+            data,
+            dir,
+            config: tiny_config(),
+            settings: settings(),
+            half_weights,
+            metrics,
+        }
+    })
+}
+
+/// The seed fixes the run: the same settings give the same weights to the bit, another
+/// seed other weights.
+#[test]
+fn training_is_fixed_by_its_seed() {
+    let t = trained();
+    let half = TrainSettings {
+        steps: 60,
+        ..settings()
+    };
+    let other = TrainSettings {
+        seed: 2,
+        ..half.clone()
+    };
+    assert!(t.half_weights == train_tiny(&t.data, &temp_dir("surrogate-twin"), half).1);
+    assert!(t.half_weights != train_tiny(&t.data, &temp_dir("surrogate-other-seed"), other).1);
+}
+
+/// The second call resumed from the checkpoint at step 60, and validation loss fell.
+#[test]
+fn training_resumes_and_learns() {
+    let m = &trained().metrics;
     assert_eq!(m.history.len(), 2);
     assert_eq!(m.step, 120);
     let (first, last) = (&m.history[0], &m.history[1]);
@@ -651,10 +686,15 @@ fn a_tiny_model_learns_round_trips_and_optimises() {
         "validation loss falls: {:?}",
         m.history
     );
+}
 
-    // Loading gives the model that was validated, to the last bit.
-    let s = Surrogate::load(&out, &Device::Cpu).unwrap();
-    let validation = load_samples(std::slice::from_ref(&data), 1).unwrap();
+/// Loading gives the model that was validated, to the last bit, and the loss's farm term
+/// is the mean squared relative error of farm power.
+#[test]
+fn loading_gives_the_validated_model() {
+    let t = trained();
+    let (s, last) = (&t.model, &t.metrics.history[1]);
+    let validation = load_samples(std::slice::from_ref(&t.data), 1).unwrap();
     let again = accuracy(s.model(), &s.config, &validation, &Device::Cpu).unwrap();
     // Training batched the validation samples in another order, so f32 sums may differ in
     // the last bits; loading twice (below) gives identical outputs.
@@ -672,7 +712,7 @@ fn a_tiny_model_learns_round_trips_and_optimises() {
         .unwrap()
         .to_scalar::<f32>()
         .unwrap();
-    let s2 = Surrogate::load(&out, &Device::Cpu).unwrap();
+    let s2 = Surrogate::load(&t.dir, &Device::Cpu).unwrap();
     assert_eq!(
         l1,
         loss(s2.model(), &b, 0.0)
@@ -680,8 +720,7 @@ fn a_tiny_model_learns_round_trips_and_optimises() {
             .to_scalar::<f32>()
             .unwrap()
     );
-    // The farm term is the mean squared relative error of farm power, here from the
-    // model's outputs by hand.
+    // The farm term, here from the model's outputs by hand.
     let rows = |t: &Tensor| t.to_vec2::<f32>().unwrap();
     let (y, target, mask) = (
         rows(&s.model().forward(&b.x, Some(&b.mask)).unwrap()),
@@ -705,11 +744,15 @@ fn a_tiny_model_learns_round_trips_and_optimises() {
         ((with_farm - l1) as f64 / (2.0 * farm) - 1.0).abs() < 1e-3,
         "{with_farm} - {l1} against 2 x {farm}"
     );
+}
 
-    // The optimisers take it through the same trait.
+/// The optimisers take it through the same trait, and a NaN yaw is refused.
+#[test]
+fn the_optimisers_take_it_through_the_same_trait() {
+    let s = &trained().model;
     let xy = [[0.0, 0.0], [560.0, 0.0], [1120.0, 0.0], [0.0, 560.0]];
     let r = optimise_farm(
-        &s,
+        s,
         &xy,
         &[true; 4],
         WindCondition::new(9.0, 270.0, 0.07),
@@ -731,20 +774,55 @@ fn a_tiny_model_learns_round_trips_and_optimises() {
         p.farm_power(&[f64::NAN, 0.0, 0.0, 0.0]).is_err(),
         "NaN yaw is refused"
     );
+}
 
-    fine_tuning_starts_from_the_given_model(&data, &out, &last.validation, settings.clone());
-    growing_starts_from_the_models_outputs(&data, &config, settings);
-    same_json_contract_as_the_wake_backend(&out);
-    enhanced_data_can_search_its_optima(&s);
-    evaluate_reports_the_papers_metrics(&s, &data);
-    the_controller_decides_and_replays_with_it(&out);
-    bad_weights_are_named(&out);
+#[test]
+fn fine_tuning_starts_from_the_given_model() {
+    let t = trained();
+    fine_tuning(
+        &t.data,
+        &t.dir,
+        &t.metrics.history[1].validation,
+        t.settings.clone(),
+    );
+}
+
+#[test]
+fn growing_starts_from_the_models_outputs() {
+    let t = trained();
+    growing(&t.data, &t.config, t.settings.clone());
+}
+
+#[test]
+fn same_json_contract_as_the_wake_backend() {
+    json_contract(&trained().dir);
+}
+
+#[test]
+fn enhanced_data_can_search_its_optima() {
+    enhanced_data(&trained().model);
+}
+
+#[test]
+fn evaluate_reports_the_papers_metrics() {
+    let t = trained();
+    evaluation(&t.model, &t.data);
+}
+
+#[test]
+fn the_controller_decides_and_replays_with_it() {
+    controller_and_replay(&trained().dir);
+}
+
+#[test]
+fn bad_weights_are_named() {
+    bad_weights(&trained().dir);
 }
 
 /// `evaluate` end to end, with a small GA: the test figures over several datasets (one
 /// listed twice) are those of scoring all their samples together, each dataset's are its
 /// own, and the report on disk is the one returned, with its figures.
-fn evaluate_reports_the_papers_metrics(s: &Surrogate, data: &Path) {
+fn evaluation(s: &Surrogate, data: &Path) {
     let other = temp_dir("surrogate-data-other");
     let spec = Spec {
         min_turbines: 2,
@@ -894,7 +972,7 @@ fn evaluate_reports_the_papers_metrics(s: &Surrogate, data: &Path) {
 
 /// `datagen --kind enhanced --ga-backend surrogate`: the GA runs on the surrogate, the wake
 /// model labels what it found, and the manifest names the surrogate.
-fn enhanced_data_can_search_its_optima(s: &Surrogate) {
+fn enhanced_data(s: &Surrogate) {
     let spec = Spec {
         min_turbines: 3,
         max_turbines: 6,
@@ -947,12 +1025,7 @@ fn enhanced_data_can_search_its_optima(s: &Surrogate) {
     std::fs::remove_dir_all(dir).unwrap();
 }
 
-fn fine_tuning_starts_from_the_given_model(
-    data: &Path,
-    init: &Path,
-    at_init: &Accuracy,
-    settings: TrainSettings,
-) {
+fn fine_tuning(data: &Path, init: &Path, at_init: &Accuracy, settings: TrainSettings) {
     let out = temp_dir("surrogate-fine-tuned");
     // One step at a learning rate too small to move the weights: the validation it reports
     // is the starting model's, which fresh weights would be far from.
@@ -997,11 +1070,7 @@ fn fine_tuning_starts_from_the_given_model(
     std::fs::remove_dir_all(out).unwrap();
 }
 
-fn growing_starts_from_the_models_outputs(
-    data: &Path,
-    config: &SurrogateConfig,
-    settings: TrainSettings,
-) {
+fn growing(data: &Path, config: &SurrogateConfig, settings: TrainSettings) {
     let data = [data.to_owned()];
     let with = |model: ModelConfig| SurrogateConfig {
         model,
@@ -1121,7 +1190,7 @@ fn growing_starts_from_the_models_outputs(
     }
 }
 
-fn the_controller_decides_and_replays_with_it(model: &Path) {
+fn controller_and_replay(model: &Path) {
     let dir = temp_dir("surrogate-controller");
     let root = env!("CARGO_MANIFEST_DIR");
     std::fs::write(
@@ -1139,20 +1208,17 @@ fn the_controller_decides_and_replays_with_it(model: &Path) {
         wind += &format!("{k},9.0,{},0.07\n", 265 + k / 10);
     }
     std::fs::write(dir.join("wind.csv"), wind).unwrap();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_wakesteer"))
-        .args(["dry-run", "--config"])
-        .arg(dir.join("controller.yaml"))
-        .arg("--wind")
-        .arg(dir.join("wind.csv"))
-        .arg("-o")
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let (config, wind) = (dir.join("controller.yaml"), dir.join("wind.csv"));
+    let path = |p: &Path| p.to_str().unwrap().to_owned();
+    common::wakesteer_ok([
+        "dry-run",
+        "--config",
+        &path(&config),
+        "--wind",
+        &path(&wind),
+        "-o",
+        &path(&dir),
+    ]);
     let rec = wakesteer::control::replay::Recording::read(&dir.join("dry_run_000.mcap")).unwrap();
     let decision: wakesteer::io::msgs::Decision = rec
         .messages
@@ -1173,36 +1239,25 @@ fn the_controller_decides_and_replays_with_it(model: &Path) {
     std::fs::remove_dir_all(dir).unwrap();
 }
 
-fn same_json_contract_as_the_wake_backend(model: &Path) {
+fn json_contract(model: &Path) {
     let run = |extra: &[&str]| -> serde_json::Value {
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_wakesteer"))
-            .args([
-                "optimise",
-                "--layout",
-                "config/layouts/grid45.yaml",
-                "--ws",
-                "9",
-                "--wd",
-                "270",
-                "--ti",
-                "0.07",
-            ])
-            .args([
-                "--optimiser",
-                "anytime",
-                "--budget-evaluations",
-                "300",
-                "--json",
-            ])
-            .args(extra)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        serde_json::from_slice(&out.stdout).unwrap()
+        let args = [
+            "optimise",
+            "--layout",
+            "config/layouts/grid45.yaml",
+            "--ws",
+            "9",
+            "--wd",
+            "270",
+            "--ti",
+            "0.07",
+            "--optimiser",
+            "anytime",
+            "--budget-evaluations",
+            "300",
+            "--json",
+        ];
+        serde_json::from_slice(&common::wakesteer_ok(args.iter().chain(extra))).unwrap()
     };
     let wake = run(&[]);
     let surrogate = run(&["--backend", "surrogate", "--model", model.to_str().unwrap()]);
@@ -1211,30 +1266,24 @@ fn same_json_contract_as_the_wake_backend(model: &Path) {
     assert_eq!(surrogate["backend"], "surrogate");
     assert_eq!(wake["turbine_ids"], surrogate["turbine_ids"]);
 
-    let cases = std::process::Command::new(env!("CARGO_BIN_EXE_wakesteer"))
-        .args([
-            "farm-power",
-            "--cases",
-            "tests/golden/pywake_cases_rotoravg.json",
-            "--backend",
-            "surrogate",
-            "--model",
-        ])
-        .arg(model)
-        .output()
-        .unwrap();
-    assert!(
-        cases.status.success(),
-        "{}",
-        String::from_utf8_lossy(&cases.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&cases.stdout).unwrap();
+    let cases = "tests/golden/pywake_cases_rotoravg.json";
+    let model = model.to_str().unwrap();
+    let out = common::wakesteer_ok([
+        "farm-power",
+        "--cases",
+        cases,
+        "--backend",
+        "surrogate",
+        "--model",
+        model,
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&out).unwrap();
     let case = &v["cases"][0];
     assert!(case["farm_power"].as_f64().unwrap() > 0.0);
     assert!(case["ct"][0].is_null(), "the surrogate predicts power only");
 }
 
-fn bad_weights_are_named(model: &Path) {
+fn bad_weights(model: &Path) {
     let dir = temp_dir("surrogate-bad");
     let copy = |to: &Path| {
         std::fs::create_dir_all(to).unwrap();
@@ -1272,82 +1321,73 @@ fn bad_weights_are_named(model: &Path) {
         "{e}"
     );
 
+    // Each config edit is refused at load, naming what is wrong.
+    type Edit = fn(&mut serde_json::Value);
+    let refusals: [(Edit, &str); 9] = [
+        // One block more than the weights hold.
+        (|c| c["model"]["blocks"] = 3.into(), "blocks.2"),
+        // Wake cones and messages are read by the pair MLP.
+        (
+            |c| c["model"]["pair_hidden"] = 0.into(),
+            "need the pair MLP",
+        ),
+        // A deflection at a thrust no rotor has.
+        (
+            |c| c["model"]["wake_cone"]["deflection"]["thrust"] = 1.5.into(),
+            "wake_cone.deflection: thrust 1.5",
+        ),
+        // The wake prior takes its thrust from the deflection.
+        (
+            |c| {
+                drop(
+                    c["model"]["wake_cone"]
+                        .as_object_mut()
+                        .unwrap()
+                        .remove("deflection"),
+                )
+            },
+            "wake_cone.prior needs wake_cone.deflection",
+        ),
+        // The rotor-averaged channels are copies of the prior's.
+        (
+            |c| c["model"]["wake_cone"]["prior"] = false.into(),
+            "wake_cone.prior_rotor_average needs the prior",
+        ),
+        // Niayifar's channel reads TI as the normalisation scales it.
+        (
+            |c| c["model"]["wake_cone"]["prior_ti"]["scale"] = 0.06.into(),
+            "wake_cone.prior_ti.scale 0.06 does not match",
+        ),
+        // The prior's ct curve must be the turbine's own (tiny's is the V80's).
+        (
+            |c| c["model"]["wake_cone"]["prior_thrust"]["curve_ct"][12] = 0.7.into(),
+            "prior_thrust's ct curve does not match turbine V80",
+        ),
+        // And so must the power curve the prior's power reads.
+        (
+            |c| {
+                let mut power = Turbine::v80().power;
+                power[10] *= 1.01;
+                c["model"]["wake_cone"]["prior_thrust"]["curve_power"] = power.into();
+            },
+            "prior_thrust's curve_power does not match turbine V80",
+        ),
+        // Heads that do not divide the width.
+        (
+            |c| c["model"]["heads"] = 3.into(),
+            "not a multiple of heads",
+        ),
+    ];
     let mismatched = dir.join("mismatched");
     copy(&mismatched);
     let text = std::fs::read_to_string(mismatched.join("config.json")).unwrap();
-    std::fs::write(
-        mismatched.join("config.json"),
-        text.replace("\"blocks\": 2", "\"blocks\": 3"),
-    )
-    .unwrap();
-    let e = err(&mismatched);
-    assert!(e.contains("blocks.2") && e.contains("missing"), "{e}");
-
-    // Wake cones and messages are read by the pair MLP: a config without one is refused.
-    std::fs::write(
-        mismatched.join("config.json"),
-        text.replace("\"pair_hidden\": 8", "\"pair_hidden\": 0"),
-    )
-    .unwrap();
-    let e = err(&mismatched);
-    assert!(e.contains("need the pair MLP"), "{e}");
-    // A deflection at a thrust no rotor has.
-    let mut config: serde_json::Value = serde_json::from_str(&text).unwrap();
-    config["model"]["wake_cone"]["deflection"] =
-        serde_json::json!({"thrust": 1.5, "degrees_per_unit": 30.0});
-    std::fs::write(mismatched.join("config.json"), config.to_string()).unwrap();
-    let e = err(&mismatched);
-    assert!(e.contains("wake_cone.deflection: thrust 1.5"), "{e}");
-    // The wake prior takes its thrust from the deflection: without one it is refused.
-    config["model"]["wake_cone"]
-        .as_object_mut()
-        .unwrap()
-        .remove("deflection");
-    std::fs::write(mismatched.join("config.json"), config.to_string()).unwrap();
-    let e = err(&mismatched);
-    assert!(
-        e.contains("wake_cone.prior needs wake_cone.deflection"),
-        "{e}"
-    );
-    // The rotor-averaged channels are copies of the prior's: without the prior, refused.
-    let mut config: serde_json::Value = serde_json::from_str(&text).unwrap();
-    config["model"]["wake_cone"]["prior"] = serde_json::json!(false);
-    std::fs::write(mismatched.join("config.json"), config.to_string()).unwrap();
-    let e = err(&mismatched);
-    assert!(
-        e.contains("wake_cone.prior_rotor_average needs the prior"),
-        "{e}"
-    );
-    // Niayifar's channel reads TI as the normalisation scales it: a restatement that differs
-    // is refused by name.
-    let mut config: serde_json::Value = serde_json::from_str(&text).unwrap();
-    config["model"]["wake_cone"]["prior_ti"]["scale"] = serde_json::json!(0.06);
-    std::fs::write(mismatched.join("config.json"), config.to_string()).unwrap();
-    let e = err(&mismatched);
-    assert!(
-        e.contains("wake_cone.prior_ti.scale 0.06 does not match"),
-        "{e}"
-    );
-    // The prior's ct curve must be the turbine's own (tiny's is the V80's).
-    let mut config: serde_json::Value = serde_json::from_str(&text).unwrap();
-    config["model"]["wake_cone"]["prior_thrust"]["curve_ct"][12] = serde_json::json!(0.7);
-    std::fs::write(mismatched.join("config.json"), config.to_string()).unwrap();
-    let e = err(&mismatched);
-    assert!(
-        e.contains("prior_thrust's ct curve does not match turbine V80"),
-        "{e}"
-    );
-    // And so must the power curve the prior's power reads.
-    let mut config: serde_json::Value = serde_json::from_str(&text).unwrap();
-    let mut power = Turbine::v80().power;
-    power[10] *= 1.01;
-    config["model"]["wake_cone"]["prior_thrust"]["curve_power"] = serde_json::json!(power);
-    std::fs::write(mismatched.join("config.json"), config.to_string()).unwrap();
-    let e = err(&mismatched);
-    assert!(
-        e.contains("prior_thrust's curve_power does not match turbine V80"),
-        "{e}"
-    );
+    for (edit, message) in refusals {
+        let mut config: serde_json::Value = serde_json::from_str(&text).unwrap();
+        edit(&mut config);
+        std::fs::write(mismatched.join("config.json"), config.to_string()).unwrap();
+        let e = err(&mismatched);
+        assert!(e.contains(message), "{message:?} not in {e:?}");
+    }
     std::fs::remove_dir_all(dir).unwrap();
 }
 

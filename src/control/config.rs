@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::control::ControlConfig;
-use crate::error::{read_file, Error, Result};
+use crate::error::{read_yaml, Error, Result};
 use crate::io::record::{Qos, Rotation, Topic};
 use crate::wake::{RotorAverage, Variant};
 
@@ -146,11 +146,7 @@ impl Default for RecordingConfig {
 impl NodeConfig {
     /// Reads and validates a configuration; relative paths are resolved against its folder.
     pub fn load(path: &Path) -> Result<Self> {
-        let text = read_file(path)?;
-        let mut config: NodeConfig = serde_norway::from_str(&text).map_err(|e| Error::Parse {
-            path: path.to_owned(),
-            reason: e.to_string(),
-        })?;
+        let mut config: NodeConfig = read_yaml(path)?;
         let dir = path.parent().unwrap_or(Path::new("."));
         config.layout = dir.join(&config.layout);
         if let Some(model) = &mut config.objective.model {

@@ -7,7 +7,6 @@ use std::path::Path;
 
 use crate::control::config::NodeConfig;
 use crate::control::session::{Session, SessionReport, Tick};
-use crate::control::Controller;
 use crate::error::{Error, Result};
 use crate::io::msgs::{self, Header, Time};
 use crate::io::record::Recorder;
@@ -61,12 +60,6 @@ pub fn dry_run(
             format!("unknown turbine id {id:?}"),
         ));
     }
-    let controller = Controller::new(
-        config.control.clone(),
-        ids.clone(),
-        layout.positions(),
-        model.as_ref(),
-    )?;
     let recorder = Recorder::create(
         dir,
         "dry_run",
@@ -74,7 +67,7 @@ pub fn dry_run(
         config.session_metadata(&layout, &turbine, "dry-run"),
         config.rotation(),
     )?;
-    let mut session = Session::new(config, controller, Some(recorder));
+    let mut session = Session::new(config, &layout, model.as_ref(), Some(recorder))?;
     let states = |now: i64| msgs::TurbineStates {
         header: header(now),
         turbines: ids

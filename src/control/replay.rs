@@ -13,7 +13,6 @@ use serde::{Deserialize, Serialize};
 
 use crate::control::config::NodeConfig;
 use crate::control::session::Session;
-use crate::control::Controller;
 use crate::error::{Error, Result};
 use crate::farm::layout::Layout;
 use crate::farm::turbine::Turbine;
@@ -248,12 +247,10 @@ pub fn replay(recordings: &[Recording], score: ScoreOptions) -> Result<Report> {
         config.objective.variant,
         config.objective.rotor_average,
     );
-    let ids = first.layout.ids();
     let xy = first.layout.positions();
-    let controller = Controller::new(config.control.clone(), ids, xy.clone(), objective.as_ref())
-        .map_err(|e| e.within("recorded config"))?;
     // The recorded clock drives the session: it decides and publishes where the recording did.
-    let mut session = Session::new(config, controller, None);
+    let mut session = Session::new(config, &first.layout, objective.as_ref(), None)
+        .map_err(|e| e.within("recorded config"))?;
     let topics = &config.topics;
     let mut report = Report {
         recordings: recordings

@@ -9,8 +9,10 @@ use std::path::PathBuf;
 use crate::control::config::{NodeConfig, Topics};
 use crate::control::{Controller, Counters, Output, Rejected};
 use crate::error::Result;
+use crate::farm::layout::Layout;
 use crate::io::msgs;
 use crate::io::record::Recorder;
+use crate::objective::FarmModel;
 
 /// When setpoints and decisions fall due [ns].
 #[derive(Debug, Clone)]
@@ -97,19 +99,26 @@ fn log_time(ns: i64) -> u64 {
 }
 
 impl<'m> Session<'m> {
-    /// A session with `config`'s periods and topics over `controller`, recording to
-    /// `recorder` if given.
+    /// A session for `layout`'s farm with `config`'s control core, periods and topics,
+    /// optimising `model`, recording to `recorder` if given.
     pub fn new(
         config: &NodeConfig,
-        controller: Controller<'m>,
+        layout: &Layout,
+        model: &'m dyn FarmModel,
         recorder: Option<Recorder>,
-    ) -> Self {
-        Session {
+    ) -> Result<Self> {
+        let controller = Controller::new(
+            config.control.clone(),
+            layout.ids(),
+            layout.positions(),
+            model,
+        )?;
+        Ok(Session {
             controller,
             schedule: Schedule::new(config.control_period, config.setpoint_period),
             recorder,
             topics: config.topics.clone(),
-        }
+        })
     }
 
     pub fn controller(&self) -> &Controller<'m> {

@@ -4,7 +4,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{ensure_finite, read_file, Error, Result};
+use crate::error::{ensure_finite, read_yaml, Error, Result};
 
 /// A turbine type as data: rotor size and tabulated power and thrust curves.
 ///
@@ -46,11 +46,7 @@ impl Turbine {
 
     /// Loads and validates a turbine YAML file.
     pub fn load(path: &Path) -> Result<Self> {
-        let text = read_file(path)?;
-        let turbine: Turbine = serde_norway::from_str(&text).map_err(|e| Error::Parse {
-            path: path.to_owned(),
-            reason: e.to_string(),
-        })?;
+        let turbine: Turbine = read_yaml(path)?;
         turbine.validate().map_err(|e| e.within(path.display()))?;
         Ok(turbine)
     }

@@ -8,7 +8,6 @@ use futures::StreamExt;
 use super::{clock_qos, context_from_env, create_node, create_topic, now_ns, qos};
 use crate::control::config::NodeConfig;
 use crate::control::session::{Session, SessionReport, Tick};
-use crate::control::Controller;
 use crate::error::{Error, Result};
 use crate::io::msgs;
 use crate::io::record::Recorder;
@@ -17,12 +16,6 @@ use crate::io::record::Recorder;
 /// `/clock` message, and the schedule advances only as sim time does.
 pub async fn run(config: NodeConfig, stop: impl Future<Output = ()>) -> Result<SessionReport> {
     let (layout, turbine, model) = config.load_farm()?;
-    let controller = Controller::new(
-        config.control.clone(),
-        layout.ids(),
-        layout.positions(),
-        model.as_ref(),
-    )?;
     let recorder = if config.recording.dir.as_os_str().is_empty() {
         None
     } else {
@@ -34,7 +27,7 @@ pub async fn run(config: NodeConfig, stop: impl Future<Output = ()>) -> Result<S
             config.rotation(),
         )?)
     };
-    let mut session = Session::new(&config, controller, recorder);
+    let mut session = Session::new(&config, &layout, model.as_ref(), recorder)?;
 
     let context = context_from_env()?;
     let mut node = create_node(&context, "wakesteer_controller")?;

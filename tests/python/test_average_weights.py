@@ -11,7 +11,6 @@ import sys
 import numpy as np
 from safetensors.numpy import load_file, save_file
 
-from test_pywake_oracle import BIN
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 SHIPPED = ROOT / "models" / "wakesteer-cpu"
@@ -33,15 +32,15 @@ def average(*args) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, str(SCRIPT), *map(str, args)], capture_output=True, text=True)
 
 
-def farm_power(model: pathlib.Path) -> list[float]:
+def farm_power(wakesteer: str, model: pathlib.Path) -> list[float]:
     cases = json.loads((ROOT / "tests" / "golden" / "pywake_cases_rotoravg.json").read_text())
     cases = {"cases": [c for c in cases["cases"] if c["variant"] == "niayifar"][:6]}
-    out = subprocess.run([BIN, "farm-power", "--cases", "-", "--backend", "surrogate", "--model", str(model)],
+    out = subprocess.run([wakesteer, "farm-power", "--cases", "-", "--backend", "surrogate", "--model", str(model)],
                          input=json.dumps(cases), capture_output=True, text=True, check=True)
     return [c["farm_power"] for c in json.loads(out.stdout)["cases"]]
 
 
-def test_the_mean_of_shifted_copies_is_the_model(tmp_path):
+def test_the_mean_of_shifted_copies_is_the_model(tmp_path, wakesteer):
     up, down = copy_model(tmp_path / "up", 0.01), copy_model(tmp_path / "down", -0.01)
     out = tmp_path / "soup"
     done = average(out, up, down)
@@ -51,9 +50,9 @@ def test_the_mean_of_shifted_copies_is_the_model(tmp_path):
     for name in original:
         np.testing.assert_allclose(soup[name], original[name], atol=1e-6, err_msg=name)
     assert json.loads((out / "soup.json").read_text())["averaged"] == [str(up), str(down)]
-    shipped = farm_power(SHIPPED)
-    np.testing.assert_allclose(farm_power(out), shipped, rtol=1e-5)
-    assert farm_power(up) != shipped  # the shift is large enough to be seen
+    shipped = farm_power(wakesteer, SHIPPED)
+    np.testing.assert_allclose(farm_power(wakesteer, out), shipped, rtol=1e-5)
+    assert farm_power(wakesteer, up) != shipped  # the shift is large enough to be seen
 
 
 def test_weights_extrapolate_along_a_fine_tunes_step(tmp_path):

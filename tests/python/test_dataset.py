@@ -1,18 +1,17 @@
 """A wakesteer dataset shard read by Python's `safetensors` (the README's snippet), and its
 samples re-simulated by PyWake itself."""
 import json
-import os
 import subprocess
 
 import numpy as np
 from safetensors.numpy import load_file
 
-from test_pywake_oracle import BIN, pywake
+from test_pywake_oracle import pywake
 
 
-def test_shard_reads_in_python_and_matches_pywake(tmp_path):
+def test_shard_reads_in_python_and_matches_pywake(tmp_path, wakesteer):
     out = tmp_path / "data"
-    subprocess.run([BIN, "datagen", "--kind", "enhanced", "--scenarios", "4", "--seed", "8",
+    subprocess.run([wakesteer, "datagen", "--kind", "enhanced", "--scenarios", "4", "--seed", "8",
                     "--max-turbines", "15", "--population", "10", "--generations", "4",
                     "--samples-per-scenario", "5", "--scenarios-per-file", "2", "-o", str(out)],
                    check=True, capture_output=True)

@@ -25,7 +25,6 @@ from cyclonedds.topic import Topic  # noqa: E402
 
 from mcap.reader import make_reader  # noqa: E402
 from mcap_ros2.decoder import DecoderFactory  # noqa: E402
-from test_pywake_oracle import BIN  # noqa: E402
 
 
 @dataclass
@@ -113,11 +112,11 @@ IDS = [f"WT{i:02d}" for i in range(1, 81)]
 
 
 @contextlib.contextmanager
-def wakesteer_node(log_path, args, env):
+def wakesteer_node(binary, log_path, args, env):
     """Runs `wakesteer ARGS` (a node) with its log in a file, then stops it with Ctrl-C and
     asserts a clean exit."""
     with open(log_path, "w") as log:
-        node = subprocess.Popen([BIN, *args], env=env, stdout=log, stderr=subprocess.STDOUT)
+        node = subprocess.Popen([binary, *args], env=env, stdout=log, stderr=subprocess.STDOUT)
         try:
             yield node
         finally:
@@ -130,7 +129,7 @@ def wakesteer_node(log_path, args, env):
     assert node.returncode == 0, log_path.read_text()[-3000:]
 
 
-def test_cyclone_peer_steers_horns_rev(tmp_path):
+def test_cyclone_peer_steers_horns_rev(tmp_path, wakesteer):
     assert os.path.exists(CYCLONE_XML), CYCLONE_XML
     domain = 40 + os.getpid() % 150
     config = tmp_path / "controller.yaml"
@@ -141,7 +140,7 @@ def test_cyclone_peer_steers_horns_rev(tmp_path):
         "control: {budget_evaluations: 3000, wind_timeout: 4.0, filter_seconds: 5.0, max_step: 25.0}\n"
         f"recording: {{dir: {tmp_path}/rec}}\n")
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_LOCALHOST_ONLY="1", WAKESTEER_LOG="warn,rustdds=error")
-    with wakesteer_node(tmp_path / "node.log", ["run", "--config", str(config)], env):
+    with wakesteer_node(wakesteer, tmp_path / "node.log", ["run", "--config", str(config)], env):
         dp = DomainParticipant(domain)
         wind_w = DataWriter(dp, Topic(dp, "rt/wind_farm/wind_condition", WindCondition), qos=qos(10))
         states_w = DataWriter(dp, Topic(dp, "rt/wind_farm/turbine_states", TurbineStates), qos=qos(10))
@@ -196,7 +195,7 @@ def test_cyclone_peer_steers_horns_rev(tmp_path):
     assert all(-25.0 <= y <= 25.0 for s in recorded["/wind_farm/yaw_setpoints"] for y in s.yaw_offset)
 
 
-def test_cyclone_peer_drives_the_plant(tmp_path):
+def test_cyclone_peer_drives_the_plant(tmp_path, wakesteer):
     """The plant node against Cyclone: the peer hears /clock, wind and turbine states, and a
     setpoint it publishes turns WT01's yaw drive at 0.3 deg/s once it passes the deadband."""
     domain = 40 + (os.getpid() + 77) % 150
@@ -208,7 +207,7 @@ def test_cyclone_peer_drives_the_plant(tmp_path):
         "outages: [{turbine: WT05, start: 0.0, end: 1000.0}]\n"
         "duration: 120.0\nspeed: 5.0\nwait_for_controller: 60.0\n")
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_LOCALHOST_ONLY="1", WAKESTEER_LOG="warn")
-    with wakesteer_node(tmp_path / "plant.log", ["plant", "--config", str(config)], env):
+    with wakesteer_node(wakesteer, tmp_path / "plant.log", ["plant", "--config", str(config)], env):
         dp = DomainParticipant(domain)
         clock_r = DataReader(dp, Topic(dp, "rt/clock", Clock), qos=qos(1))
         states_r = DataReader(dp, Topic(dp, "rt/wind_farm/turbine_states", TurbineStates), qos=qos(10))

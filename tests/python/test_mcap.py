@@ -9,23 +9,22 @@ import sys
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from test_pywake_oracle import BIN
 
 
-def record(tmp_path, seconds=300):
+def record(wakesteer, tmp_path, seconds=300):
     wind = tmp_path / "wind.csv"
     rows = ["t,speed,direction,ti"] + [
         f"{k},{8 + math.sin(k / 100):.3f},{260 + 20 * k / seconds:.3f},0.07" for k in range(seconds)]
     half = seconds // 2
     rows[half + 1] = f"{half},nan,270,0.07"  # one invalid message, which must be recorded too
     wind.write_text("\n".join(rows) + "\n")
-    subprocess.run([BIN, "dry-run", "--wind", str(wind), "--unavailable", "WT12", "-o", str(tmp_path)],
+    subprocess.run([wakesteer, "dry-run", "--wind", str(wind), "--unavailable", "WT12", "-o", str(tmp_path)],
                    check=True, capture_output=True)
     return tmp_path / "dry_run_000.mcap"
 
 
-def test_every_message_decodes(tmp_path):
-    path = record(tmp_path)
+def test_every_message_decodes(tmp_path, wakesteer):
+    path = record(wakesteer, tmp_path)
     counts = {}
     with open(path, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
@@ -48,8 +47,8 @@ def test_every_message_decodes(tmp_path):
                       "/wind_farm/yaw_setpoints": 300, "/wakesteer/decision": 29}
 
 
-def test_pymcap_doctor_finds_nothing_wrong(tmp_path):
-    path = record(tmp_path, 120)
+def test_pymcap_doctor_finds_nothing_wrong(tmp_path, wakesteer):
+    path = record(wakesteer, tmp_path, 120)
     # The venv's scripts sit beside its interpreter, whether or not the venv is activated.
     exe = shutil.which("pymcap-cli", path=os.path.dirname(sys.executable))
     assert exe, "pymcap-cli is installed by scripts/requirements-test.txt"

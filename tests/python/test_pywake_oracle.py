@@ -1,7 +1,6 @@
 """`wakesteer farm-power` against PyWake 2.6.20 run live, on random farms the golden files
 do not contain: both variants, both rotor averages, UTM-sized offsets, random yaw."""
 import json
-import os
 import subprocess
 
 import numpy as np
@@ -14,7 +13,6 @@ from py_wake.site import UniformSite
 from py_wake.superposition_models import SquaredSum
 from py_wake.wind_farm_models import PropagateDownwind
 
-BIN = os.environ.get("WAKESTEER_BIN", "target/debug/wakesteer")
 
 
 def pywake(variant, rotor_average):
@@ -48,9 +46,9 @@ def random_cases(seed, count):
 
 
 @pytest.mark.parametrize("seed", [11, 12])
-def test_farm_power_matches_pywake_live(seed):
+def test_farm_power_matches_pywake_live(seed, wakesteer):
     cases = random_cases(seed, 12)
-    out = subprocess.run([BIN, "farm-power", "--cases", "-"], input=json.dumps({"cases": cases}),
+    out = subprocess.run([wakesteer, "farm-power", "--cases", "-"], input=json.dumps({"cases": cases}),
                          capture_output=True, text=True, check=True)
     ours = json.loads(out.stdout)["cases"]
     for case, mine in zip(cases, ours):
