@@ -103,8 +103,8 @@ fn the_dry_run_decides_where_a_session_on_a_scripted_clock_does() {
                 .collect(),
         };
         session.on_turbines(now, &states).unwrap().unwrap();
-        if let Tick::Decision(out) = session.tick(now).unwrap() {
-            scripted.push((*t, out.decision));
+        if session.tick(now).unwrap() == Tick::Decide {
+            scripted.push((*t, session.decide(now).unwrap().decision));
         }
     }
 

@@ -99,7 +99,8 @@ pub fn dry_run(
         if let Err(e) = session.on_turbines(now, &states(now))? {
             tracing::warn!("{e}");
         }
-        if let Tick::Decision(out) = session.tick(now)? {
+        if session.tick(now)? == Tick::Decide {
+            let out = session.decide(now)?;
             let d = &out.decision;
             if d.fallback.is_empty() {
                 gains.push(predicted_gain(d));

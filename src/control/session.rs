@@ -64,15 +64,16 @@ impl Schedule {
     }
 }
 
-/// What a [`Session::tick`] produced, for the caller to publish.
+/// What a [`Session::tick`] found due, for the caller to publish.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Tick {
     /// Nothing fell due.
     Idle,
-    /// The setpoints fell due (no decision).
+    /// The setpoints fell due (no decision); they are recorded.
     Setpoints(msgs::YawSetpoints),
-    /// A decision fell due: its record and the setpoints that go with it.
-    Decision(Box<Output>),
+    /// A decision fell due: the caller makes it with [`Session::decide`] at the same time,
+    /// where it may block (optimising takes up to the budget).
+    Decide,
 }
 
 /// What a session did, once finished.
@@ -148,17 +149,18 @@ impl<'m> Session<'m> {
         Ok(self.controller.on_turbines(now, msg))
     }
 
-    /// Whatever the schedule says is due at `now`: a decision, setpoints, or nothing.
+    /// What the schedule says is due at `now`: a decision, setpoints, or nothing.
     pub fn tick(&mut self, now: i64) -> Result<Tick> {
         Ok(match self.schedule.due(now) {
-            (true, _) => Tick::Decision(Box::new(self.decide(now)?)),
+            (true, _) => Tick::Decide,
             (false, true) => Tick::Setpoints(self.setpoints(now)?),
             (false, false) => Tick::Idle,
         })
     }
 
     /// A decision at `now`, recorded with its setpoints and flushed, so that a killed process
-    /// loses nothing already decided. Replay calls it where the recording decided.
+    /// loses nothing already decided. The node and the dry run call it when [`Tick::Decide`]
+    /// says so; replay where the recording decided.
     pub fn decide(&mut self, now: i64) -> Result<Output> {
         let out = self.controller.decide(now);
         if let Some(rec) = &mut self.recorder {

@@ -124,15 +124,15 @@ pub async fn run(config: NodeConfig, stop: impl Future<Output = ()>) -> Result<S
             _ = wall_tick.tick(), if !config.use_sim_time => now_ns(),
             _ = &mut stop => break,
         };
-        // Optimising blocks this task for up to the budget; DDS queues input meanwhile.
-        match tokio::task::block_in_place(|| session.tick(now))? {
+        match session.tick(now)? {
             Tick::Idle => {}
             Tick::Setpoints(sp) => setpoints_pub
                 .async_publish(sp)
                 .await
                 .map_err(Error::ros("publishing setpoints"))?,
-            Tick::Decision(out) => {
-                let out = *out;
+            Tick::Decide => {
+                // Optimising blocks this task for up to the budget; DDS queues input meanwhile.
+                let out = tokio::task::block_in_place(|| session.decide(now))?;
                 if !out.decision.fallback.is_empty() {
                     tracing::warn!(
                         "decision {}: fallback: {}",

@@ -554,7 +554,13 @@ impl ModelConfig {
         thrust.is_some_and(|t| t.curve_power.is_some())
     }
 
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks that the architecture can run, naming what is wrong.
+    pub fn validate(&self) -> crate::Result<()> {
+        self.problem()
+            .map_err(|reason| crate::Error::invalid("model", reason))
+    }
+
+    fn problem(&self) -> Result<(), String> {
         if self.features == 0
             || self.hidden == 0
             || self.heads == 0

@@ -123,24 +123,21 @@ impl SurrogateConfig {
                 path: path.clone(),
                 reason: e.to_string(),
             })?;
-        config
-            .model
-            .validate()
-            .and_then(|()| config.check_restated())
-            .map_err(|e| Error::Parse {
-                path: path.clone(),
-                reason: e,
-            })?;
-        config
-            .turbine
-            .validate()
-            .map_err(|e| e.within(path.display()))?;
+        config.validate().map_err(|e| e.within(path.display()))?;
         Ok(config)
+    }
+
+    /// Checks the architecture, its restatement of the normalisation and the turbine.
+    pub fn validate(&self) -> Result<()> {
+        self.model.validate()?;
+        self.restated_problem()
+            .map_err(|reason| Error::invalid("model", reason))?;
+        self.turbine.validate()
     }
 
     /// The wake cones restate the normalisation (the model config does not see it): a
     /// mismatch would silently put the cones, deflection or Niayifar's k in the wrong place.
-    pub fn check_restated(&self) -> std::result::Result<(), String> {
+    fn restated_problem(&self) -> std::result::Result<(), String> {
         let Some(cone) = &self.model.wake_cone else {
             return Ok(());
         };

@@ -228,7 +228,7 @@ mod tests {
             .as_mut()
             .unwrap();
         channel.thrust.as_mut().unwrap().curve_ws.swap(3, 4);
-        assert!(bad.validate().unwrap_err().contains("curve_ws"));
+        assert!(bad.validate().unwrap_err().to_string().contains("curve_ws"));
         // Without its channel the thrust cannot be built: config.json says which is missing.
         let mut json = serde_json::to_value(&thrust).unwrap();
         json["wake_cone"]

@@ -512,31 +512,30 @@ pub fn load_samples(dirs: &[PathBuf], split: u8) -> Result<Vec<Sample>> {
 /// model's columns first and zeros after; a tensor the model lacks keeps its
 /// initialisation (the message path's output layer starts at zero).
 /// A model tensor that the architecture drops or narrows is not growth, and is named.
-pub fn grow(
-    vm: &VarMap,
-    from: &std::collections::HashMap<String, Tensor>,
-) -> std::result::Result<(), String> {
+pub fn grow(vm: &VarMap, from: &std::collections::HashMap<String, Tensor>) -> Result<()> {
     let vars = vm.data().lock().expect("not poisoned");
     let mut names: Vec<&String> = from.keys().collect();
     names.sort();
     for name in names {
+        let tensor = format!("tensor {name}");
         let old = &from[name];
         let var = vars
             .get(name)
-            .ok_or_else(|| format!("tensor {name}: the grown architecture has no such tensor"))?;
+            .ok_or_else(|| Error::invalid(&tensor, "the grown architecture has no such tensor"))?;
         let (o, n) = (old.dims(), var.dims());
         let value = if o == n {
             old.clone()
         } else if o.len() == 2 && n.len() == 2 && o[0] == n[0] && o[1] < n[1] {
             let zeros = Tensor::zeros((n[0], n[1] - o[1]), old.dtype(), old.device())
-                .map_err(|e| e.to_string())?;
-            Tensor::cat(&[old, &zeros], 1).map_err(|e| e.to_string())?
+                .map_err(candle_err(&tensor))?;
+            Tensor::cat(&[old, &zeros], 1).map_err(candle_err(&tensor))?
         } else {
-            return Err(format!(
-                "tensor {name} has shape {o:?}; growing to {n:?} only adds input columns"
+            return Err(Error::invalid(
+                &tensor,
+                format!("has shape {o:?}; growing to {n:?} only adds input columns"),
             ));
         };
-        var.set(&value).map_err(|e| format!("tensor {name}: {e}"))?;
+        var.set(&value).map_err(candle_err(&tensor))?;
     }
     Ok(())
 }
@@ -615,11 +614,7 @@ pub fn train(
         (_, Some(own)) => own.clone(),
         (_, None) => config,
     };
-    config
-        .model
-        .validate()
-        .and_then(|()| config.check_restated())
-        .map_err(|e| Error::invalid("model", e))?;
+    config.validate()?;
     let train_set = load_samples(data, 0)?;
     let mut validation = load_samples(data, 1)?;
     if train_set.is_empty() || validation.is_empty() {
@@ -645,7 +640,7 @@ pub fn train(
         let bytes = crate::error::read_bytes(&w)?;
         let tensors = super::load_weights(&w, &bytes, &own.model, device)?;
         // Into the model's own architecture this is a plain copy of every tensor.
-        grow(&vm, &tensors).map_err(|reason| Error::Parse { path: w, reason })?;
+        grow(&vm, &tensors).map_err(|e| e.within(w.display()))?;
         if config.model.adds_prior_power() && !own.model.adds_prior_power() {
             // The old output already approximates the prior's power, which is now added to
             // it: the grown model starts from the prior alone instead of twice that.
