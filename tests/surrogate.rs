@@ -1323,18 +1323,21 @@ fn bad_weights(model: &Path) {
 
     // Each config edit is refused at load, naming what is wrong.
     type Edit = fn(&mut serde_json::Value);
-    let refusals: [(Edit, &str); 9] = [
+    let refusals: [(Edit, &[&str]); 9] = [
         // One block more than the weights hold.
-        (|c| c["model"]["blocks"] = 3.into(), "blocks.2"),
+        (
+            |c| c["model"]["blocks"] = 3.into(),
+            &["blocks.2", "missing"],
+        ),
         // Wake cones and messages are read by the pair MLP.
         (
             |c| c["model"]["pair_hidden"] = 0.into(),
-            "need the pair MLP",
+            &["need the pair MLP"],
         ),
         // A deflection at a thrust no rotor has.
         (
             |c| c["model"]["wake_cone"]["deflection"]["thrust"] = 1.5.into(),
-            "wake_cone.deflection: thrust 1.5",
+            &["wake_cone.deflection: thrust 1.5"],
         ),
         // The wake prior takes its thrust from the deflection.
         (
@@ -1346,22 +1349,22 @@ fn bad_weights(model: &Path) {
                         .remove("deflection"),
                 )
             },
-            "wake_cone.prior needs wake_cone.deflection",
+            &["wake_cone.prior needs wake_cone.deflection"],
         ),
         // The rotor-averaged channels are copies of the prior's.
         (
             |c| c["model"]["wake_cone"]["prior"] = false.into(),
-            "wake_cone.prior_rotor_average needs the prior",
+            &["wake_cone.prior_rotor_average needs the prior"],
         ),
         // Niayifar's channel reads TI as the normalisation scales it.
         (
             |c| c["model"]["wake_cone"]["prior_ti"]["scale"] = 0.06.into(),
-            "wake_cone.prior_ti.scale 0.06 does not match",
+            &["wake_cone.prior_ti.scale 0.06 does not match"],
         ),
         // The prior's ct curve must be the turbine's own (tiny's is the V80's).
         (
             |c| c["model"]["wake_cone"]["prior_thrust"]["curve_ct"][12] = 0.7.into(),
-            "prior_thrust's ct curve does not match turbine V80",
+            &["prior_thrust's ct curve does not match turbine V80"],
         ),
         // And so must the power curve the prior's power reads.
         (
@@ -1370,23 +1373,25 @@ fn bad_weights(model: &Path) {
                 power[10] *= 1.01;
                 c["model"]["wake_cone"]["prior_thrust"]["curve_power"] = power.into();
             },
-            "prior_thrust's curve_power does not match turbine V80",
+            &["prior_thrust's curve_power does not match turbine V80"],
         ),
         // Heads that do not divide the width.
         (
             |c| c["model"]["heads"] = 3.into(),
-            "not a multiple of heads",
+            &["not a multiple of heads"],
         ),
     ];
     let mismatched = dir.join("mismatched");
     copy(&mismatched);
     let text = std::fs::read_to_string(mismatched.join("config.json")).unwrap();
-    for (edit, message) in refusals {
+    for (edit, fragments) in refusals {
         let mut config: serde_json::Value = serde_json::from_str(&text).unwrap();
         edit(&mut config);
         std::fs::write(mismatched.join("config.json"), config.to_string()).unwrap();
         let e = err(&mismatched);
-        assert!(e.contains(message), "{message:?} not in {e:?}");
+        for fragment in fragments {
+            assert!(e.contains(fragment), "{fragment:?} not in {e:?}");
+        }
     }
     std::fs::remove_dir_all(dir).unwrap();
 }
