@@ -37,8 +37,9 @@ fn main() {
 fn init_logging(log: Option<&str>) -> Result<()> {
     let rust_log = std::env::var("RUST_LOG").ok();
     let filter = log.or(rust_log.as_deref()).unwrap_or(DEFAULT_LOG);
+    // The parse error already names its cause; as context its chain would print it twice.
     let filter = tracing_subscriber::EnvFilter::try_new(filter)
-        .with_context(|| format!("--log {filter:?} is not a log filter"))?;
+        .map_err(|e| anyhow::anyhow!("--log {filter:?} is not a log filter: {e}"))?;
     tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
@@ -271,6 +272,8 @@ fn datagen(args: DatagenArgs) -> Result<()> {
         ObjectiveKind::Surrogate => Some(load_surrogate(&args.model)?),
     };
     spec.ga_objective = ga_model.as_ref().map(|m| m.identity.clone());
+    // Before the shard's share is counted, which divides by the scenarios per file.
+    spec.validate()?;
     let files = spec.n_files();
     let (mine, todo) = spec.shard_share(args.shard);
     let bar = indicatif::ProgressBar::new(todo).with_style(

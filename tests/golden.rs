@@ -186,3 +186,18 @@ fn cli_names_an_unreadable_file_and_its_reason_once() {
         "{stderr:?} says {reason:?} not once"
     );
 }
+
+/// A log filter that does not parse is refused by name, its reason said once, rather than
+/// ignored.
+#[test]
+fn cli_refuses_a_log_filter_that_does_not_parse() {
+    let out = common::wakesteer(["--log", "wakesteer=loud", "farm-power"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(stderr.contains("--log \"wakesteer=loud\""), "{stderr:?}");
+    assert_eq!(
+        stderr.matches("error parsing level filter").count(),
+        1,
+        "{stderr:?}"
+    );
+}
