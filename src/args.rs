@@ -342,6 +342,8 @@ pub enum OptimiserKind {
 }
 
 #[derive(Args)]
+// `--ws -8` is a (bad) wind speed to refuse by name, not an unknown flag `-8`.
+#[command(allow_negative_numbers = true)]
 pub struct OptimiseArgs {
     /// Layout file (YAML or CSV).
     #[arg(long, default_value = "config/layouts/hornsrev1.yaml")]
@@ -390,9 +392,9 @@ pub struct OptimiseArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Yaw bounds [deg].
-    #[arg(long, default_value_t = -30.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = -30.0)]
     pub yaw_min: f64,
-    #[arg(long, default_value_t = 30.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 30.0)]
     pub yaw_max: f64,
     /// Turbine ids to treat as unavailable (removed from the farm, commanded 0).
     #[arg(long, value_delimiter = ',')]

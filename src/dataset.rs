@@ -227,11 +227,13 @@ impl Spec {
                 "need 2 <= min_turbines <= max_turbines",
             ));
         }
-        if self.samples_per_scenario == 0 || self.scenarios_per_file == 0 {
-            return Err(Error::invalid(
-                "samples_per_scenario",
-                "counts must be at least 1",
-            ));
+        for (field, count) in [
+            ("samples_per_scenario", self.samples_per_scenario as u64),
+            ("scenarios_per_file", self.scenarios_per_file),
+        ] {
+            if count == 0 {
+                return Err(Error::invalid(field, "must be at least 1"));
+            }
         }
         if self.kind == Kind::Standard && self.ga_objective.is_some() {
             return Err(Error::invalid(

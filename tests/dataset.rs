@@ -328,6 +328,37 @@ fn a_manifest_from_before_sampling_existed_reads_as_the_papers() {
 
 use common::wakesteer;
 
+/// Counts of zero are refused by name before any work, not divided by (it panicked).
+#[test]
+fn datagen_refuses_zero_counts_by_name() {
+    for (flag, field) in [
+        ("--scenarios-per-file", "scenarios_per_file"),
+        ("--samples-per-scenario", "samples_per_scenario"),
+    ] {
+        let dir = tmp(&format!("zero-{field}"));
+        let d = dir.to_str().unwrap();
+        let out = wakesteer([
+            "datagen",
+            "--kind",
+            "standard",
+            "--scenarios",
+            "10",
+            flag,
+            "0",
+            "-o",
+            d,
+        ]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{stderr}");
+        assert!(
+            stderr.contains(&format!("invalid {field}: must be at least 1")),
+            "{stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        assert!(!dir.exists(), "nothing written");
+    }
+}
+
 #[test]
 fn verify_catches_corruption_and_missing_parts() {
     let dir = tmp("verify");

@@ -266,6 +266,41 @@ proptest! {
 
 use common::wakesteer;
 
+/// A negative number after a flag is its value: a negative wind speed is refused by name,
+/// and negative yaw bounds are read.
+#[test]
+fn cli_reads_negative_numbers_as_values() {
+    let out = wakesteer(["optimise", "--ws", "-8", "--wd", "270", "--ti", "0.06"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("invalid ws: -8"), "{stderr}");
+    let out = wakesteer([
+        "optimise",
+        "--ws",
+        "8",
+        "--wd",
+        "270",
+        "--ti",
+        "0.06",
+        "--optimiser",
+        "geometric",
+        "--yaw-min",
+        "-20",
+        "--yaw-max",
+        "20",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let yaw: Vec<f64> = serde_json::from_value(v["yaw"].clone()).unwrap();
+    assert!(yaw.iter().all(|y| (-20.0..=20.0).contains(y)), "{yaw:?}");
+    assert!(yaw.iter().any(|y| *y != 0.0), "{yaw:?}");
+}
+
 #[test]
 fn cli_json_contract_and_plot() {
     let png = std::env::temp_dir().join(format!("wakesteer-opt-{}.png", std::process::id()));
