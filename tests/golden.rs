@@ -8,8 +8,7 @@ use std::process::Command;
 
 use serde_json::Value;
 use wakesteer::farm::turbine::Turbine;
-use wakesteer::io::cases::CaseFile;
-use wakesteer::WakeModel;
+use wakesteer::io::cases::{CaseFile, CaseModel};
 
 const FILES: [&str; 2] = [
     "tests/golden/pywake_cases.json",
@@ -51,13 +50,10 @@ fn library_matches_every_pywake_case() {
         let parsed = CaseFile::parse(&text).unwrap();
         assert_eq!(parsed.cases.len(), 150);
         let mut worst: f64 = 0.0;
-        for (case, raw) in parsed.cases.iter().zip(raw["cases"].as_array().unwrap()) {
-            let model = WakeModel::new(turbine.clone(), case.variant, case.rotor_average);
-            let r = model
-                .prepare(&case.xy, case.wind)
-                .unwrap()
-                .evaluate(&case.yaw)
-                .unwrap();
+        // The same per-case evaluation as `farm-power` (CaseFile::evaluate).
+        let outputs = parsed.evaluate(&CaseModel::Wake(turbine.clone())).unwrap();
+        let cases = parsed.cases.iter().zip(&outputs);
+        for ((case, r), raw) in cases.zip(raw["cases"].as_array().unwrap()) {
             compare(
                 &case.id,
                 "ws_eff",
@@ -76,7 +72,7 @@ fn library_matches_every_pywake_case() {
             compare(
                 &case.id,
                 "farm_power",
-                &r.farm_power,
+                &[r.farm_power],
                 &expected(raw, "farm_power"),
                 &mut worst,
             );
