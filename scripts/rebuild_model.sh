@@ -257,11 +257,20 @@ train stage34 --data "${MIX[@]}" --init stage34-init --steps 1200 --lr 5e-5 --wa
 train stage36 --data "${MIX[@]}" --init stage34 --grow --preset cpu-prior-thrust --steps 1200 \
     --lr 5e-5 --warmup 100 --validate-every 400
 
+# sets NAME SEED DATAGEN_ARGS...: data/standard-NAME (60,000 scenarios, seed SEED) and
+# data/enhanced-NAME (1,500, seed SEED + 1), each listed twice in the mix from here on.
+sets() {
+    local name=$1 seed=$2
+    shift 2
+    data "standard-$name" --kind standard "$@" --scenarios 60000 --seed "$seed"
+    data "enhanced-$name" --kind enhanced "$@" --scenarios 1500 --seed $((seed + 1))
+    MIX+=("data/standard-$name" "data/standard-$name" "data/enhanced-$name"
+          "data/enhanced-$name")
+}
+
 # Strings near rated, more near-wake strings, strings above rated.
 rated=("${strings[@]}" --spacing-range 2.5 5 --sampling deep-wakes --ws-range 12 15)
-data standard-rated --kind standard "${rated[@]}" --scenarios 60000 --seed 111
-data enhanced-rated --kind enhanced "${rated[@]}" --scenarios 1500 --seed 112
-MIX+=(data/standard-rated data/standard-rated data/enhanced-rated data/enhanced-rated)
+sets rated 111 "${rated[@]}"
 train stage37 --data "${MIX[@]}" --init stage36 --steps 1200 --lr 5e-5 --warmup 100 \
     --validate-every 400
 data standard-near2 --kind standard "${near[@]}" --scenarios 60000 --seed 121
@@ -270,9 +279,7 @@ MIX+=(data/standard-near2 data/enhanced-near2)
 train stage38 --data "${MIX[@]}" --init stage37 --steps 1800 --lr 5e-5 --warmup 100 \
     --validate-every 600
 above=("${strings[@]}" --spacing-range 2.5 5 --sampling deep-wakes --ws-range 14 17)
-data standard-above --kind standard "${above[@]}" --scenarios 60000 --seed 141
-data enhanced-above --kind enhanced "${above[@]}" --scenarios 1500 --seed 142
-MIX+=(data/standard-above data/standard-above data/enhanced-above data/enhanced-above)
+sets above 141 "${above[@]}"
 train stage40 --data "${MIX[@]}" --init stage38 --steps 1500 --lr 5e-5 --warmup 100 \
     --validate-every 500
 mirror stage40 stage40-mirrored on
@@ -294,37 +301,27 @@ run=(--steps 1500 --lr 5e-5 --warmup 100 --validate-every 500)
 
 long=("${strings[@]}" --spacing-range 2.5 4 --sampling deep-wakes --ws-range 13 16
       --min-turbines 20)
-data standard-long --kind standard "${long[@]}" --scenarios 60000 --seed 151
-data enhanced-long --kind enhanced "${long[@]}" --scenarios 1500 --seed 152
-MIX+=(data/standard-long data/standard-long data/enhanced-long data/enhanced-long)
+sets long 151 "${long[@]}"
 mirror stage41 stage41-plain off
 pair stage43 stage44 3 4 stage41-plain --data "${MIX[@]}" "${run[@]}"
 soup stage45 stage43-mirrored stage44-mirrored
 
 highti=("${strings[@]}" --spacing-range 2.5 5 --sampling deep-wakes --ws-range 7.5 16
         --ti-range 0.12 0.20)
-data standard-highti --kind standard "${highti[@]}" --scenarios 60000 --seed 161
-data enhanced-highti --kind enhanced "${highti[@]}" --scenarios 1500 --seed 162
-MIX+=(data/standard-highti data/standard-highti data/enhanced-highti data/enhanced-highti)
+sets highti 161 "${highti[@]}"
 mirror stage45 stage45-plain off
 pair stage46 stage47 5 6 stage45-plain --data "${MIX[@]}" "${run[@]}"
 soup stage48 stage46-mirrored stage47-mirrored
 
 short=("${strings[@]}" --spacing-range 2.5 4 --sampling deep-wakes --ws-range 7.5 16
        --ti-range 0.03 0.08 --max-turbines 40)
-data standard-lowti-short --kind standard "${short[@]}" --scenarios 60000 --seed 171
-data enhanced-lowti-short --kind enhanced "${short[@]}" --scenarios 1500 --seed 172
-MIX+=(data/standard-lowti-short data/standard-lowti-short data/enhanced-lowti-short
-      data/enhanced-lowti-short)
+sets lowti-short 171 "${short[@]}"
 mirror stage48 stage48-plain off
 train stage49 --data "${MIX[@]}" --init stage48-plain "${run[@]}" --seed 7
 
 ratedlow=("${strings[@]}" --spacing-range 2.5 4 --sampling deep-wakes --ws-range 13 16
           --ti-range 0.03 0.08 --max-turbines 40)
-data standard-rated-lowti --kind standard "${ratedlow[@]}" --scenarios 60000 --seed 181
-data enhanced-rated-lowti --kind enhanced "${ratedlow[@]}" --scenarios 1500 --seed 182
-MIX+=(data/standard-rated-lowti data/standard-rated-lowti data/enhanced-rated-lowti
-      data/enhanced-rated-lowti)
+sets rated-lowti 181 "${ratedlow[@]}"
 pair stage50 stage51 8 9 stage49 --data "${MIX[@]}" "${run[@]}"
 soup stage52 stage50-mirrored stage51-mirrored
 
@@ -332,18 +329,14 @@ soup stage52 stage50-mirrored stage51-mirrored
 export RAYON_NUM_THREADS=1
 tight=("${strings[@]}" --spacing-range 2.5 3 --sampling deep-wakes --ws-range 8 16
        --ti-range 0.03 0.13 --max-turbines 40)
-data standard-tight --kind standard "${tight[@]}" --scenarios 60000 --seed 191
-data enhanced-tight --kind enhanced "${tight[@]}" --scenarios 1500 --seed 192
-MIX+=(data/standard-tight data/standard-tight data/enhanced-tight data/enhanced-tight)
+sets tight 191 "${tight[@]}"
 mirror stage52 stage52-plain off
 pair stage53 stage54 10 11 stage52-plain --data "${MIX[@]}" "${run[@]}"
 soup soup-53-54 stage53-mirrored stage54-mirrored
 
 tight2=("${strings[@]}" --spacing-range 2.5 3 --sampling deep-wakes --ws-range 8 15.5
         --ti-range 0.05 0.15 --max-turbines 40)
-data standard-tight2 --kind standard "${tight2[@]}" --scenarios 60000 --seed 193
-data enhanced-tight2 --kind enhanced "${tight2[@]}" --scenarios 1500 --seed 194
-MIX+=(data/standard-tight2 data/standard-tight2 data/enhanced-tight2 data/enhanced-tight2)
+sets tight2 193 "${tight2[@]}"
 mirror soup-53-54 soup-53-54-plain off
 pair stage55 stage56 12 13 soup-53-54-plain --data "${MIX[@]}" "${run[@]}"
 soup stage57 stage53-mirrored stage55-mirrored stage56-mirrored
