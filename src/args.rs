@@ -1,13 +1,17 @@
-//! The `wakesteer` command line's arguments (clap), one struct per command. The library's
-//! enums are the value types, so the CLI has no copies of them.
+//! The `wakesteer` command line's arguments (clap), one struct per command, and their
+//! conversion to the library's settings. The library's enums are the value types, so the
+//! CLI has no copies of them.
 
 use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use wakesteer::control::config::ObjectiveKind;
-use wakesteer::dataset::Kind;
+use wakesteer::dataset::{Kind, Spec, WindRanges};
 use wakesteer::farm::playgen::{Style, PLAYGEN_SPACING};
+use wakesteer::optimise::{
+    AnytimeSettings, GaSettings, GeometricSettings, Optimiser, SerialRefineSettings,
+};
 use wakesteer::surrogate::evaluate::YawQualitySettings;
 use wakesteer::surrogate::train::TrainSettings;
 use wakesteer::surrogate::DeviceKind;
@@ -19,6 +23,8 @@ use wakesteer::{RotorAverage, Variant};
 pub const DEFAULT_LOG: &str =
     "warn,wakesteer=info,rustdds=error,rustdds::network::udp_listener=off,ros2_client::distributions=error";
 
+// Every command with numeric options allows negative numbers: `--ws -8` is a (bad) wind
+// speed to refuse by name, not an unknown flag `-8`.
 #[derive(Parser)]
 #[command(
     name = "wakesteer",
@@ -78,6 +84,7 @@ pub enum Command {
 }
 
 #[derive(Args)]
+#[command(allow_negative_numbers = true)]
 pub struct TrainArgs {
     /// Dataset directories (train and validation splits are used).
     #[arg(long, required = true, num_args = 1..)]
@@ -124,7 +131,23 @@ pub struct TrainArgs {
     pub output: PathBuf,
 }
 
+impl TrainArgs {
+    pub fn settings(&self) -> TrainSettings {
+        TrainSettings {
+            steps: self.steps,
+            batch: self.batch,
+            lr: self.lr,
+            warmup: self.warmup,
+            validate_every: self.validate_every,
+            farm_weight: self.farm_loss_weight,
+            seed: self.seed,
+            ..TrainSettings::default()
+        }
+    }
+}
+
 #[derive(Args)]
+#[command(allow_negative_numbers = true)]
 pub struct EvaluateArgs {
     #[arg(long, default_value = wakesteer::surrogate::Surrogate::DEFAULT_DIR)]
     pub model: PathBuf,
@@ -147,6 +170,7 @@ pub struct EvaluateArgs {
 }
 
 #[derive(Args)]
+#[command(allow_negative_numbers = true)]
 pub struct ReplayArgs {
     #[arg(required = true)]
     pub recordings: Vec<PathBuf>,
@@ -162,6 +186,7 @@ pub struct ReplayArgs {
 }
 
 #[derive(Args)]
+#[command(allow_negative_numbers = true)]
 pub struct DemoArgs {
     /// Sim minutes to run.
     #[arg(long, default_value_t = 60.0)]
@@ -200,6 +225,7 @@ pub struct DryRunArgs {
 }
 
 #[derive(Args)]
+#[command(allow_negative_numbers = true)]
 pub struct DatagenArgs {
     #[arg(long, value_enum)]
     pub kind: Kind,
@@ -256,6 +282,35 @@ pub struct DatagenArgs {
     pub threads: Option<usize>,
     #[arg(short, long)]
     pub output: PathBuf,
+    /// Replace the dataset already in `--output`.
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl DatagenArgs {
+    /// The dataset's spec: the kind's defaults with the options given.
+    pub fn spec(&self) -> Spec {
+        let mut spec = Spec::new(self.kind, self.scenarios, self.seed);
+        spec.variant = self.variant;
+        spec.rotor_average = self.rotor_average;
+        spec.min_turbines = self.min_turbines;
+        spec.max_turbines = self.max_turbines;
+        spec.sampling = self.sampling;
+        if !self.styles.is_empty() {
+            spec.styles = self.styles.clone();
+        }
+        spec.spacing = self.spacing.get();
+        spec.wind = WindRanges {
+            ws: [self.ws_range[0], self.ws_range[1]],
+            ti: [self.ti_range[0], self.ti_range[1]],
+        };
+        let s = &mut spec;
+        s.samples_per_scenario = self.samples_per_scenario.unwrap_or(s.samples_per_scenario);
+        s.ga.population = self.population.unwrap_or(s.ga.population);
+        s.ga.generations = self.generations.unwrap_or(s.ga.generations);
+        s.scenarios_per_file = self.scenarios_per_file.unwrap_or(s.scenarios_per_file);
+        spec
+    }
 }
 
 #[derive(Subcommand)]
@@ -268,10 +323,14 @@ pub enum DatasetCommand {
         output: PathBuf,
         #[arg(required = true)]
         inputs: Vec<PathBuf>,
+        /// Replace the dataset already in `--output`.
+        #[arg(long)]
+        force: bool,
     },
 }
 
 #[derive(Args)]
+#[command(allow_negative_numbers = true)]
 pub struct LayoutArgs {
     /// Layout style; one of PLayGen's four, drawn at random, when absent.
     #[arg(long, value_enum)]
@@ -342,7 +401,6 @@ pub enum OptimiserKind {
 }
 
 #[derive(Args)]
-// `--ws -8` is a (bad) wind speed to refuse by name, not an unknown flag `-8`.
 #[command(allow_negative_numbers = true)]
 pub struct OptimiseArgs {
     /// Layout file (YAML or CSV).
@@ -405,4 +463,25 @@ pub struct OptimiseArgs {
     /// Draw the farm with its yawed rotors and the convergence curve to this PNG.
     #[arg(long)]
     pub plot: Option<PathBuf>,
+}
+
+impl OptimiseArgs {
+    /// The optimiser chosen, with the options given.
+    pub fn optimiser(&self) -> Optimiser {
+        match self.optimiser {
+            OptimiserKind::Ga => Optimiser::Ga(GaSettings {
+                population: self.population,
+                generations: self.generations,
+                crossover: self.crossover,
+                mutation: self.mutation,
+                seed: self.seed,
+                ..GaSettings::default()
+            }),
+            OptimiserKind::SerialRefine => Optimiser::SerialRefine(SerialRefineSettings {
+                passes: self.passes.clone(),
+            }),
+            OptimiserKind::Geometric => Optimiser::Geometric(GeometricSettings::default()),
+            OptimiserKind::Anytime => Optimiser::Anytime(AnytimeSettings::default()),
+        }
+    }
 }

@@ -40,6 +40,8 @@ use sha2::{Digest, Sha256};
 use crate::error::{write_file, Error, Result};
 use crate::farm::playgen::{self, Limits, Style, TurbineCount, PLAYGEN_SPACING};
 use crate::farm::turbine::Turbine;
+use crate::io::staged::StagedDir;
+use crate::limits;
 use crate::objective::{FarmModel, WindCondition};
 use crate::optimise::{Budget, GaSettings, Optimiser, Problem};
 use crate::wake::{RotorAverage, Variant, WakeModel};
@@ -218,23 +220,28 @@ impl Spec {
     }
 
     pub fn validate(&self) -> Result<()> {
-        if self.scenarios == 0 {
-            return Err(Error::invalid("scenarios", "must be at least 1"));
-        }
-        if self.min_turbines < 2 || self.min_turbines > self.max_turbines {
-            return Err(Error::invalid(
-                "turbines",
-                "need 2 <= min_turbines <= max_turbines",
-            ));
-        }
-        for (field, count) in [
-            ("samples_per_scenario", self.samples_per_scenario as u64),
-            ("scenarios_per_file", self.scenarios_per_file),
-        ] {
-            if count == 0 {
-                return Err(Error::invalid(field, "must be at least 1"));
-            }
-        }
+        limits::check_count("scenarios", self.scenarios, 1, limits::MAX_SCENARIOS)?;
+        TurbineCount::Uniform(self.min_turbines, self.max_turbines).validate()?;
+        self.ga.validate()?;
+        // An enhanced scenario's samples are drawn from the configurations its GA evaluates:
+        // the first generation, then all but the elite of each.
+        let (p, g, e) = (self.ga.population, self.ga.generations, self.ga.elite);
+        let most_samples = match self.kind {
+            Kind::Standard => limits::MAX_SAMPLES_PER_SCENARIO,
+            Kind::Enhanced => ((p + g * (p - e)) as u64).min(limits::MAX_SAMPLES_PER_SCENARIO),
+        };
+        limits::check_count(
+            "samples_per_scenario",
+            self.samples_per_scenario as u64,
+            1,
+            most_samples,
+        )?;
+        limits::check_count(
+            "scenarios_per_file",
+            self.scenarios_per_file,
+            1,
+            limits::MAX_SCENARIOS,
+        )?;
         if self.kind == Kind::Standard && self.ga_objective.is_some() {
             return Err(Error::invalid(
                 "ga_objective",
@@ -264,7 +271,7 @@ impl Spec {
                 format!("[{ti0}, {ti1}] must be LO < HI within (0, 1]"),
             ));
         }
-        self.ga.validate()
+        Ok(())
     }
 
     /// The wake model that labels every sample.
@@ -534,7 +541,7 @@ impl Manifest {
         let text = crate::error::read_file(&path)?;
         let m: Manifest = serde_json::from_str(&text).map_err(|e| Error::Parse {
             path: path.clone(),
-            reason: e.to_string(),
+            reason: crate::error::quote_line(&e.to_string(), &text, Some(e.line())),
         })?;
         if m.format != FORMAT || m.format_version != FORMAT_VERSION {
             return Err(Error::Parse {
@@ -710,7 +717,7 @@ pub fn generate(
             ),
         ));
     }
-    std::fs::create_dir_all(dir).map_err(Error::io(dir))?;
+    let staged = StagedDir::new(dir)?;
     let model = spec.wake_model();
     let split = splits(spec);
     let start = Instant::now();
@@ -732,12 +739,13 @@ pub fn generate(
             .flatten()
             .collect();
         let (bytes, entry) = encode(spec, file, &samples, &split)?;
-        write_file(&dir.join(&entry.name), &bytes)?;
+        write_file(&staged.path().join(&entry.name), &bytes)?;
         scenarios += range.end - range.start;
         entries.push(entry);
     }
     let manifest = Manifest::new(spec.clone(), entries);
-    manifest.save(dir)?;
+    manifest.save(staged.path())?;
+    staged.commit()?;
     Ok(RunReport {
         manifest,
         seconds: start.elapsed().as_secs_f64(),
@@ -750,9 +758,9 @@ pub fn generate(
 pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Manifest> {
     let mut spec: Option<Spec> = None;
     let mut entries: BTreeMap<String, FileEntry> = BTreeMap::new();
-    std::fs::create_dir_all(out).map_err(Error::io(out))?;
+    let staged = StagedDir::new(out)?;
     for dir in inputs {
-        let m = Manifest::load(dir)?;
+        let m = verify(dir)?;
         match &spec {
             None => spec = Some(m.spec.clone()),
             Some(s) if *s != m.spec => {
@@ -774,14 +782,32 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Manifest> {
                 }
                 continue;
             }
-            write_file(&out.join(&entry.name), &bytes)?;
+            write_file(&staged.path().join(&entry.name), &bytes)?;
             entries.insert(entry.name.clone(), entry);
         }
     }
     let spec = spec.ok_or_else(|| Error::invalid("inputs", "no dataset directory given"))?;
     let manifest = Manifest::new(spec, entries.into_values().collect());
-    manifest.save(out)?;
+    manifest.save(staged.path())?;
+    staged.commit()?;
     Ok(manifest)
+}
+
+/// Removes a dataset folder (for `--force`): its manifest, the part files it lists, then the
+/// folder if nothing else is left in it. Refuses a folder that holds no dataset.
+pub fn remove(dir: &Path) -> Result<()> {
+    let manifest = Manifest::load(dir)?;
+    for entry in &manifest.files {
+        let path = dir.join(&entry.name);
+        if path.exists() {
+            std::fs::remove_file(&path).map_err(Error::io(&path))?;
+        }
+    }
+    let path = dir.join("manifest.json");
+    std::fs::remove_file(&path).map_err(Error::io(&path))?;
+    // Left in place when the user kept other files there.
+    let _ = std::fs::remove_dir(dir);
+    Ok(())
 }
 
 fn read_part(dir: &Path, entry: &FileEntry) -> Result<Vec<u8>> {
@@ -868,11 +894,29 @@ fn verify_each(
                 reason: "offsets are not increasing from 0 to the turbine rows".into(),
             });
         }
+        // Every value finite: a NaN label would train and score as if it were data.
         for name in ["x", "y", "yaw", "power", "ws_eff"] {
-            tensor(&st, &path, name, Dtype::F64, t)?;
+            let values = as_f64(tensor(&st, &path, name, Dtype::F64, t)?);
+            if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+                let k = offsets.partition_point(|&o| o as usize <= i) - 1;
+                return Err(Error::Parse {
+                    path,
+                    reason: format!(
+                        "{name} of sample {k} (its turbine {}) is {}, not finite",
+                        i - offsets[k] as usize,
+                        values[i]
+                    ),
+                });
+            }
         }
         for name in ["ws", "wd", "ti", "farm_power"] {
-            tensor(&st, &path, name, Dtype::F64, s)?;
+            let values = as_f64(tensor(&st, &path, name, Dtype::F64, s)?);
+            if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+                return Err(Error::Parse {
+                    path,
+                    reason: format!("{name} of sample {k} is {}, not finite", values[k]),
+                });
+            }
         }
         let ids = as_i64(tensor(&st, &path, "scenario", Dtype::I64, s)?);
         let splits_here = tensor(&st, &path, "split", Dtype::U8, s)?;

@@ -1,6 +1,6 @@
 //! The library's error type: every bad input is named, with the field and, where known, the item.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Errors from wakesteer's library code. Binaries wrap them with `anyhow` context.
 #[derive(Debug, thiserror::Error)]
@@ -85,15 +85,73 @@ pub fn read_file(path: &std::path::Path) -> Result<String> {
     std::fs::read_to_string(path).map_err(Error::io(path))
 }
 
-/// Reads a YAML file into `T`; a syntax or schema error names the file.
+/// Reads a YAML file into `T`; a syntax or schema error names the file and quotes its line.
 pub fn read_yaml<T: serde::de::DeserializeOwned>(path: &std::path::Path) -> Result<T> {
-    serde_norway::from_str(&read_file(path)?).map_err(|e| Error::Parse {
+    let text = read_file(path)?;
+    serde_norway::from_str(&text).map_err(|e| Error::Parse {
         path: path.to_owned(),
-        reason: e.to_string(),
+        reason: quote_line(&e.to_string(), &text, e.location().map(|l| l.line())),
     })
 }
 
-/// Writes a whole file, mapping the failure to [`Error::Io`] with its path.
-pub fn write_file(path: &std::path::Path, contents: impl AsRef<[u8]>) -> Result<()> {
-    std::fs::write(path, contents).map_err(Error::io(path))
+/// A parser's message with the line it points at (1-based) quoted after it.
+pub fn quote_line(message: &str, text: &str, line: Option<usize>) -> String {
+    match line.and_then(|l| Some((l, text.lines().nth(l.checked_sub(1)?)?))) {
+        Some((l, quoted)) => format!("{message}\n  line {l}: {}", quoted.trim_end()),
+        None => message.to_string(),
+    }
+}
+
+/// Writes a whole file atomically: to a temporary name beside it, renamed when complete, so
+/// that a failure leaves no half-written file. Maps the failure to [`Error::Io`].
+pub fn write_file(path: &Path, contents: impl AsRef<[u8]>) -> Result<()> {
+    check_output(path)?;
+    let name = path
+        .file_name()
+        .map_or("out".into(), |n| n.to_string_lossy());
+    let partial = path.with_file_name(format!(".{name}.partial-{}", std::process::id()));
+    let written = std::fs::write(&partial, contents).and_then(|()| std::fs::rename(&partial, path));
+    if written.is_err() {
+        let _ = std::fs::remove_file(&partial);
+    }
+    written.map_err(Error::io(path))
+}
+
+/// Refuses, before any work, an output file that cannot be written: its folder must exist
+/// and it must not be a folder. Commands check every output first, so that a bad path is
+/// refused before anything is written.
+pub fn check_output(path: &Path) -> Result<()> {
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let problem = if !folder.is_dir() {
+        Some(format!("no folder {} to write it in", folder.display()))
+    } else if path.is_dir() {
+        Some("is a folder, not a file".to_string())
+    } else {
+        None
+    };
+    match problem {
+        Some(reason) => Err(Error::Parse {
+            path: path.to_owned(),
+            reason: format!("cannot write here: {reason}"),
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Refuses, before any work, an output folder that cannot be made: the nearest existing
+/// path above it (or itself) must be a folder.
+pub fn check_output_dir(path: &Path) -> Result<()> {
+    let existing = path
+        .ancestors()
+        .find(|a| a.as_os_str().is_empty() || a.exists());
+    match existing {
+        Some(a) if !a.as_os_str().is_empty() && !a.is_dir() => Err(Error::Parse {
+            path: path.to_owned(),
+            reason: format!("cannot make this folder: {} is a file", a.display()),
+        }),
+        _ => Ok(()),
+    }
 }

@@ -8,6 +8,7 @@ pub mod dataset;
 pub mod error;
 pub mod farm;
 pub mod io;
+pub mod limits;
 pub mod objective;
 pub mod optimise;
 pub mod plant;

@@ -11,18 +11,14 @@ use clap::Parser;
 
 use args::*;
 use wakesteer::control::config::{NodeConfig, ObjectiveConfig, ObjectiveKind};
-use wakesteer::dataset::{self, Spec};
+use wakesteer::dataset;
 use wakesteer::farm::layout::Layout;
 use wakesteer::farm::playgen::{self, Limits, Style, TurbineCount};
 use wakesteer::farm::turbine::Turbine;
 use wakesteer::io::cases::{CaseFile, CaseModel};
-use wakesteer::optimise::{
-    optimise_farm, AnytimeSettings, Budget, GaSettings, GeometricSettings, Optimiser,
-    SerialRefineSettings,
-};
+use wakesteer::optimise::{optimise_farm, Budget};
 use wakesteer::plant::{PlantConfig, WindSeries};
 use wakesteer::surrogate::evaluate::YawQualitySettings;
-use wakesteer::surrogate::train::TrainSettings;
 use wakesteer::surrogate::Surrogate;
 use wakesteer::{report, WindCondition};
 
@@ -37,6 +33,13 @@ fn main() {
 fn init_logging(log: Option<&str>) -> Result<()> {
     let rust_log = std::env::var("RUST_LOG").ok();
     let filter = log.or(rust_log.as_deref()).unwrap_or(DEFAULT_LOG);
+    // env-filter takes "not a level" as a target name; no directive holds a space.
+    if filter
+        .split(',')
+        .any(|d| d.trim().contains(char::is_whitespace))
+    {
+        bail!("--log {filter:?} is not a log filter: a directive holds a space");
+    }
     // The parse error already names its cause; as context its chain would print it twice.
     let filter = tracing_subscriber::EnvFilter::try_new(filter)
         .map_err(|e| anyhow::anyhow!("--log {filter:?} is not a log filter: {e}"))?;
@@ -66,7 +69,14 @@ fn run(command: Command) -> Result<()> {
             println!("{}", report::dataset_verified(&dir, &m));
             Ok(())
         }
-        Command::Dataset(DatasetCommand::Merge { output, inputs }) => {
+        Command::Dataset(DatasetCommand::Merge {
+            output,
+            inputs,
+            force,
+        }) => {
+            if force && output.join("manifest.json").exists() {
+                dataset::remove(&output)?;
+            }
             let m = dataset::merge(&inputs, &output)?;
             println!("{}", report::dataset_merged(&output, &m));
             Ok(())
@@ -91,12 +101,21 @@ fn load_surrogate(model: &Option<PathBuf>) -> Result<Surrogate> {
 
 fn write_output(path: &Option<PathBuf>, text: &str) -> Result<()> {
     match path {
-        Some(p) => std::fs::write(p, text).with_context(|| format!("writing {}", p.display())),
+        Some(p) => Ok(wakesteer::error::write_file(p, text)?),
         None => Ok(std::io::stdout().write_all(text.as_bytes())?),
     }
 }
 
+/// Refuses, before any work, output files that could not be written.
+fn check_outputs<'a>(paths: impl IntoIterator<Item = &'a Option<PathBuf>>) -> Result<()> {
+    for path in paths.into_iter().flatten().filter(|p| *p != Path::new("-")) {
+        wakesteer::error::check_output(path)?;
+    }
+    Ok(())
+}
+
 fn farm_power(args: FarmPowerArgs) -> Result<()> {
+    check_outputs([&args.output])?;
     let turbine = load_turbine(&args.turbine)?;
     let surrogate = match args.backend {
         ObjectiveKind::WakeModel => None,
@@ -129,6 +148,7 @@ fn farm_power(args: FarmPowerArgs) -> Result<()> {
 }
 
 fn optimise(args: OptimiseArgs) -> Result<()> {
+    check_outputs([&args.plot])?;
     let (layout, turbine) = Layout::load_with_turbine(&args.layout)?;
     let wind = WindCondition::new(args.ws, args.wd, args.ti);
     wind.validate().context("wind condition")?;
@@ -141,25 +161,13 @@ fn optimise(args: OptimiseArgs) -> Result<()> {
             .with_context(|| format!("--unavailable: unknown turbine id {id:?}"))?;
         available[i] = false;
     }
-    let optimiser = match args.optimiser {
-        OptimiserKind::Ga => Optimiser::Ga(GaSettings {
-            population: args.population,
-            generations: args.generations,
-            crossover: args.crossover,
-            mutation: args.mutation,
-            seed: args.seed,
-            ..GaSettings::default()
-        }),
-        OptimiserKind::SerialRefine => Optimiser::SerialRefine(SerialRefineSettings {
-            passes: args.passes.clone(),
-        }),
-        OptimiserKind::Geometric => Optimiser::Geometric(GeometricSettings::default()),
-        OptimiserKind::Anytime => Optimiser::Anytime(AnytimeSettings::default()),
-    };
+    let optimiser = args.optimiser();
     let budget = Budget {
         evaluations: args.budget_evaluations,
         seconds: args.budget_seconds,
     };
+    budget.validate()?;
+    optimiser.validate()?;
     let objective = ObjectiveConfig {
         kind: args.backend,
         model: args.model.clone(),
@@ -202,22 +210,15 @@ fn optimise(args: OptimiseArgs) -> Result<()> {
 
 fn layout(args: LayoutArgs) -> Result<()> {
     use rand::{Rng, SeedableRng};
+    check_outputs([&Some(args.output.clone()), &args.plot])?;
     let turbine = load_turbine(&args.turbine)?;
-    if args.min_turbines < 2 || args.min_turbines > args.max_turbines {
-        bail!(
-            "--min-turbines {} / --max-turbines {}: need 2 <= min <= max",
-            args.min_turbines,
-            args.max_turbines
-        );
-    }
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed);
     let style = match args.style {
         Some(s) => s,
         None => Style::PLAYGEN[rng.gen_range(0..Style::PLAYGEN.len())],
     };
     let count = match args.turbines {
-        Some(n) if n >= 2 => TurbineCount::Exactly(n),
-        Some(n) => bail!("--turbines {n}: a farm needs at least 2 turbines"),
+        Some(n) => TurbineCount::Exactly(n),
         None => TurbineCount::Uniform(args.min_turbines, args.max_turbines),
     };
     let limits = Limits::default();
@@ -225,8 +226,7 @@ fn layout(args: LayoutArgs) -> Result<()> {
     let xy = playgen::generate(&mut rng, style, count, turbine.diameter, spacing, &limits)?;
     let mut out = Layout::from_positions(&format!("{} seed {}", style.as_str(), args.seed), &xy);
     out.turbine = args.turbine.clone();
-    std::fs::write(&args.output, out.to_yaml())
-        .with_context(|| format!("writing {}", args.output.display()))?;
+    wakesteer::error::write_file(&args.output, out.to_yaml())?;
     let stats = playgen::LayoutStats::of(&xy, turbine.diameter);
     println!(
         "{}",
@@ -247,26 +247,7 @@ fn layout(args: LayoutArgs) -> Result<()> {
 }
 
 fn datagen(args: DatagenArgs) -> Result<()> {
-    let mut spec = Spec::new(args.kind, args.scenarios, args.seed);
-    spec.variant = args.variant;
-    spec.rotor_average = args.rotor_average;
-    spec.min_turbines = args.min_turbines;
-    spec.max_turbines = args.max_turbines;
-    spec.sampling = args.sampling;
-    if !args.styles.is_empty() {
-        spec.styles = args.styles.clone();
-    }
-    spec.spacing = args.spacing.get();
-    spec.wind = dataset::WindRanges {
-        ws: [args.ws_range[0], args.ws_range[1]],
-        ti: [args.ti_range[0], args.ti_range[1]],
-    };
-    spec.samples_per_scenario = args
-        .samples_per_scenario
-        .unwrap_or(spec.samples_per_scenario);
-    spec.ga.population = args.population.unwrap_or(spec.ga.population);
-    spec.ga.generations = args.generations.unwrap_or(spec.ga.generations);
-    spec.scenarios_per_file = args.scenarios_per_file.unwrap_or(spec.scenarios_per_file);
+    let mut spec = args.spec();
     let ga_model = match args.ga_backend {
         ObjectiveKind::WakeModel => None,
         ObjectiveKind::Surrogate => Some(load_surrogate(&args.model)?),
@@ -274,6 +255,12 @@ fn datagen(args: DatagenArgs) -> Result<()> {
     spec.ga_objective = ga_model.as_ref().map(|m| m.identity.clone());
     // Before the shard's share is counted, which divides by the scenarios per file.
     spec.validate()?;
+    if let Some(t) = args.threads {
+        wakesteer::limits::check_count("threads", t as u64, 1, 1024)?;
+    }
+    if args.force && args.output.join("manifest.json").exists() {
+        dataset::remove(&args.output)?;
+    }
     let files = spec.n_files();
     let (mine, todo) = spec.shard_share(args.shard);
     let bar = indicatif::ProgressBar::new(todo).with_style(
@@ -351,6 +338,10 @@ fn run_plant(path: &Path) -> Result<()> {
 }
 
 fn demo(args: DemoArgs) -> Result<()> {
+    use wakesteer::limits::{Interval, SIM_SECONDS, SIM_SPEED};
+    Interval::above(0.0, SIM_SECONDS.hi / 60.0).check("minutes", args.minutes)?;
+    SIM_SPEED.check("speed", args.speed)?;
+    check_outputs([&args.plot, &args.json])?;
     let mut node = NodeConfig::load(&args.config)?;
     if let Some(dir) = &args.output {
         node.recording.dir = dir.clone();
@@ -358,9 +349,6 @@ fn demo(args: DemoArgs) -> Result<()> {
     let mut plant = PlantConfig::load(&args.plant_config)?;
     plant.duration = args.minutes * 60.0;
     plant.speed = args.speed;
-    plant
-        .validate()
-        .context("--minutes and --speed must be > 0")?;
     // The demo stays on this machine: loopback DDS unless the environment says otherwise.
     if std::env::var_os("ROS_LOCALHOST_ONLY").is_none()
         && std::env::var_os("ROS_AUTOMATIC_DISCOVERY_RANGE").is_none()
@@ -372,21 +360,20 @@ fn demo(args: DemoArgs) -> Result<()> {
     let summary = r.summary(plant.publish_period);
     print!("{}", report::demo_summary(&summary));
     let plot = args.plot.clone().unwrap_or_else(|| dir.join("demo.png"));
-    if let Some(parent) = plot.parent() {
-        std::fs::create_dir_all(parent)
-            .with_context(|| format!("creating {}", parent.display()))?;
-    }
     r.figure(&summary).save(&plot)?;
     println!("plot {}", plot.display());
     if let Some(path) = &args.json {
         let text = serde_json::to_string_pretty(&summary)? + "\n";
-        std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
+        wakesteer::error::write_file(path, text)?;
     }
     Ok(())
 }
 
 fn replay(args: ReplayArgs) -> Result<()> {
     use wakesteer::control::replay::{replay, Recording, ScoreOptions};
+    check_outputs([&args.json, &args.plot])?;
+    let max = wakesteer::limits::MAX_EVALUATIONS;
+    wakesteer::limits::check_count("bound_evaluations", args.bound_evaluations, 0, max)?;
     let recordings = args
         .recordings
         .iter()
@@ -410,7 +397,7 @@ fn replay(args: ReplayArgs) -> Result<()> {
         if to_stdout {
             print!("{text}");
         } else {
-            std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
+            wakesteer::error::write_file(path, text)?;
         }
     }
     if let Some(path) = &args.plot {
@@ -433,23 +420,8 @@ fn train(args: TrainArgs) -> Result<()> {
     wakesteer::surrogate::train::keep_freed_memory();
     use wakesteer::surrogate::train::InitFrom;
     use wakesteer::surrogate::{ModelConfig, Normalisation, SurrogateConfig};
-    let model = ModelConfig::preset(&args.preset).with_context(|| {
-        format!(
-            "unknown preset {:?}; presets: {}",
-            args.preset,
-            ModelConfig::preset_names().collect::<Vec<_>>().join(", ")
-        )
-    })?;
-    let settings = TrainSettings {
-        steps: args.steps,
-        batch: args.batch,
-        lr: args.lr,
-        warmup: args.warmup,
-        validate_every: args.validate_every,
-        farm_weight: args.farm_loss_weight,
-        seed: args.seed,
-        ..TrainSettings::default()
-    };
+    let model = ModelConfig::preset(&args.preset)?;
+    let settings = args.settings();
     let config = SurrogateConfig {
         preset: Some(args.preset.clone()),
         model,

@@ -7,6 +7,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::limits;
 
 /// A free-stream wind condition, uniform over the farm.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -24,24 +25,12 @@ impl WindCondition {
         WindCondition { ws, wd, ti }
     }
 
-    /// Refuses NaN, infinities, ws <= 0 and TI outside (0, 1).
+    /// Refuses values outside [`limits::WIND_SPEED`], [`limits::WIND_DIRECTION`] and
+    /// [`limits::TURBULENCE`].
     pub fn validate(&self) -> Result<()> {
-        if !(self.ws.is_finite() && self.ws > 0.0) {
-            return Err(Error::invalid(
-                "ws",
-                format!("{} must be finite and > 0", self.ws),
-            ));
-        }
-        if !self.wd.is_finite() {
-            return Err(Error::invalid("wd", format!("{} is not finite", self.wd)));
-        }
-        if !(self.ti.is_finite() && self.ti > 0.0 && self.ti < 1.0) {
-            return Err(Error::invalid(
-                "ti",
-                format!("{} must be in (0, 1)", self.ti),
-            ));
-        }
-        Ok(())
+        limits::WIND_SPEED.check("ws", self.ws)?;
+        limits::WIND_DIRECTION.check("wd", self.wd)?;
+        limits::TURBULENCE.check("ti", self.ti)
     }
 }
 
@@ -153,10 +142,10 @@ pub fn check_yaw_batch(yaw: &[f64], n: usize, outputs: usize) -> Result<usize> {
             format!("room for {outputs} values, but the batch has {b} configurations"),
         ));
     }
-    if let Some(i) = yaw.iter().position(|v| !v.is_finite()) {
+    if let Some(i) = yaw.iter().position(|v| !limits::YAW.contains(*v)) {
         return Err(Error::invalid(
             format!("yaw[{}] of configuration {}", i % n, i / n),
-            format!("{} is not finite", yaw[i]),
+            format!("{} is outside {}", yaw[i], limits::YAW),
         ));
     }
     Ok(b)

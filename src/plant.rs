@@ -16,6 +16,7 @@ use crate::control::config::Topics;
 use crate::error::{read_yaml, Error, Result};
 use crate::farm::layout::Layout;
 use crate::io::msgs::{self, Header, Time};
+use crate::limits;
 use crate::objective::{angle_diff, available_power_batch, WindCondition};
 use crate::wake::{RotorAverage, Variant, WakeModel};
 
@@ -168,17 +169,12 @@ impl PlantConfig {
     }
 
     pub fn validate(&self) -> Result<()> {
-        for (name, v) in [
-            ("step", self.step),
-            ("publish_period", self.publish_period),
-            ("yaw_rate", self.yaw_rate),
-            ("duration", self.duration),
-            ("speed", self.speed),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(Error::invalid(name, format!("{v} must be > 0")));
-            }
-        }
+        limits::PERIOD.check("step", self.step)?;
+        limits::PERIOD.check("publish_period", self.publish_period)?;
+        limits::POSITIVE.check("yaw_rate", self.yaw_rate)?;
+        limits::SIM_SECONDS.check("duration", self.duration)?;
+        limits::SIM_SPEED.check("speed", self.speed)?;
+        self.topics.validate()?;
         if !(self.deadband.is_finite() && self.deadband >= 0.0) {
             return Err(Error::invalid("deadband", "must be ≥ 0"));
         }
@@ -227,9 +223,9 @@ impl PlantConfig {
                     "generator values must be finite, time_constant > 0",
                 ));
             }
-            WindCondition::new(g.speed, g.direction, g.ti)
-                .validate()
-                .map_err(|e| e.within("wind"))?;
+            limits::WIND_SPEED.check("wind.speed", g.speed)?;
+            limits::WIND_DIRECTION.check("wind.direction", g.direction)?;
+            limits::TURBULENCE.check("wind.ti", g.ti)?;
         }
         Ok(())
     }
@@ -268,13 +264,37 @@ impl WindSeries {
             .trim(csv::Trim::All)
             .from_path(path)
             .map_err(|e| bad(e.to_string()))?;
+        let header = reader.headers().map_err(|e| bad(format!("line 1: {e}")))?;
+        if ["t", "speed", "direction", "ti"]
+            .iter()
+            .any(|c| !header.iter().any(|h| h == *c))
+        {
+            return Err(bad(format!(
+                "line 1: expected the header t,speed,direction,ti, found {:?}",
+                header.iter().collect::<Vec<_>>().join(",")
+            )));
+        }
         let mut rows: Vec<(f64, WindCondition)> = Vec::new();
         for (i, row) in reader.deserialize::<WindRow>().enumerate() {
-            let row = row.map_err(|e| bad(format!("row {}: {e}", i + 1)))?;
-            if !row.t.is_finite() || rows.last().is_some_and(|(t, _)| row.t < *t) {
+            // Line numbers count the header.
+            let line = i + 2;
+            let row = row.map_err(|e| match e.kind() {
+                csv::ErrorKind::Deserialize { err, .. } => bad(format!(
+                    "line {line}: {} {}",
+                    err.field()
+                        .and_then(|f| ["t", "speed", "direction", "ti"].get(f as usize))
+                        .map_or(String::new(), |c| format!("column {c}:")),
+                    err.kind()
+                )),
+                _ => bad(format!("line {line}: {e}")),
+            })?;
+            limits::SERIES_TIME
+                .check("t", row.t)
+                .map_err(|e| bad(format!("line {line}: {e}")))?;
+            if rows.last().is_some_and(|(t, _)| row.t < *t) {
                 return Err(bad(format!(
-                    "row {}: t must be finite and non-decreasing",
-                    i + 1
+                    "line {line}: t = {} is before the line above's; times must not decrease",
+                    row.t
                 )));
             }
             rows.push((row.t, WindCondition::new(row.speed, row.direction, row.ti)));
@@ -484,9 +504,10 @@ impl Plant {
                 .zip(&sp.yaw_offset)
                 .find_map(|(id, y)| match self.index.get(id) {
                     None => Some(format!("unknown turbine id {id:?}")),
-                    Some(_) if !(y.is_finite() && y.abs() <= 90.0) => {
-                        Some(format!("turbine {id:?}: offset {y} is not in [-90, 90]"))
-                    }
+                    Some(_) if !limits::YAW.contains(*y) => Some(format!(
+                        "turbine {id:?}: offset {y} is outside {}",
+                        limits::YAW
+                    )),
                     Some(_) => None,
                 })
         };
@@ -501,15 +522,21 @@ impl Plant {
     }
 
     /// True power per turbine [W] at the actual yaw; unavailable turbines make none and cast
-    /// no wake.
+    /// no wake, and so does a rotor turned 90° or more from the wind (a drive lagging a wind
+    /// swing), which is outside the wake model's domain.
     pub fn powers(&self) -> Result<Vec<f64>> {
-        available_power_batch(
-            &self.model,
-            &self.xy,
-            &self.available,
-            self.true_wind,
-            &self.yaw_offsets(),
-        )
+        let offsets = self.yaw_offsets();
+        let standing: Vec<bool> = self
+            .available
+            .iter()
+            .zip(&offsets)
+            .map(|(a, y)| *a && limits::YAW.contains(*y))
+            .collect();
+        let yaw: Vec<f64> = offsets
+            .iter()
+            .map(|y| if limits::YAW.contains(*y) { *y } else { 0.0 })
+            .collect();
+        available_power_batch(&self.model, &self.xy, &standing, self.true_wind, &yaw)
     }
 
     fn update_availability(&mut self) {
@@ -664,6 +691,19 @@ mod tests {
             yaw_offset: yaw.to_vec(),
             ..Default::default()
         }
+    }
+
+    #[test]
+    fn a_rotor_turned_away_from_the_wind_makes_nothing_and_casts_no_wake() {
+        let mut p = row_plant(steady());
+        let aligned = p.powers().unwrap();
+        p.heading[0] = (p.true_wind().wd + 150.0).rem_euclid(360.0);
+        let turned = p.powers().unwrap();
+        assert_eq!(turned[0], 0.0);
+        assert!(
+            turned[1] > aligned[1],
+            "its wake is gone: {turned:?} {aligned:?}"
+        );
     }
 
     #[test]

@@ -134,6 +134,55 @@ fn falls_back(c: &mut Controller, now: i64, why: &str) {
     assert_eq!(out.setpoints.yaw_offset, [0.0; 3]);
 }
 
+/// A model that answers every question with NaN: damaged in a way no load check saw.
+struct NanModel;
+
+impl wakesteer::FarmModel for NanModel {
+    fn name(&self) -> &str {
+        "nan"
+    }
+
+    fn rotor_diameter(&self) -> f64 {
+        80.0
+    }
+
+    fn prepare<'a>(
+        &'a self,
+        xy: &[[f64; 2]],
+        _: wakesteer::WindCondition,
+    ) -> wakesteer::Result<Box<dyn FarmPower + 'a>> {
+        Ok(Box::new(NanFarm(xy.len())))
+    }
+}
+
+struct NanFarm(usize);
+
+impl FarmPower for NanFarm {
+    fn n_turbines(&self) -> usize {
+        self.0
+    }
+
+    fn turbine_power_batch(&self, _: &[f64], power: &mut [f64]) -> wakesteer::Result<()> {
+        power.fill(f64::NAN);
+        Ok(())
+    }
+}
+
+#[test]
+fn a_model_that_returns_nan_falls_back_on_every_decision() {
+    let (ids, xy) = row();
+    let mut c = Controller::new(ControlConfig::default(), ids, xy, &NanModel).unwrap();
+    for k in 0..5 {
+        let now = k * 10 * S;
+        c.on_wind(now, &wind(8.0, 270.0 + k as f64 * 3.0)).unwrap();
+        c.on_turbines(now, &states(&[true; 3])).unwrap();
+        falls_back(&mut c, now, "failed");
+        let reason = c.decide(now).decision.fallback;
+        assert!(reason.contains("NaN"), "{reason:?} names the bad power");
+    }
+    assert_eq!(c.counters.fallbacks, 10);
+}
+
 #[test]
 fn stale_or_invalid_wind_falls_back_to_zero_with_a_reason() {
     let m = model();
@@ -146,7 +195,8 @@ fn stale_or_invalid_wind_falls_back_to_zero_with_a_reason() {
     falls_back(&mut c, 40 * S, "stale wind data");
 
     for (bad, field) in [
-        (wind(f64::NAN, 270.0), "ws"),
+        (wind(f64::NAN, 270.0), "speed"),
+        (wind(1e6, 270.0), "speed"),
         (wind(8.0, 360.0), "direction"),
         (wind(8.0, -1.0), "direction"),
     ] {
@@ -155,7 +205,7 @@ fn stale_or_invalid_wind_falls_back_to_zero_with_a_reason() {
         assert!(e.0.contains(field), "{e}");
         falls_back(&mut c, 41 * S, "invalid wind message");
     }
-    assert_eq!(c.counters.invalid_wind, 3);
+    assert_eq!(c.counters.invalid_wind, 4);
     c.on_wind(42 * S, &wind(8.0, 270.0)).unwrap();
     assert_eq!(
         c.decide(42 * S).decision.fallback,

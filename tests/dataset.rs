@@ -351,7 +351,7 @@ fn datagen_refuses_zero_counts_by_name() {
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{stderr}");
         assert!(
-            stderr.contains(&format!("invalid {field}: must be at least 1")),
+            stderr.contains(&format!("invalid {field}: 0 is outside 1..=")),
             "{stderr}"
         );
         assert!(!stderr.contains("panicked"), "{stderr}");

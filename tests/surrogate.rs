@@ -25,7 +25,7 @@ use wakesteer::surrogate::train::{
     TrainSettings, MIN_ACCURACY_TARGET,
 };
 use wakesteer::surrogate::{
-    GraphTransformer, ModelConfig, Normalisation, Surrogate, SurrogateConfig,
+    load_weights, GraphTransformer, ModelConfig, Normalisation, Surrogate, SurrogateConfig,
 };
 use wakesteer::{FarmModel, RotorAverage, Variant, WakeModel, WindCondition};
 
@@ -551,7 +551,7 @@ fn training_settings_that_no_run_can_use_are_refused() {
     type Spoil = fn(&mut TrainSettings);
     let spoilt: [(Spoil, &str); 5] = [
         (|s| s.lr = f64::NAN, "lr"),
-        (|s| s.farm_weight = -1.0, "farm_weight"),
+        (|s| s.farm_weight = -1.0, "farm_loss_weight"),
         (|s| s.lr = 0.0, "lr"),
         (|s| s.batch = 0, "batch"),
         (|s| s.validate_every = 0, "validate_every"),
@@ -976,8 +976,9 @@ fn enhanced_data(s: &Surrogate) {
     let spec = Spec {
         min_turbines: 3,
         max_turbines: 6,
-        // Every individual: the first generation is random, the same for either objective.
-        samples_per_scenario: 1000,
+        // Every individual (8 + 3 × (8 − 2 elites)): the first generation is random, the
+        // same for either objective.
+        samples_per_scenario: 26,
         scenarios_per_file: 2,
         ga: wakesteer::optimise::GaSettings {
             population: 8,
@@ -1120,11 +1121,18 @@ fn growing(data: &Path, config: &SurrogateConfig, settings: TrainSettings) {
     )
     .unwrap();
     assert!(m1.parameters > m0.parameters);
+    // The network's raw outputs. A one-step model predicts 0 W, which `Surrogate::load`
+    // refuses (its reference case), so the network is built from the files directly.
     let predict = |dir: &Path| {
-        let s = Surrogate::load(dir, &Device::Cpu).unwrap();
+        let config = SurrogateConfig::load(dir).unwrap();
+        let w = dir.join("model.safetensors");
+        let bytes = std::fs::read(&w).unwrap();
+        let tensors = load_weights(&w, &bytes, &config.model, &Device::Cpu).unwrap();
+        let vb = VarBuilder::from_tensors(tensors, DType::F32, &Device::Cpu);
+        let model = GraphTransformer::load(vb, &config.model).unwrap();
         let validation = load_samples(&data, 1).unwrap();
-        let b = batch(&validation, &[0, 1, 2, 3], &s.config, &Device::Cpu).unwrap();
-        let y = s.model().forward(&b.x, Some(&b.mask)).unwrap();
+        let b = batch(&validation, &[0, 1, 2, 3], &config, &Device::Cpu).unwrap();
+        let y = model.forward(&b.x, Some(&b.mask)).unwrap();
         y.flatten_all().unwrap().to_vec1::<f32>().unwrap()
     };
     for (a, b) in predict(&before).iter().zip(predict(&grown)) {
@@ -1318,6 +1326,22 @@ fn bad_weights(model: &Path) {
     let e = err(&reshaped);
     assert!(
         e.contains("tensor encoder.fc1.weight has shape [3, 3]"),
+        "{e}"
+    );
+
+    let damaged = dir.join("damaged");
+    copy(&damaged);
+    let mut tensors =
+        candle_core::safetensors::load(damaged.join("model.safetensors"), &Device::Cpu).unwrap();
+    let shape = tensors["encoder.fc1.weight"].dims().to_vec();
+    tensors.insert(
+        "encoder.fc1.weight".into(),
+        Tensor::full(f32::NAN, shape, &Device::Cpu).unwrap(),
+    );
+    candle_core::safetensors::save(&tensors, damaged.join("model.safetensors")).unwrap();
+    let e = err(&damaged);
+    assert!(
+        e.contains("tensor encoder.fc1.weight holds NaN, not finite"),
         "{e}"
     );
 

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use crate::control::ControlConfig;
 use crate::error::{read_yaml, Error, Result};
 use crate::io::record::{Qos, Rotation, Topic};
+use crate::limits;
 use crate::wake::{RotorAverage, Variant};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -101,6 +102,44 @@ impl Default for Topics {
     }
 }
 
+impl Topics {
+    /// Each name a fully qualified ROS 2 topic name; depth 1 to 10 000.
+    pub fn validate(&self) -> Result<()> {
+        for (field, name) in [
+            ("wind_condition", &self.wind_condition),
+            ("turbine_states", &self.turbine_states),
+            ("yaw_setpoints", &self.yaw_setpoints),
+            ("decision", &self.decision),
+            ("clock", &self.clock),
+        ] {
+            check_topic_name(name).map_err(|reason| {
+                Error::invalid(format!("topics.{field}"), format!("{name:?} {reason}"))
+            })?;
+        }
+        crate::limits::check_count("topics.depth", self.depth.into(), 1, 10_000)
+    }
+}
+
+/// ROS 2's rules for a fully qualified topic name: `/`-separated tokens of letters, digits and
+/// underscores, none empty or starting with a digit.
+fn check_topic_name(name: &str) -> std::result::Result<(), &'static str> {
+    let Some(rest) = name.strip_prefix('/') else {
+        return Err("must start with /");
+    };
+    for token in rest.split('/') {
+        if token.is_empty() {
+            return Err("has an empty token (// or a trailing /)");
+        }
+        if !token.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+            return Err("may hold only letters, digits, _ and /");
+        }
+        if token.starts_with(|c: char| c.is_ascii_digit()) {
+            return Err("has a token starting with a digit");
+        }
+    }
+    Ok(())
+}
+
 impl Default for ObjectiveConfig {
     fn default() -> Self {
         ObjectiveConfig {
@@ -157,26 +196,26 @@ impl NodeConfig {
     }
 
     pub fn validate(&self) -> Result<()> {
-        for (name, v) in [
-            ("control_period", self.control_period),
-            ("setpoint_period", self.setpoint_period),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(Error::invalid(
-                    name,
-                    format!("{v} must be a positive number of seconds"),
-                ));
-            }
-        }
-        self.control.validate().map_err(|e| e.within("control"))?;
-        let minutes = self.recording.rotate_minutes;
-        if self.recording.rotate_megabytes == 0 || minutes.is_nan() || minutes <= 0.0 {
+        limits::PERIOD.check("setpoint_period", self.setpoint_period)?;
+        limits::PERIOD.check("control_period", self.control_period)?;
+        if self.control_period < self.setpoint_period {
             return Err(Error::invalid(
-                "recording",
-                "rotation size and time must be > 0",
+                "control_period",
+                format!(
+                    "{} s is shorter than setpoint_period {} s",
+                    self.control_period, self.setpoint_period
+                ),
             ));
         }
-        Ok(())
+        self.topics.validate()?;
+        self.control.validate().map_err(|e| e.within("control"))?;
+        limits::check_count(
+            "recording.rotate_megabytes",
+            self.recording.rotate_megabytes,
+            1,
+            1 << 20,
+        )?;
+        limits::POSITIVE.check("recording.rotate_minutes", self.recording.rotate_minutes)
     }
 
     /// The farm layout, its turbine and the objective model the configuration names.

@@ -19,6 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::Error;
 use crate::io::msgs::{self, Header, Time};
+use crate::limits;
 use crate::objective::{angle_diff, available_power_batch, FarmModel, WindCondition};
 use crate::optimise::{optimise_farm, AnytimeSettings, Budget, Optimiser};
 
@@ -110,19 +111,9 @@ impl Default for ControlConfig {
 }
 
 impl ControlConfig {
+    /// Checks every key against its range ([`limits`]), naming the first one that is wrong.
     pub fn validate(&self) -> crate::Result<()> {
-        let finite = [
-            ("yaw_min", self.yaw_min),
-            ("yaw_max", self.yaw_max),
-            ("max_step", self.max_step),
-            ("hysteresis", self.hysteresis),
-            ("filter_seconds", self.filter_seconds),
-            ("wind_timeout", self.wind_timeout),
-            ("turbine_timeout", self.turbine_timeout),
-        ];
-        if let Some((name, v)) = finite.iter().find(|(_, v)| !v.is_finite()) {
-            return Err(Error::invalid(*name, format!("{v} is not finite")));
-        }
+        crate::optimise::check_bounds(self.yaw_min, self.yaw_max)?;
         if !(self.yaw_min <= 0.0 && 0.0 <= self.yaw_max) {
             return Err(Error::invalid(
                 "yaw_min, yaw_max",
@@ -132,17 +123,44 @@ impl ControlConfig {
                 ),
             ));
         }
-        if self.max_step <= 0.0 || self.filter_seconds < 0.0 || self.hysteresis < 0.0 {
+        limits::POSITIVE.check("max_step", self.max_step)?;
+        for (name, v) in [
+            ("hysteresis", self.hysteresis),
+            ("filter_seconds", self.filter_seconds),
+            ("reoptimise_direction", self.reoptimise_direction),
+            ("reoptimise_speed", self.reoptimise_speed),
+            ("reoptimise_ti", self.reoptimise_ti),
+        ] {
+            limits::NON_NEGATIVE.check(name, v)?;
+        }
+        limits::POSITIVE.check("wind_timeout", self.wind_timeout)?;
+        limits::POSITIVE.check("turbine_timeout", self.turbine_timeout)?;
+        let r = &self.ramp;
+        for (name, v) in [
+            ("ramp.start", r.start),
+            ("ramp.full", r.full),
+            ("ramp.fade", r.fade),
+            ("ramp.stop", r.stop),
+        ] {
+            limits::NON_NEGATIVE.check(name, v)?;
+        }
+        if !(r.start < r.full && r.full <= r.fade && r.fade < r.stop) {
             return Err(Error::invalid(
-                "max_step, filter_seconds, hysteresis",
-                "max_step must be > 0; filter_seconds and hysteresis ≥ 0",
+                "ramp",
+                format!(
+                    "need start < full <= fade < stop, got {}, {}, {}, {}",
+                    r.start, r.full, r.fade, r.stop
+                ),
             ));
         }
-        let r = &self.ramp;
-        if !(r.start < r.full && r.full <= r.fade && r.fade < r.stop) {
-            return Err(Error::invalid("ramp", "need start < full <= fade < stop"));
+        self.optimiser
+            .validate()
+            .map_err(|e| e.within("optimiser"))?;
+        crate::optimise::Budget {
+            evaluations: Some(self.budget_evaluations),
+            seconds: self.budget_seconds,
         }
-        Ok(())
+        .validate()
     }
 }
 
@@ -256,11 +274,12 @@ impl<'m> Controller<'m> {
     /// and makes decisions fall back until a valid one arrives.
     pub fn on_wind(&mut self, now: i64, msg: &msgs::WindCondition) -> Result<(), Rejected> {
         let wind = WindCondition::new(msg.speed, msg.direction, msg.turbulence_intensity);
-        let problem = wind.validate().err().map(|e| e.to_string()).or_else(|| {
-            (!(0.0..360.0).contains(&msg.direction))
-                .then(|| format!("direction {} outside [0, 360)", msg.direction))
-        });
-        if let Some(reason) = problem {
+        // The message's own field names, the ranges of every other input.
+        let checked = limits::WIND_SPEED
+            .check("speed", msg.speed)
+            .and_then(|()| limits::WIND_DIRECTION.check("direction", msg.direction))
+            .and_then(|()| limits::TURBULENCE.check("turbulence_intensity", wind.ti));
+        if let Err(reason) = checked {
             self.counters.invalid_wind += 1;
             let reason = format!("invalid wind message: {reason}");
             self.wind_invalid = Some(reason.clone());

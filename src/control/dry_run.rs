@@ -1,7 +1,8 @@
 //! The dry run: a recorded wind time series through a [`Session`] offline, with the node's
 //! schedule and recording, and no DDS. The clock ticks once per setpoint period from the
-//! series' first time to its last; turbine states arrive every tick, all available but those
-//! named unavailable.
+//! series' first time to its last, skipping the rest of a gap once the wind has been stale
+//! for ten decision periods; turbine states arrive every tick, all available but those named
+//! unavailable.
 
 use std::path::Path;
 
@@ -82,10 +83,14 @@ pub fn dry_run(
             .collect(),
     };
     let (start, end, step) = (ns(first.0), ns(last.0), ns(config.setpoint_period).max(1));
+    // A gap costs the fallback decisions of this stretch, then the clock jumps.
+    let stale = ns(config.control.wind_timeout) + 10 * ns(config.control_period);
     let mut rows = wind.iter().peekable();
     let mut gains = Vec::new();
-    for now in (start..=end).step_by(step as usize) {
+    let (mut now, mut last_wind) = (start, start);
+    while now <= end {
         while let Some((t, w)) = rows.next_if(|(t, _)| ns(*t) <= now) {
+            last_wind = ns(*t);
             let msg = msgs::WindCondition {
                 header: header(ns(*t)),
                 speed: w.ws,
@@ -107,9 +112,24 @@ pub fn dry_run(
             }
             on_decision(d, (now - start) as f64 / 1e9)?;
         }
+        now += step;
+        // A gap in the series well past the wind timeout: after ten decision periods of
+        // stale wind, jump (on the tick grid) to the next row, so that a gap costs a few
+        // decisions, not one per period of the gap.
+        if let Some((t, _)) = rows.peek() {
+            let next = ns(*t);
+            if now > last_wind + stale && next > now {
+                now += (next - now) / step * step;
+            }
+        }
     }
     Ok(DryRunReport {
         session: session.finish()?,
-        mean_gain: gains.iter().sum::<f64>() / gains.len().max(1) as f64,
+        // An empty sum is −0.0, which would print as "-0.00 %".
+        mean_gain: if gains.is_empty() {
+            0.0
+        } else {
+            gains.iter().sum::<f64>() / gains.len() as f64
+        },
     })
 }

@@ -56,7 +56,8 @@ impl Recording {
         if !bytes.starts_with(mcap::MAGIC) {
             return Err(bad("not an MCAP file (no magic bytes)".into()));
         }
-        let lenient = mcap::read::Options::IgnoreEndMagic.into();
+        // A cut file is read as far as it goes; a damaged chunk fails its CRC.
+        let lenient = mcap::read::Options::IgnoreEndMagic | mcap::read::Options::ValidateChunkCrcs;
         let mut session = None;
         let records = mcap::read::LinearReader::new_with_options(&bytes, lenient)
             .map_err(|e| bad(e.to_string()))?;
@@ -67,7 +68,8 @@ impl Recording {
                     break;
                 }
                 Ok(_) => {}
-                Err(_) => break,
+                Err(e) if is_cut(&e) => break,
+                Err(e) => return Err(bad(format!("damaged before its session metadata: {e}"))),
             }
         }
         let session = session.ok_or_else(|| {
@@ -114,9 +116,16 @@ impl Recording {
                     log_time: m.log_time,
                     data: m.data.into_owned(),
                 }),
-                Err(e) => {
+                Err(e) if is_cut(&e) => {
                     truncated = Some(format!("after {} messages: {e}", messages.len()));
                     break;
+                }
+                Err(e) => {
+                    return Err(bad(format!(
+                        "damaged after {} messages (of {} bytes): {e}",
+                        messages.len(),
+                        bytes.len()
+                    )))
                 }
             }
         }
@@ -130,6 +139,18 @@ impl Recording {
             truncated,
         })
     }
+}
+
+/// Whether a read error means the file was cut short (a recorder that stopped mid-write,
+/// replayed as far as it goes) rather than damaged inside (refused).
+fn is_cut(e: &mcap::McapError) -> bool {
+    // A record longer than what is left of the file is one whose end was never written.
+    matches!(
+        e,
+        mcap::McapError::UnexpectedEof
+            | mcap::McapError::UnexpectedEoc
+            | mcap::McapError::RecordTooLarge { .. }
+    )
 }
 
 /// How to score.
@@ -226,6 +247,20 @@ pub fn replay(recordings: &[Recording], score: ScoreOptions) -> Result<Report> {
         .first()
         .ok_or_else(|| Error::invalid("recordings", "none given"))?;
     let config = &first.config;
+    let same_file = |a: &Path, b: &Path| {
+        a == b || std::fs::canonicalize(a).ok() == std::fs::canonicalize(b).ok()
+    };
+    for (i, r) in recordings.iter().enumerate() {
+        if recordings[..i]
+            .iter()
+            .any(|earlier| same_file(&earlier.path, &r.path))
+        {
+            return Err(Error::invalid(
+                "recordings",
+                format!("{} is given more than once", r.path.display()),
+            ));
+        }
+    }
     if let Some(other) = recordings[1..]
         .iter()
         .find(|r| r.config != *config || r.layout != first.layout)
@@ -347,6 +382,12 @@ pub fn replay(recordings: &[Recording], score: ScoreOptions) -> Result<Report> {
             true // another topic: not the controller's business
         };
         report.undecodable += !ok as u64;
+    }
+    if report.decisions == 0 && report.setpoints == 0 {
+        return Err(Error::Parse {
+            path: first.path.clone(),
+            reason: "holds no decision and no setpoint: nothing to replay".into(),
+        });
     }
     if score.bound_evaluations > 0 {
         score_decisions(&mut report, &decided, config, &model, &xy, score)?;

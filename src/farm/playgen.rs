@@ -23,6 +23,7 @@ use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::limits;
 
 /// The four PLayGen layout styles, and regular grids.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
@@ -88,6 +89,38 @@ pub enum TurbineCount {
     PlayGen,
 }
 
+impl TurbineCount {
+    /// Refuses counts outside 2..=[`limits::MAX_GENERATED_TURBINES`], naming the option.
+    pub fn validate(&self) -> Result<()> {
+        let max = limits::MAX_GENERATED_TURBINES;
+        match *self {
+            TurbineCount::Exactly(n) => limits::check_count("turbines", n as u64, 2, max),
+            TurbineCount::Uniform(lo, hi) => {
+                limits::check_count("min_turbines", lo as u64, 2, max)?;
+                limits::check_count("max_turbines", hi as u64, 2, max)?;
+                if lo > hi {
+                    return Err(Error::invalid(
+                        "min_turbines",
+                        format!("{lo} is above max_turbines {hi}"),
+                    ));
+                }
+                Ok(())
+            }
+            TurbineCount::PlayGen => Ok(()),
+        }
+    }
+}
+
+impl std::fmt::Display for TurbineCount {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            TurbineCount::Exactly(n) => write!(f, "{n}"),
+            TurbineCount::Uniform(lo, hi) => write!(f, "{lo} to {hi}"),
+            TurbineCount::PlayGen => write!(f, "PLayGen's number of"),
+        }
+    }
+}
+
 /// The acceptance limits for generated farms (PLAYGEN.md, "Choices for this project").
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Limits {
@@ -142,6 +175,7 @@ pub fn generate(
     limits: &Limits,
 ) -> Result<Vec<[f64; 2]>> {
     check_spacing(spacing, limits)?;
+    count.validate()?;
     for _ in 0..MAX_ATTEMPTS {
         let xy = generate_unfiltered(rng, style, count, diameter, spacing);
         let stats = LayoutStats::of(&xy, diameter);
@@ -155,7 +189,7 @@ pub fn generate(
     Err(Error::invalid(
         "layout",
         format!(
-            "no {} layout of {count:?} turbines met the limits (spacing {}–{} D, extent ≤ {} D) in {MAX_ATTEMPTS} draws",
+            "no {} layout of {count} turbines met the limits (spacing {}–{} D, extent ≤ {} D) in {MAX_ATTEMPTS} draws",
             style.as_str(),
             limits.min_spacing,
             limits.max_spacing,

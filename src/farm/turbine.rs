@@ -5,6 +5,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{ensure_finite, read_yaml, Error, Result};
+use crate::limits;
 
 /// A turbine type as data: rotor size and tabulated power and thrust curves.
 ///
@@ -51,17 +52,11 @@ impl Turbine {
         Ok(turbine)
     }
 
-    /// Checks the tables: same lengths, finite, speeds strictly increasing, no negatives.
+    /// Checks the tables: same lengths, finite, speeds strictly increasing, no negatives,
+    /// ct within [`limits::THRUST`].
     pub fn validate(&self) -> Result<()> {
-        if !(self.diameter.is_finite() && self.diameter > 0.0) {
-            return Err(Error::invalid(
-                "diameter",
-                format!("{} must be > 0", self.diameter),
-            ));
-        }
-        if !self.hub_height.is_finite() {
-            return Err(Error::invalid("hub_height", "must be finite"));
-        }
+        limits::POSITIVE.check("diameter", self.diameter)?;
+        limits::POSITIVE.check("hub_height", self.hub_height)?;
         if self.ws.len() < 2 {
             return Err(Error::invalid("ws", "the table needs at least two speeds"));
         }
@@ -78,9 +73,12 @@ impl Turbine {
             if let Some(i) = table.iter().position(|v| *v < 0.0) {
                 return Err(Error::invalid(
                     format!("{name}[{i}]"),
-                    "must not be negative",
+                    format!("{} must not be negative", table[i]),
                 ));
             }
+        }
+        if let Some(i) = self.ct.iter().position(|v| !limits::THRUST.contains(*v)) {
+            return limits::THRUST.check(format!("ct[{i}]"), self.ct[i]);
         }
         if let Some(i) = self.ws.windows(2).position(|w| w[1] <= w[0]) {
             return Err(Error::invalid(

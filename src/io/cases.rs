@@ -7,6 +7,7 @@ use serde_json::{Map, Value};
 use crate::error::{Error, Result};
 use crate::farm::layout::validate_positions;
 use crate::farm::turbine::Turbine;
+use crate::limits;
 use crate::objective::{FarmModel, WindCondition};
 use crate::surrogate::Surrogate;
 use crate::wake::{RotorAverage, Variant, WakeModel};
@@ -94,16 +95,24 @@ impl CaseFile {
             .map_err(|e| Error::invalid("JSON", format!("malformed: {e}")))?;
         let list = match doc {
             Value::Array(list) => list,
-            Value::Object(mut top) => match top.remove("cases") {
-                Some(Value::Array(list)) => list,
-                Some(_) => return Err(Error::invalid("cases", "must be an array")),
-                None => {
+            Value::Object(mut top) => {
+                if let Some(format) = top.get("format").filter(|f| *f != FORMAT) {
                     return Err(Error::invalid(
-                        "cases",
-                        "missing: expected a \"cases\" array",
-                    ))
+                        "format",
+                        format!("{format} is not {FORMAT:?}"),
+                    ));
                 }
-            },
+                match top.remove("cases") {
+                    Some(Value::Array(list)) => list,
+                    Some(_) => return Err(Error::invalid("cases", "must be an array")),
+                    None => {
+                        return Err(Error::invalid(
+                            "cases",
+                            "missing: expected a \"cases\" array",
+                        ))
+                    }
+                }
+            }
             _ => return Err(Error::invalid("JSON", "expected an object with \"cases\"")),
         };
         if list.is_empty() {
@@ -111,11 +120,21 @@ impl CaseFile {
         }
         let mut objects = Vec::with_capacity(list.len());
         let mut cases = Vec::with_capacity(list.len());
+        let mut ids = std::collections::HashMap::new();
         for (i, value) in list.into_iter().enumerate() {
             let Value::Object(obj) = value else {
                 return Err(Error::invalid(format!("case {i}"), "is not a JSON object"));
             };
             let case = parse_case(i, &obj)?;
+            if let Some(first) = ids.insert(case.id.clone(), i) {
+                return Err(Error::invalid(
+                    format!("case {i}"),
+                    format!(
+                        "id {:?} is used more than once (first by case {first})",
+                        case.id
+                    ),
+                ));
+            }
             objects.push(obj);
             cases.push(case);
         }
@@ -175,10 +194,23 @@ impl CaseFile {
 
 fn parse_case(index: usize, obj: &Map<String, Value>) -> Result<Case> {
     let id = match obj.get("id") {
-        Some(Value::String(s)) => s.clone(),
-        _ => format!("#{index}"),
+        Some(Value::String(s)) if !s.is_empty() => s.clone(),
+        _ => {
+            return Err(Error::invalid(
+                format!("case {index}"),
+                "needs an id, a non-empty string",
+            ))
+        }
     };
     let ctx = |e: Error| e.within(format!("case {id:?}"));
+    // A field this program does not know may ask for a model feature it lacks: refuse it
+    // rather than compute the case without it.
+    if let Some(key) = obj.keys().find(|k| !CASE_FIELDS.contains(&k.as_str())) {
+        return Err(ctx(Error::invalid(
+            key.as_str(),
+            format!("unknown field (known: {})", CASE_FIELDS.join(", ")),
+        )));
+    }
     let variant = match obj.get("variant") {
         Some(Value::String(s)) => match s.as_str() {
             "bastankhah" => Variant::Bastankhah,
@@ -230,6 +262,9 @@ fn parse_case(index: usize, obj: &Map<String, Value>) -> Result<Case> {
             )));
         }
     }
+    for (i, v) in yaw.iter().enumerate() {
+        limits::YAW.check(format!("yaw[{i}]"), *v).map_err(ctx)?;
+    }
     let xy: Vec<[f64; 2]> = x.iter().zip(&y).map(|(a, b)| [*a, *b]).collect();
     validate_positions(&xy).map_err(ctx)?;
     Ok(Case {
@@ -277,6 +312,27 @@ fn numbers(obj: &Map<String, Value>, key: &str) -> Result<Vec<f64>> {
         })
         .collect()
 }
+
+/// The schema's `format`; a file may leave it out.
+const FORMAT: &str = "pywake-golden-v1";
+
+/// A case's fields: the inputs, `group`, and the outputs (ignored on input).
+const CASE_FIELDS: [&str; 14] = [
+    "id",
+    "group",
+    "variant",
+    "rotor_average",
+    "ws",
+    "wd",
+    "ti",
+    "x",
+    "y",
+    "yaw",
+    "ws_eff",
+    "power",
+    "ct",
+    "farm_power",
+];
 
 const NAN_MARK: &str = "\u{0}NaN";
 const INF_MARK: &str = "\u{0}Infinity";

@@ -1,7 +1,8 @@
 //! What crosses the project's edges as files or bytes: the `wakesteer_msgs` messages
 //! ([`msgs`]), MCAP recordings of them ([`record`]) and flow-case files in PyWake's golden-case
-//! schema ([`cases`]).
+//! schema ([`cases`]); and output folders that appear whole or not at all ([`staged`]).
 
 pub mod cases;
 pub mod msgs;
 pub mod record;
+pub mod staged;

@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{geometric_yaw, serial_refine, GeometricSettings, Search};
 use crate::error::{Error, Result};
+use crate::limits;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -32,21 +33,30 @@ impl Default for AnytimeSettings {
     }
 }
 
+impl AnytimeSettings {
+    pub fn validate(&self) -> Result<()> {
+        serial_refine::SerialRefineSettings {
+            passes: self.passes.clone(),
+        }
+        .validate()?;
+        if self.passes[0].is_multiple_of(2) {
+            return Err(Error::invalid(
+                "passes[0]",
+                format!("{} must be odd, so that zero is tried", self.passes[0]),
+            ));
+        }
+        limits::NON_NEGATIVE.check("min_gain", self.min_gain)?;
+        // The window halves until below this: at 0 it never would be.
+        limits::POSITIVE.check("min_window", self.min_window)
+    }
+}
+
 pub(super) fn run(
     search: &mut Search<'_>,
     s: &AnytimeSettings,
     warm_start: Option<&[f64]>,
 ) -> Result<()> {
-    serial_refine::SerialRefineSettings {
-        passes: s.passes.clone(),
-    }
-    .validate()?;
-    if s.passes[0].is_multiple_of(2) {
-        return Err(Error::invalid(
-            "passes[0]",
-            "must be odd, so that zero is tried",
-        ));
-    }
+    s.validate()?;
     let geometric = geometric_yaw(search.problem(), &GeometricSettings::default());
     let mut seeds = geometric;
     if let Some(w) = warm_start {

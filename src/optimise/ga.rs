@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use super::Search;
 use crate::error::{Error, Result};
+use crate::limits;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -53,31 +54,36 @@ impl Default for GaSettings {
 
 impl GaSettings {
     pub fn validate(&self) -> Result<()> {
-        if self.population < 2 {
-            return Err(Error::invalid("population", "must be at least 2"));
-        }
+        limits::check_count(
+            "population",
+            self.population as u64,
+            2,
+            limits::MAX_POPULATION,
+        )?;
+        limits::check_count(
+            "generations",
+            self.generations as u64,
+            0,
+            limits::MAX_GENERATIONS,
+        )?;
         for (name, p) in [
             ("crossover", self.crossover),
             ("mutation", self.mutation),
             ("gene_mutation", self.gene_mutation),
         ] {
-            if !(0.0..=1.0).contains(&p) {
-                return Err(Error::invalid(name, format!("{p} is not a probability")));
-            }
+            limits::PROBABILITY.check(name, p)?;
         }
-        if !(self.mutation_sigma.is_finite() && self.mutation_sigma >= 0.0) {
-            return Err(Error::invalid("mutation_sigma", "must be finite and ≥ 0"));
-        }
-        if self.tournament == 0 {
-            return Err(Error::invalid(
-                "tournament",
-                "needs at least one contestant",
-            ));
-        }
+        limits::NON_NEGATIVE.check("mutation_sigma", self.mutation_sigma)?;
+        limits::check_count(
+            "tournament",
+            self.tournament as u64,
+            1,
+            self.population as u64,
+        )?;
         if self.elite >= self.population {
             return Err(Error::invalid(
                 "elite",
-                "must be smaller than the population",
+                format!("{} must be smaller than the population", self.elite),
             ));
         }
         Ok(())

@@ -6,6 +6,8 @@
 use serde::{Deserialize, Serialize};
 
 use super::{Problem, WAKE_CONE_SLOPE};
+use crate::error::Result;
+use crate::limits;
 use crate::objective::WindFrame;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -36,6 +38,29 @@ impl Default for GeometricSettings {
             bottom_right_yaw: 0.0,
             top_right_yaw: 0.0,
         }
+    }
+}
+
+impl GeometricSettings {
+    pub fn validate(&self) -> Result<()> {
+        for (name, v) in [
+            ("right_x", self.right_x),
+            ("top_left_y", self.top_left_y),
+            ("top_right_y", self.top_right_y),
+            ("bottom_right_yaw", self.bottom_right_yaw),
+            ("top_right_yaw", self.top_right_yaw),
+        ] {
+            limits::NON_NEGATIVE.check(name, v)?;
+        }
+        for (name, v) in [
+            ("bottom_left_yaw", self.bottom_left_yaw),
+            ("top_left_yaw", self.top_left_yaw),
+        ] {
+            if let Some(v) = v {
+                limits::YAW.check(name, v)?;
+            }
+        }
+        Ok(())
     }
 }
 

@@ -22,6 +22,7 @@ pub use geometric::{geometric_yaw, GeometricSettings};
 pub use serial_refine::SerialRefineSettings;
 
 use crate::error::{Error, Result};
+use crate::limits;
 use crate::objective::{FarmModel, FarmPower, WindCondition, WindFrame};
 
 /// One yaw-optimisation problem: a prepared objective plus the geometry the optimisers need.
@@ -77,10 +78,41 @@ pub struct Outcome {
 }
 
 impl Outcome {
-    /// (P − P0)/P0.
+    /// (P − P0)/P0; 0 when the farm makes nothing at zero yaw (below cut-in).
     pub fn gain(&self) -> f64 {
-        self.farm_power / self.baseline_farm_power - 1.0
+        if self.baseline_farm_power > 0.0 {
+            self.farm_power / self.baseline_farm_power - 1.0
+        } else {
+            0.0
+        }
     }
+}
+
+impl Budget {
+    /// Checks a budget a user gives: one that allows no evaluation would never steer
+    /// (optimisers themselves take any budget, and return the baseline on a zero one).
+    pub fn validate(&self) -> Result<()> {
+        if let Some(e) = self.evaluations {
+            limits::check_count("budget_evaluations", e, 1, limits::MAX_EVALUATIONS)?;
+        }
+        if let Some(s) = self.seconds {
+            limits::POSITIVE.check("budget_seconds", s)?;
+        }
+        Ok(())
+    }
+}
+
+/// Checks yaw bounds: each within [`limits::YAW`], `yaw_min ≤ yaw_max`.
+pub fn check_bounds(yaw_min: f64, yaw_max: f64) -> Result<()> {
+    limits::YAW.check("yaw_min", yaw_min)?;
+    limits::YAW.check("yaw_max", yaw_max)?;
+    if yaw_min > yaw_max {
+        return Err(Error::invalid(
+            "yaw bounds",
+            format!("yaw_min {yaw_min} is above yaw_max {yaw_max}"),
+        ));
+    }
+    Ok(())
 }
 
 /// The optimisers, with their settings.
@@ -94,6 +126,16 @@ pub enum Optimiser {
 }
 
 impl Optimiser {
+    /// Checks the settings against their ranges and the stated maxima ([`limits`]).
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            Optimiser::Ga(s) => s.validate(),
+            Optimiser::SerialRefine(s) => s.validate(),
+            Optimiser::Geometric(s) => s.validate(),
+            Optimiser::Anytime(s) => s.validate(),
+        }
+    }
+
     pub fn name(&self) -> &'static str {
         match self {
             Optimiser::Ga(_) => "ga",
@@ -111,6 +153,7 @@ impl Optimiser {
         warm_start: Option<&[f64]>,
         record: bool,
     ) -> Result<Outcome> {
+        self.validate()?;
         let mut search = Search::new(problem, budget, record)?;
         if let Some(seed) = warm_start {
             search.check_seed(seed)?;
@@ -176,16 +219,9 @@ impl<'p> Search<'p> {
             ));
         }
         let (lo, hi) = problem.bounds;
-        if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
-            return Err(Error::invalid(
-                "bounds",
-                format!("[{lo}, {hi}] is not a finite range"),
-            ));
-        }
+        check_bounds(lo, hi)?;
         if let Some(s) = budget.seconds {
-            if s.is_nan() || s < 0.0 {
-                return Err(Error::invalid("budget seconds", format!("{s} must be ≥ 0")));
-            }
+            limits::NON_NEGATIVE.check("budget_seconds", s)?;
         }
         // Turbines held still sit at the allowed yaw closest to zero.
         let rest_yaw = 0f64.clamp(lo, hi);
@@ -207,6 +243,12 @@ impl<'p> Search<'p> {
             .collect();
         let zero = vec![0.0; n];
         let baseline = problem.objective.farm_power(&zero)?;
+        if !baseline.is_finite() {
+            return Err(Error::invalid(
+                "objective",
+                format!("returned farm power {baseline} at zero yaw"),
+            ));
+        }
         let rest = vec![rest_yaw; n];
         let rest_power = if rest_yaw == 0.0 {
             baseline

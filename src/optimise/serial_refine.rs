@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::Search;
 use crate::error::{Error, Result};
+use crate::limits;
 use crate::objective::WindFrame;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -23,14 +24,26 @@ impl Default for SerialRefineSettings {
 
 impl SerialRefineSettings {
     pub fn validate(&self) -> Result<()> {
-        if self.passes.is_empty() {
-            return Err(Error::invalid("passes", "needs at least one pass"));
-        }
-        if let Some(p) = self.passes.iter().position(|&ny| ny < 2) {
+        let count = self.passes.len() as u64;
+        if !(1..=limits::MAX_PASSES).contains(&count) {
             return Err(Error::invalid(
-                format!("passes[{p}]"),
-                "each pass needs ≥ 2 points",
+                "passes",
+                format!("{count} passes: give 1 to at most {}", limits::MAX_PASSES),
             ));
+        }
+        for (p, &ny) in self.passes.iter().enumerate() {
+            if ny < 2 {
+                return Err(Error::invalid(
+                    format!("passes[{p}]"),
+                    format!("{ny} points: each pass needs ≥ 2"),
+                ));
+            }
+            limits::check_count(
+                format!("passes[{p}]"),
+                ny as u64,
+                2,
+                limits::MAX_PASS_POINTS,
+            )?;
         }
         // After the first pass the centre is the previous best: an even count skips it.
         if let Some(p) = self.passes.iter().skip(1).position(|&ny| ny % 2 != 0) {

@@ -102,6 +102,7 @@ pub struct FarmFigure<'a> {
 
 impl FarmFigure<'_> {
     pub fn save(&self, path: &Path) -> Result<()> {
+        crate::error::check_output(path)?;
         ensure_font();
         let width = if self.history.is_empty() { 900 } else { 1500 };
         let root = BitMapBackend::new(path, (width, 800)).into_drawing_area();
@@ -218,6 +219,7 @@ pub struct TimeSeriesFigure {
 
 impl TimeSeriesFigure {
     pub fn save(&self, path: &Path) -> Result<()> {
+        crate::error::check_output(path)?;
         ensure_font();
         let height = 80 + 360 * self.panels.len().max(1) as u32;
         let root = BitMapBackend::new(path, (1400, height)).into_drawing_area();
@@ -310,6 +312,7 @@ pub struct AttentionFigure<'a> {
 
 impl AttentionFigure<'_> {
     pub fn save(&self, path: &Path) -> Result<()> {
+        crate::error::check_output(path)?;
         ensure_font();
         let root = BitMapBackend::new(path, (1000, 900)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| plot_err(path, e))?;

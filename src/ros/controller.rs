@@ -16,6 +16,8 @@ use crate::io::record::Recorder;
 /// `/clock` message, and the schedule advances only as sim time does.
 pub async fn run(config: NodeConfig, stop: impl Future<Output = ()>) -> Result<SessionReport> {
     let (layout, turbine, model) = config.load_farm()?;
+    // DDS first: a refused domain must not leave an empty recording behind.
+    let context = context_from_env()?;
     let recorder = if config.recording.dir.as_os_str().is_empty() {
         None
     } else {
@@ -29,7 +31,6 @@ pub async fn run(config: NodeConfig, stop: impl Future<Output = ()>) -> Result<S
     };
     let mut session = Session::new(&config, &layout, model.as_ref(), recorder)?;
 
-    let context = context_from_env()?;
     let mut node = create_node(&context, "wakesteer_controller")?;
     let t = &config.topics;
     let input = qos(t.depth, false);

@@ -533,8 +533,17 @@ fn tiny() -> ModelConfig {
 
 impl ModelConfig {
     /// The preset named `name` (see [`PRESETS`]).
-    pub fn preset(name: &str) -> Option<Self> {
-        PRESETS.iter().find(|p| p.name == name).map(|p| (p.build)())
+    pub fn preset(name: &str) -> crate::Result<Self> {
+        match PRESETS.iter().find(|p| p.name == name) {
+            Some(p) => Ok((p.build)()),
+            None => Err(crate::Error::invalid(
+                "preset",
+                format!(
+                    "unknown preset {name:?}; presets: {}",
+                    Self::preset_names().collect::<Vec<_>>().join(", ")
+                ),
+            )),
+        }
     }
 
     /// The presets' names, in [`PRESETS`]' order.
@@ -663,7 +672,7 @@ mod tests {
         assert_eq!(serde_json::to_value(&model).unwrap(), file["model"]);
         assert_eq!(
             Some(model),
-            ModelConfig::preset("cpu-prior-power").map(|mut m| {
+            ModelConfig::preset("cpu-prior-power").ok().map(|mut m| {
                 m.mirror_average = true;
                 m
             })

@@ -139,8 +139,11 @@ pub fn evaluate(
         generations,
         ..GaSettings::default()
     };
-    ga.validate()?;
-    std::fs::create_dir_all(out).map_err(Error::io(out))?;
+    ga.validate().map_err(|e| match e {
+        Error::Invalid { field, reason } => Error::invalid(format!("yaw_{field}"), reason),
+        other => other,
+    })?;
+    crate::error::check_output_dir(out)?;
     // Each dataset's test split is scored once; one listed twice counts twice in the total.
     let mut distinct: Vec<(&PathBuf, usize)> = Vec::new();
     for d in data {
@@ -184,6 +187,8 @@ pub fn evaluate(
             })
             .collect(),
     };
+    // Made once the data has been read and checked: a refused run leaves no folder.
+    std::fs::create_dir_all(out).map_err(Error::io(out))?;
     let truth = WakeModel::new(
         crate::farm::turbine::Turbine::v80(),
         Variant::Niayifar,

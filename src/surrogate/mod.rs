@@ -264,6 +264,19 @@ pub fn load_weights(
             "unexpected tensor {name}: the weights do not match config.json"
         )));
     }
+    let mut names: Vec<&String> = tensors.keys().collect();
+    names.sort();
+    for name in names {
+        let values = tensors[name]
+            .flatten_all()
+            .and_then(|t| t.to_vec1::<f32>())
+            .map_err(|e| bad(format!("tensor {name}: {e}")))?;
+        if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+            return Err(bad(format!(
+                "tensor {name} holds {v}, not finite: the weights are damaged"
+            )));
+        }
+    }
     Ok(tensors)
 }
 
@@ -324,13 +337,41 @@ impl Surrogate {
         let tensors = load_weights(&weights, &bytes, &config.model, device)?;
         let vb = VarBuilder::from_tensors(tensors, DType::F32, device);
         let model = GraphTransformer::load(vb, &config.model).map_err(candle_err(dir.display()))?;
-        Ok(Surrogate {
+        let surrogate = Surrogate {
             config,
             dir: dir.to_owned(),
             identity,
             model,
             device: device.clone(),
-        })
+        };
+        surrogate.check_reference_case()?;
+        Ok(surrogate)
+    }
+
+    /// Refuses a model whose weights are finite but whose predictions are not usable: for
+    /// three turbines in a row, 7 D apart, at 8 m/s, every turbine must make finite, positive
+    /// power (weights scaled to 1e30, say, give 0 W or NaN).
+    fn check_reference_case(&self) -> Result<()> {
+        let d = self.config.turbine.diameter;
+        let xy = [[0.0, 0.0], [7.0 * d, 0.0], [14.0 * d, 0.0]];
+        let mut power = [0.0; 3];
+        let predicted = self
+            .prepare(&xy, WindCondition::new(8.0, 270.0, 0.06))
+            .and_then(|farm| farm.turbine_power_batch(&[0.0; 3], &mut power));
+        let problem = match predicted {
+            Err(e) => Some(e.to_string()),
+            Ok(()) if power.iter().all(|p| p.is_finite() && *p > 0.0) => None,
+            Ok(()) => Some(format!("it predicts {power:?} W")),
+        };
+        match problem {
+            Some(reason) => Err(Error::Parse {
+                path: self.dir.clone(),
+                reason: format!(
+                    "the model fails its reference case (three turbines in a row at 8 m/s): {reason}"
+                ),
+            }),
+            None => Ok(()),
+        }
     }
 
     pub fn model(&self) -> &GraphTransformer {
@@ -444,6 +485,14 @@ impl FarmPower for SurrogateFarm<'_> {
                     .and_then(|y| y.to_vec1::<f32>())
                     .map_err(candle_err("forward"))?;
                 for ((o, v), yaw) in out.iter_mut().zip(y).zip(rows) {
+                    // Checked before the clamp to the power curve, which would turn NaN into
+                    // 0 W: a model failure, which the controller falls back on, with this.
+                    if !v.is_finite() {
+                        return Err(Error::invalid(
+                            "surrogate",
+                            format!("the network's output is {v}, not finite"),
+                        ));
+                    }
                     *o = config.turbine_power(v as f64, self.reference_power, self.ws, *yaw);
                 }
                 Ok(())

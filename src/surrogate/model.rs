@@ -190,7 +190,10 @@ mod tests {
             ("cpu-prior-rotor", "cpu-prior-thrust"),
             ("cpu-prior-thrust", "cpu-prior-power"),
         ] {
-            assert_ne!(ModelConfig::preset(from), ModelConfig::preset(to));
+            assert_ne!(
+                ModelConfig::preset(from).unwrap(),
+                ModelConfig::preset(to).unwrap()
+            );
             assert_eq!(preset_shapes(from), preset_shapes(to), "{from} -> {to}");
         }
     }

@@ -26,6 +26,7 @@ use super::{candle_err, GraphTransformer, SurrogateConfig};
 use crate::dataset::{load_split, Sample};
 use crate::error::{read_file, write_file, Error, Result};
 use crate::farm::playgen::Style;
+use crate::limits;
 use crate::WindCondition;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -71,31 +72,14 @@ impl Default for TrainSettings {
 impl TrainSettings {
     /// Refuses settings no run can use, naming the setting.
     pub fn validate(&self) -> Result<()> {
-        if !(self.lr.is_finite() && self.lr > 0.0) {
-            return Err(Error::invalid(
-                "lr",
-                format!("must be finite and > 0, got {}", self.lr),
-            ));
-        }
-        let non_negative = |field: &str, value: f64| {
-            if value.is_finite() && value >= 0.0 {
-                Ok(())
-            } else {
-                Err(Error::invalid(
-                    field,
-                    format!("must be finite and ≥ 0, got {value}"),
-                ))
-            }
-        };
-        non_negative("min_lr", self.min_lr)?;
-        non_negative("farm_weight", self.farm_weight)?;
-        if self.batch == 0 {
-            return Err(Error::invalid("batch", "must be at least 1"));
-        }
-        if self.validate_every == 0 {
-            return Err(Error::invalid("validate_every", "must be at least 1"));
-        }
-        Ok(())
+        limits::check_count("steps", self.steps, 1, limits::MAX_TRAIN_STEPS)?;
+        limits::LEARNING_RATE.check("lr", self.lr)?;
+        limits::NON_NEGATIVE.check("min_lr", self.min_lr)?;
+        limits::NON_NEGATIVE.check("weight_decay", self.weight_decay)?;
+        limits::NON_NEGATIVE.check("farm_loss_weight", self.farm_weight)?;
+        limits::check_count("batch", self.batch as u64, 1, 1 << 16)?;
+        limits::check_count("validate_every", self.validate_every, 1, u64::MAX)?;
+        limits::check_count("warmup", self.warmup, 0, limits::MAX_TRAIN_STEPS)
     }
 
     /// The learning rate at `step`: linear warm-up, then cosine down to `min_lr`, or flat
@@ -559,6 +543,17 @@ fn read_metrics(dir: &Path) -> Result<Metrics> {
     })
 }
 
+/// A run that diverged: it stops before saving, so the last good checkpoint (if any) stays.
+fn diverged(out: &Path, what: String) -> Error {
+    Error::invalid(
+        "training",
+        format!(
+            "diverged: {what}; {} keeps the last good checkpoint (try a smaller --lr)",
+            out.display()
+        ),
+    )
+}
+
 /// Where a new run's weights come from, when not fresh.
 #[derive(Debug, Clone, Copy)]
 pub struct InitFrom<'a> {
@@ -581,7 +576,8 @@ pub fn train(
     device: &Device,
 ) -> Result<Metrics> {
     settings.validate()?;
-    std::fs::create_dir_all(out).map_err(Error::io(out))?;
+    // The folder is made only once everything has been checked: a refused run leaves none.
+    crate::error::check_output_dir(out)?;
     let weights = out.join("model.safetensors");
     let resuming = weights.exists();
     // A resumed run starts from its own checkpoint; `init` only seeds a new one.
@@ -675,6 +671,7 @@ pub fn train(
                 .transpose()?,
         }
     };
+    std::fs::create_dir_all(out).map_err(Error::io(out))?;
     config.save(out)?;
     let mut opt = AdamW::new(
         vm.all_vars(),
@@ -728,14 +725,14 @@ pub fn train(
         let lr = settings.learning_rate(step);
         opt.set_learning_rate(lr);
         let l = loss(&model, &b, settings.farm_weight).map_err(candle_err("loss"))?;
-        opt.backward_step(&l).map_err(candle_err("backward"))?;
         let value = l.to_scalar::<f32>().map_err(candle_err("loss"))? as f64;
         if !value.is_finite() {
-            return Err(Error::invalid(
-                "training",
-                format!("loss became {value} at step {step}"),
+            return Err(diverged(
+                out,
+                format!("the loss became {value} at step {step}"),
             ));
         }
+        opt.backward_step(&l).map_err(candle_err("backward"))?;
         loss_sum += value;
         loss_count += 1;
         metrics.step += 1;
@@ -751,6 +748,12 @@ pub fn train(
         }
         if metrics.step % settings.validate_every == 0 || metrics.step == settings.steps {
             let v = accuracy(&model, &config, &validation, device)?;
+            if ![v.mse, v.mean, v.min].iter().all(|x| x.is_finite()) {
+                return Err(diverged(
+                    out,
+                    format!("validation at step {} gave mse {}", metrics.step, v.mse),
+                ));
+            }
             metrics.wall_seconds = wall_before + started.elapsed().as_secs_f64();
             metrics.history.push(Validation {
                 step: metrics.step,
