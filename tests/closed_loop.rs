@@ -54,3 +54,98 @@ fn steering_beats_greedy_in_aligned_wind_and_the_recording_replays() {
     assert!(report.decisions >= 10 && report.reproduced(), "{report:?}");
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+/// A model that answers every question with NaN: damaged in a way no load check saw.
+struct NanModel;
+
+impl wakesteer::FarmModel for NanModel {
+    fn name(&self) -> &str {
+        "nan"
+    }
+
+    fn rotor_diameter(&self) -> f64 {
+        80.0
+    }
+
+    fn prepare<'a>(
+        &'a self,
+        xy: &[[f64; 2]],
+        _: wakesteer::WindCondition,
+    ) -> wakesteer::Result<Box<dyn wakesteer::FarmPower + 'a>> {
+        Ok(Box::new(NanFarm(xy.len())))
+    }
+}
+
+struct NanFarm(usize);
+
+impl wakesteer::FarmPower for NanFarm {
+    fn n_turbines(&self) -> usize {
+        self.0
+    }
+
+    fn turbine_power_batch(&self, _: &[f64], power: &mut [f64]) -> wakesteer::Result<()> {
+        power.fill(f64::NAN);
+        Ok(())
+    }
+}
+
+/// The node over DDS with a model that fails in the loop: every decision falls back to zero
+/// offsets, with the reason on the decision topic (read back from the node's recording).
+#[test]
+fn a_node_whose_model_returns_nan_falls_back_on_every_decision() {
+    use std::path::Path;
+    use wakesteer::control::config::NodeConfig;
+    use wakesteer::io::{msgs, record::from_cdr};
+    use wakesteer::plant::PlantConfig;
+
+    let dir = std::env::temp_dir().join(format!("wakesteer-nan-node-{}", std::process::id()));
+    let mut node = NodeConfig::load(Path::new("tests/closed_loop/controller.yaml")).unwrap();
+    node.use_sim_time = true;
+    node.recording.dir = dir.clone();
+    let mut plant = PlantConfig::load(Path::new("tests/closed_loop/plant.yaml")).unwrap();
+    plant.duration = 90.0;
+    plant.speed = 20.0;
+    let (layout, turbine, _) = node.load_farm().unwrap();
+    // A domain of its own (not the other test's), on loopback only.
+    std::env::set_var("ROS_DOMAIN_ID", (1 + std::process::id() % 100).to_string());
+    std::env::set_var("ROS_LOCALHOST_ONLY", "1");
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    let topic = node.topics.decision.clone();
+    let report = runtime.block_on(async {
+        let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+        let layout: &'static _ = Box::leak(Box::new(layout));
+        let turbine: &'static _ = Box::leak(Box::new(turbine));
+        let controller = tokio::spawn(wakesteer::ros::run_with_model(
+            node,
+            layout,
+            turbine,
+            &NanModel,
+            async {
+                let _ = stop_rx.await;
+            },
+        ));
+        wakesteer::ros::run_plant(plant, std::future::pending())
+            .await
+            .unwrap();
+        let _ = stop_tx.send(());
+        controller.await.unwrap().unwrap()
+    });
+    assert!(report.decisions >= 5, "{report:?}");
+    assert_eq!(report.counters.fallbacks, report.decisions, "{report:?}");
+    let mut decisions = 0;
+    for file in &report.files {
+        for m in Recording::read(file).unwrap().messages {
+            if m.topic == topic {
+                let d: msgs::Decision = from_cdr(&m.data).unwrap();
+                assert!(d.fallback.contains("NaN"), "{:?}", d.fallback);
+                assert!(d.yaw_offset.iter().all(|y| *y == 0.0), "{:?}", d.yaw_offset);
+                decisions += 1;
+            }
+        }
+    }
+    assert_eq!(decisions, report.decisions);
+    std::fs::remove_dir_all(dir).unwrap();
+}

@@ -9,13 +9,27 @@ use super::{clock_qos, context_from_env, create_node, create_topic, now_ns, qos}
 use crate::control::config::NodeConfig;
 use crate::control::session::{Session, SessionReport, Tick};
 use crate::error::{Error, Result};
+use crate::farm::layout::Layout;
+use crate::farm::turbine::Turbine;
 use crate::io::msgs;
 use crate::io::record::Recorder;
+use crate::objective::FarmModel;
 
 /// Runs the controller node until `stop` resolves. With `use_sim_time` its clock is the last
 /// `/clock` message, and the schedule advances only as sim time does.
 pub async fn run(config: NodeConfig, stop: impl Future<Output = ()>) -> Result<SessionReport> {
     let (layout, turbine, model) = config.load_farm()?;
+    run_with_model(config, &layout, &turbine, model.as_ref(), stop).await
+}
+
+/// [`run`] with the objective model given instead of the one the configuration names.
+pub async fn run_with_model(
+    config: NodeConfig,
+    layout: &Layout,
+    turbine: &Turbine,
+    model: &dyn FarmModel,
+    stop: impl Future<Output = ()>,
+) -> Result<SessionReport> {
     // DDS first: a refused domain must not leave an empty recording behind.
     let context = context_from_env()?;
     let recorder = if config.recording.dir.as_os_str().is_empty() {
@@ -25,11 +39,11 @@ pub async fn run(config: NodeConfig, stop: impl Future<Output = ()>) -> Result<S
             &config.recording.dir,
             &format!("wakesteer_{}", now_ns() / 1_000_000_000),
             config.recorded_topics(),
-            config.session_metadata(&layout, &turbine, "node"),
+            config.session_metadata(layout, turbine, "node"),
             config.rotation(),
         )?)
     };
-    let mut session = Session::new(&config, &layout, model.as_ref(), recorder)?;
+    let mut session = Session::new(&config, layout, model, recorder)?;
 
     let mut node = create_node(&context, "wakesteer_controller")?;
     let t = &config.topics;

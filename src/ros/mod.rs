@@ -21,7 +21,7 @@ mod controller;
 mod demo;
 mod plant;
 
-pub use controller::run;
+pub use controller::{run, run_with_model};
 pub use demo::{run_demo, DemoReport, DemoSummary};
 pub use plant::run_plant;
 
