@@ -760,7 +760,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Manifest> {
     let mut entries: BTreeMap<String, FileEntry> = BTreeMap::new();
     let staged = StagedDir::new(out)?;
     for dir in inputs {
-        let m = verify(dir)?;
+        let m = Manifest::load(dir)?;
         match &spec {
             None => spec = Some(m.spec.clone()),
             Some(s) if *s != m.spec => {
@@ -771,8 +771,9 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Manifest> {
             }
             Some(_) => {}
         }
-        for entry in m.files {
-            let bytes = read_part(dir, &entry)?;
+        // Each part is checked whole (checksum, shapes, finite values) as it is copied.
+        verify_each(dir, &mut |part| {
+            let (entry, bytes) = (part.entry, part.bytes);
             if let Some(prev) = entries.get(&entry.name) {
                 if prev.sha256 != entry.sha256 {
                     return Err(Error::invalid(
@@ -780,11 +781,12 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Manifest> {
                         "appears twice with different contents",
                     ));
                 }
-                continue;
+                return Ok(());
             }
-            write_file(&staged.path().join(&entry.name), &bytes)?;
-            entries.insert(entry.name.clone(), entry);
-        }
+            write_file(&staged.path().join(&entry.name), bytes)?;
+            entries.insert(entry.name.clone(), entry.clone());
+            Ok(())
+        })?;
     }
     let spec = spec.ok_or_else(|| Error::invalid("inputs", "no dataset directory given"))?;
     let manifest = Manifest::new(spec, entries.into_values().collect());
@@ -793,9 +795,12 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Manifest> {
     Ok(manifest)
 }
 
-/// Removes a dataset folder (for `--force`): its manifest, the part files it lists, then the
-/// folder if nothing else is left in it. Refuses a folder that holds no dataset.
+/// Removes the dataset in a folder, if it holds one (for `--force`): its manifest, the part
+/// files it lists, then the folder if nothing else is left in it. Anything else stays.
 pub fn remove(dir: &Path) -> Result<()> {
+    if !dir.join("manifest.json").exists() {
+        return Ok(());
+    }
     let manifest = Manifest::load(dir)?;
     for entry in &manifest.files {
         let path = dir.join(&entry.name);
@@ -863,15 +868,20 @@ fn as_i64(bytes: &[u8]) -> Vec<i64> {
 /// Checks a dataset: checksums, shapes and counts against the manifest, every scenario in
 /// its file's range, and the split of every sample. Returns the manifest.
 pub fn verify(dir: &Path) -> Result<Manifest> {
-    verify_each(dir, &mut |_, _, _| Ok(()))
+    verify_each(dir, &mut |_| Ok(()))
 }
 
-/// [`verify`], handing each checked part to `visit` (entry, path, tensors), so that a reader
-/// reads and hashes every file once.
-fn verify_each(
-    dir: &Path,
-    visit: &mut dyn FnMut(&FileEntry, &Path, &SafeTensors) -> Result<()>,
-) -> Result<Manifest> {
+/// One part file that [`verify_each`] has checked.
+struct Part<'a> {
+    entry: &'a FileEntry,
+    path: &'a Path,
+    tensors: &'a SafeTensors<'a>,
+    bytes: &'a [u8],
+}
+
+/// [`verify`], handing each checked part to `visit`, so that a reader reads and hashes every
+/// file once.
+fn verify_each(dir: &Path, visit: &mut dyn FnMut(&Part) -> Result<()>) -> Result<Manifest> {
     let m = Manifest::load(dir)?;
     m.spec.validate()?;
     let split = splits(&m.spec);
@@ -954,7 +964,12 @@ fn verify_each(
                 ),
             });
         }
-        visit(entry, &path, &st)?;
+        visit(&Part {
+            entry,
+            path: &path,
+            tensors: &st,
+            bytes: &bytes,
+        })?;
     }
     Ok(m)
 }
@@ -970,7 +985,13 @@ fn as_f64(bytes: &[u8]) -> Vec<f64> {
 /// [`verify`] has checked every file.
 pub fn load_split(dir: &Path, split: u8) -> Result<Vec<Sample>> {
     let mut out = Vec::new();
-    verify_each(dir, &mut |entry, path, st| {
+    verify_each(dir, &mut |part| {
+        let Part {
+            entry,
+            path,
+            tensors: st,
+            ..
+        } = *part;
         let (s, t) = (entry.samples as usize, entry.turbine_rows as usize);
         let offsets = as_i64(tensor(st, path, "offsets", Dtype::I64, s + 1)?);
         let rows =
