@@ -106,15 +106,21 @@ pub fn quote_line(message: &str, text: &str, line: Option<usize>) -> String {
 /// that a failure leaves no half-written file. Maps the failure to [`Error::Io`].
 pub fn write_file(path: &Path, contents: impl AsRef<[u8]>) -> Result<()> {
     check_output(path)?;
-    let name = path
-        .file_name()
-        .map_or("out".into(), |n| n.to_string_lossy());
-    let partial = path.with_file_name(format!(".{name}.partial-{}", std::process::id()));
+    let partial = partial_path(path);
     let written = std::fs::write(&partial, contents).and_then(|()| std::fs::rename(&partial, path));
     if written.is_err() {
         let _ = std::fs::remove_file(&partial);
     }
     written.map_err(Error::io(path))
+}
+
+/// The hidden name beside `path` that an output is built under before it is renamed into
+/// place (unique to this process).
+pub(crate) fn partial_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map_or("out".into(), |n| n.to_string_lossy());
+    path.with_file_name(format!(".{name}.partial-{}", std::process::id()))
 }
 
 /// Refuses, before any work, an output file that cannot be written: its folder must exist

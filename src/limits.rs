@@ -36,7 +36,7 @@ impl Interval {
     }
 
     /// (lo, hi]
-    pub const fn above(lo: f64, hi: f64) -> Self {
+    pub const fn open_closed(lo: f64, hi: f64) -> Self {
         Interval {
             lo,
             hi,
@@ -46,7 +46,7 @@ impl Interval {
     }
 
     /// [lo, hi)
-    pub const fn from(lo: f64, hi: f64) -> Self {
+    pub const fn closed_open(lo: f64, hi: f64) -> Self {
         Interval {
             lo,
             hi,
@@ -88,10 +88,12 @@ impl fmt::Display for Interval {
     }
 }
 
-/// Refuses a count outside `lo..=hi`, naming the field.
+/// Refuses a count outside `lo..=hi` (`hi` = `u64::MAX`: no upper limit), naming the field.
 pub fn check_count(field: impl Into<String>, value: u64, lo: u64, hi: u64) -> Result<()> {
     if (lo..=hi).contains(&value) {
         Ok(())
+    } else if hi == u64::MAX {
+        Err(Error::invalid(field, format!("{value} is outside {lo}..")))
     } else {
         Err(Error::invalid(
             field,
@@ -101,10 +103,10 @@ pub fn check_count(field: impl Into<String>, value: u64, lo: u64, hi: u64) -> Re
 }
 
 /// Free-stream wind speed [m/s]: no ten-minute mean on record exceeds 70 m/s.
-pub const WIND_SPEED: Interval = Interval::above(0.0, 70.0);
+pub const WIND_SPEED: Interval = Interval::open_closed(0.0, 70.0);
 /// Wind direction [deg], meteorological, as the message contract has it. Refused outside
 /// (never wrapped), everywhere: a direction of 400 is more likely a unit or sign error.
-pub const WIND_DIRECTION: Interval = Interval::from(0.0, 360.0);
+pub const WIND_DIRECTION: Interval = Interval::closed_open(0.0, 360.0);
 /// Ambient turbulence intensity [-].
 pub const TURBULENCE: Interval = Interval::open(0.0, 1.0);
 /// A yaw offset or yaw bound [deg]: at ±90° the rotor is edge-on to the wind.
@@ -114,7 +116,7 @@ pub const THRUST: Interval = Interval::closed(0.0, 1.0);
 /// A probability (GA crossover and mutation).
 pub const PROBABILITY: Interval = Interval::closed(0.0, 1.0);
 /// A length that must be positive [m or s], up to 10⁹ (30 years of seconds).
-pub const POSITIVE: Interval = Interval::above(0.0, 1e9);
+pub const POSITIVE: Interval = Interval::open_closed(0.0, 1e9);
 /// A threshold or width that may be 0.
 pub const NON_NEGATIVE: Interval = Interval::closed(0.0, 1e9);
 /// Times of a wind series [s]: within ±10⁹ s, so that nanosecond clocks cannot overflow.
@@ -122,11 +124,11 @@ pub const SERIES_TIME: Interval = Interval::closed(-1e9, 1e9);
 /// Setpoint and decision periods [s]: 10 ms to a day.
 pub const PERIOD: Interval = Interval::closed(0.01, 86_400.0);
 /// Sim time of a plant or demo run [s]: up to a year.
-pub const SIM_SECONDS: Interval = Interval::above(0.0, 366.0 * 86_400.0);
+pub const SIM_SECONDS: Interval = Interval::open_closed(0.0, 366.0 * 86_400.0);
 /// Sim seconds per wall second.
-pub const SIM_SPEED: Interval = Interval::above(0.0, 1e6);
+pub const SIM_SPEED: Interval = Interval::open_closed(0.0, 1e6);
 /// Peak learning rate.
-pub const LEARNING_RATE: Interval = Interval::above(0.0, 1.0);
+pub const LEARNING_RATE: Interval = Interval::open_closed(0.0, 1.0);
 
 /// Turbines in a farm: large enough for the largest farms built, small enough that an
 /// optimisation's B×N batches stay in memory.

@@ -74,7 +74,7 @@ fn run(command: Command) -> Result<()> {
             inputs,
             force,
         }) => {
-            if force && output.join("manifest.json").exists() {
+            if force {
                 dataset::remove(&output)?;
             }
             let m = dataset::merge(&inputs, &output)?;
@@ -258,7 +258,7 @@ fn datagen(args: DatagenArgs) -> Result<()> {
     if let Some(t) = args.threads {
         wakesteer::limits::check_count("threads", t as u64, 1, 1024)?;
     }
-    if args.force && args.output.join("manifest.json").exists() {
+    if args.force {
         dataset::remove(&args.output)?;
     }
     let files = spec.n_files();
@@ -339,7 +339,7 @@ fn run_plant(path: &Path) -> Result<()> {
 
 fn demo(args: DemoArgs) -> Result<()> {
     use wakesteer::limits::{Interval, SIM_SECONDS, SIM_SPEED};
-    Interval::above(0.0, SIM_SECONDS.hi / 60.0).check("minutes", args.minutes)?;
+    Interval::open_closed(0.0, SIM_SECONDS.hi / 60.0).check("minutes", args.minutes)?;
     SIM_SPEED.check("speed", args.speed)?;
     check_outputs([&args.plot, &args.json])?;
     let mut node = NodeConfig::load(&args.config)?;

@@ -525,17 +525,18 @@ impl Plant {
     /// no wake, and so does a rotor turned 90° or more from the wind (a drive lagging a wind
     /// swing), which is outside the wake model's domain.
     pub fn powers(&self) -> Result<Vec<f64>> {
-        let offsets = self.yaw_offsets();
-        let standing: Vec<bool> = self
+        let (standing, yaw): (Vec<bool>, Vec<f64>) = self
             .available
             .iter()
-            .zip(&offsets)
-            .map(|(a, y)| *a && limits::YAW.contains(*y))
-            .collect();
-        let yaw: Vec<f64> = offsets
-            .iter()
-            .map(|y| if limits::YAW.contains(*y) { *y } else { 0.0 })
-            .collect();
+            .zip(self.yaw_offsets())
+            .map(|(a, y)| {
+                if limits::YAW.contains(y) {
+                    (*a, y)
+                } else {
+                    (false, 0.0)
+                }
+            })
+            .unzip();
         available_power_batch(&self.model, &self.xy, &standing, self.true_wind, &yaw)
     }
 

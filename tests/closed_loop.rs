@@ -2,6 +2,8 @@
 //! sim time; steering must make more energy than the greedy run in aligned wind, and the
 //! controller's recording must replay byte for byte.
 
+mod common;
+
 use std::process::Command;
 
 use wakesteer::control::replay::{replay, Recording, ScoreOptions};
@@ -55,40 +57,6 @@ fn steering_beats_greedy_in_aligned_wind_and_the_recording_replays() {
     std::fs::remove_dir_all(dir).unwrap();
 }
 
-/// A model that answers every question with NaN: damaged in a way no load check saw.
-struct NanModel;
-
-impl wakesteer::FarmModel for NanModel {
-    fn name(&self) -> &str {
-        "nan"
-    }
-
-    fn rotor_diameter(&self) -> f64 {
-        80.0
-    }
-
-    fn prepare<'a>(
-        &'a self,
-        xy: &[[f64; 2]],
-        _: wakesteer::WindCondition,
-    ) -> wakesteer::Result<Box<dyn wakesteer::FarmPower + 'a>> {
-        Ok(Box::new(NanFarm(xy.len())))
-    }
-}
-
-struct NanFarm(usize);
-
-impl wakesteer::FarmPower for NanFarm {
-    fn n_turbines(&self) -> usize {
-        self.0
-    }
-
-    fn turbine_power_batch(&self, _: &[f64], power: &mut [f64]) -> wakesteer::Result<()> {
-        power.fill(f64::NAN);
-        Ok(())
-    }
-}
-
 /// The node over DDS with a model that fails in the loop: every decision falls back to zero
 /// offsets, with the reason on the decision topic (read back from the node's recording).
 #[test]
@@ -122,7 +90,7 @@ fn a_node_whose_model_returns_nan_falls_back_on_every_decision() {
             node,
             layout,
             turbine,
-            &NanModel,
+            &common::NanModel,
             async {
                 let _ = stop_rx.await;
             },

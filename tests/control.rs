@@ -1,6 +1,8 @@
 //! The control core driven directly: steering, removal of unavailable turbines, fallbacks,
 //! ramps, holds, hysteresis and determinism; then a million random input sequences.
 
+mod common;
+
 use proptest::prelude::*;
 use wakesteer::control::{ControlConfig, Controller};
 use wakesteer::io::msgs::{Header, TurbineState, TurbineStates, WindCondition};
@@ -134,44 +136,10 @@ fn falls_back(c: &mut Controller, now: i64, why: &str) {
     assert_eq!(out.setpoints.yaw_offset, [0.0; 3]);
 }
 
-/// A model that answers every question with NaN: damaged in a way no load check saw.
-struct NanModel;
-
-impl wakesteer::FarmModel for NanModel {
-    fn name(&self) -> &str {
-        "nan"
-    }
-
-    fn rotor_diameter(&self) -> f64 {
-        80.0
-    }
-
-    fn prepare<'a>(
-        &'a self,
-        xy: &[[f64; 2]],
-        _: wakesteer::WindCondition,
-    ) -> wakesteer::Result<Box<dyn FarmPower + 'a>> {
-        Ok(Box::new(NanFarm(xy.len())))
-    }
-}
-
-struct NanFarm(usize);
-
-impl FarmPower for NanFarm {
-    fn n_turbines(&self) -> usize {
-        self.0
-    }
-
-    fn turbine_power_batch(&self, _: &[f64], power: &mut [f64]) -> wakesteer::Result<()> {
-        power.fill(f64::NAN);
-        Ok(())
-    }
-}
-
 #[test]
 fn a_model_that_returns_nan_falls_back_on_every_decision() {
     let (ids, xy) = row();
-    let mut c = Controller::new(ControlConfig::default(), ids, xy, &NanModel).unwrap();
+    let mut c = Controller::new(ControlConfig::default(), ids, xy, &common::NanModel).unwrap();
     for k in 0..5 {
         let now = k * 10 * S;
         c.on_wind(now, &wind(8.0, 270.0 + k as f64 * 3.0)).unwrap();

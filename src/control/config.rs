@@ -116,7 +116,7 @@ impl Topics {
                 Error::invalid(format!("topics.{field}"), format!("{name:?} {reason}"))
             })?;
         }
-        crate::limits::check_count("topics.depth", self.depth.into(), 1, 10_000)
+        limits::check_count("topics.depth", self.depth.into(), 1, 10_000)
     }
 }
 

@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::error::{check_output_dir, Error, Result};
+use crate::error::{check_output_dir, partial_path, Error, Result};
 
 /// A folder being built for `target`.
 #[derive(Debug)]
@@ -25,10 +25,7 @@ impl StagedDir {
                 reason: "already exists and is not empty; give --force to replace it".into(),
             });
         }
-        let name = target
-            .file_name()
-            .map_or("out".into(), |n| n.to_string_lossy());
-        let partial = target.with_file_name(format!(".{name}.partial-{}", std::process::id()));
+        let partial = partial_path(target);
         if partial.exists() {
             std::fs::remove_dir_all(&partial).map_err(Error::io(&partial))?;
         }

@@ -56,7 +56,6 @@ pub(super) fn run(
     s: &AnytimeSettings,
     warm_start: Option<&[f64]>,
 ) -> Result<()> {
-    s.validate()?;
     let geometric = geometric_yaw(search.problem(), &GeometricSettings::default());
     let mut seeds = geometric;
     if let Some(w) = warm_start {

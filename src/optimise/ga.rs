@@ -95,7 +95,6 @@ pub(super) fn run(
     s: &GaSettings,
     warm_start: Option<&[f64]>,
 ) -> Result<()> {
-    s.validate()?;
     let n = search.n_turbines();
     let free = search.free().to_vec();
     let (lo, hi) = search.bounds();

@@ -58,7 +58,6 @@ pub(super) fn run(
     s: &SerialRefineSettings,
     warm_start: Option<&[f64]>,
 ) -> Result<()> {
-    s.validate()?;
     let mut start = search.rest();
     if let Some(seed) = warm_start {
         start.copy_from_slice(seed);

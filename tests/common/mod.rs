@@ -1,4 +1,5 @@
-//! Helpers shared by the integration tests: scratch directories and the `wakesteer` binary.
+//! Helpers shared by the integration tests: scratch directories, the `wakesteer` binary and a
+//! model that fails.
 #![allow(dead_code)] // each test binary uses its own subset
 
 use std::ffi::OsStr;
@@ -31,4 +32,38 @@ pub fn wakesteer_ok<S: AsRef<OsStr>>(args: impl IntoIterator<Item = S>) -> Vec<u
         String::from_utf8_lossy(&out.stderr)
     );
     out.stdout
+}
+
+/// A model that answers every question with NaN: damaged in a way no load check saw.
+pub struct NanModel;
+
+impl wakesteer::FarmModel for NanModel {
+    fn name(&self) -> &str {
+        "nan"
+    }
+
+    fn rotor_diameter(&self) -> f64 {
+        80.0
+    }
+
+    fn prepare<'a>(
+        &'a self,
+        xy: &[[f64; 2]],
+        _: wakesteer::WindCondition,
+    ) -> wakesteer::Result<Box<dyn wakesteer::FarmPower + 'a>> {
+        Ok(Box::new(NanFarm(xy.len())))
+    }
+}
+
+struct NanFarm(usize);
+
+impl wakesteer::FarmPower for NanFarm {
+    fn n_turbines(&self) -> usize {
+        self.0
+    }
+
+    fn turbine_power_batch(&self, _: &[f64], power: &mut [f64]) -> wakesteer::Result<()> {
+        power.fill(f64::NAN);
+        Ok(())
+    }
 }

@@ -23,6 +23,8 @@ from __future__ import annotations
 import argparse
 import collections
 import dataclasses
+import hashlib
+import json
 import os
 import pathlib
 import re
@@ -36,6 +38,8 @@ import time
 
 import numpy as np
 import yaml
+from mcap.reader import make_reader
+from mcap.writer import Writer
 from safetensors.numpy import load_file, save_file
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -143,8 +147,6 @@ def damage(kind: str, case_dir: pathlib.Path) -> None:
         save_file(tensors, str(path))
         if kind == "nan_label":
             # Keep the checksums right, so that the label itself is what must be refused.
-            import hashlib
-            import json
             manifest_path = case_dir / target / "manifest.json"
             manifest = json.loads(manifest_path.read_text())
             digest = hashlib.sha256(path.read_bytes()).hexdigest()
@@ -168,8 +170,6 @@ def damage(kind: str, case_dir: pathlib.Path) -> None:
         path.write_bytes(data[: len(data) * 3 // 4])
     elif kind == "no_messages":
         # The session's metadata, as a recorder writes it first, and not one message.
-        from mcap.reader import make_reader
-        from mcap.writer import Writer
         path = sorted((case_dir / "recording").glob("*.mcap"))[0]
         with open(path, "rb") as f:
             metadata = [(m.name, dict(m.metadata)) for m in make_reader(f).iter_metadata()]
