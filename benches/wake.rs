@@ -1,10 +1,10 @@
 //! Farm-power throughput on Horns Rev 1: the wake simulator (one evaluation, and one GA
-//! generation of 200) and the surrogate (one GA generation of 200): the shipped model as it
-//! is, mirror average and all, and the `cpu`, `cpu-deflected`, `cpu-prior`, `cpu-prior-ti`,
-//! `cpu-prior-rotor`, `cpu-prior-thrust` and `cpu-prior-power` presets without it, for what
-//! each addition costs
-//! (speed does not depend on the weights, so a freshly initialised model stands in for a
-//! trained one).
+//! generation of 200) and the surrogates (one GA generation of 200): the shipped residual
+//! model, the graph transformer shipped before it (`models/wakesteer-cpu`, mirror average
+//! and all), the `residual` and `residual-dense` presets (what the sparse neighbourhoods
+//! save), and the graph transformer's `cpu` family without the mirror average, for what each
+//! addition costs (speed does not depend on the weights, so a freshly initialised model
+//! stands in for a trained one).
 
 use std::path::Path;
 
@@ -15,9 +15,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use wakesteer::farm::layout::Layout;
 use wakesteer::farm::turbine::Turbine;
-use wakesteer::surrogate::{
-    GraphTransformer, ModelConfig, Normalisation, Surrogate, SurrogateConfig,
-};
+use wakesteer::surrogate::{Architecture, Network, Normalisation, Surrogate, SurrogateConfig};
 use wakesteer::{FarmModel, FarmPower, RotorAverage, Variant, WakeModel, WindCondition};
 
 fn bench(c: &mut Criterion) {
@@ -60,29 +58,44 @@ fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("hornsrev1_surrogate_batch_200");
     group.sample_size(10);
     group.throughput(Throughput::Elements(200));
-    let shipped = Surrogate::load(Path::new(Surrogate::DEFAULT_DIR), &Device::Cpu).unwrap();
-    let farm_model = FarmModel::prepare(&shipped, &xy, wind).unwrap();
-    group.bench_function("shipped", |b| {
-        b.iter(|| farm_model.farm_power_batch(&yaw, &mut farm).unwrap())
-    });
-    // The presets a CPU can run in a benchmark's time: the `cpu` family.
-    for preset in ModelConfig::preset_names().filter(|p| p.starts_with("cpu")) {
+    // The shipped model, and the graph transformer shipped before it.
+    for (name, dir) in [
+        ("shipped", Surrogate::DEFAULT_DIR),
+        ("wakesteer-cpu", "models/wakesteer-cpu"),
+    ] {
+        let model = Surrogate::load(Path::new(dir), &Device::Cpu).unwrap();
+        let farm_model = FarmModel::prepare(&model, &xy, wind).unwrap();
+        group.bench_function(name, |b| {
+            b.iter(|| farm_model.farm_power_batch(&yaw, &mut farm).unwrap())
+        });
+    }
+    // The presets a CPU can run in a benchmark's time: the residual ones and the `cpu` family.
+    for preset in
+        Architecture::preset_names().filter(|p| p.starts_with("residual") || p.starts_with("cpu"))
+    {
         let dir = std::env::temp_dir().join(format!("wakesteer-bench-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let config = SurrogateConfig {
             preset: Some(preset.into()),
-            model: ModelConfig::preset(preset).unwrap(),
+            architecture: Architecture::preset(preset).unwrap(),
             normalisation: Normalisation::v80(),
             turbine: Turbine::v80(),
             trained_on: "nothing (benchmark)".into(),
         };
         config.save(&dir).unwrap();
         let vm = VarMap::new();
-        GraphTransformer::load(
+        Network::load(
             VarBuilder::from_varmap(&vm, DType::F32, &Device::Cpu),
-            &config.model,
+            &config,
         )
         .unwrap();
+        // Every turbine at half the free stream's power, so that the model passes its
+        // reference case on loading; the speed does not depend on the weights.
+        for (name, value) in [("decoder.fc2.weight", 0.0), ("decoder.fc2.bias", 0.5)] {
+            let var = &vm.data().lock().unwrap()[name];
+            var.set(&(var.zeros_like().unwrap() + value).unwrap())
+                .unwrap();
+        }
         vm.save(dir.join("model.safetensors")).unwrap();
         let surrogate = Surrogate::load(&dir, &Device::Cpu).unwrap();
         let farm_model = FarmModel::prepare(&surrogate, &xy, wind).unwrap();

@@ -23,7 +23,7 @@ setpoint_period: 1.0      # s between setpoint publications
 # The model the optimiser maximises: wake_model (the PyWake-exact simulator) or surrogate.
 objective:
   kind: wake_model
-  model: null             # surrogate directory, relative to this file (null: models/wakesteer-cpu)
+  model: null             # surrogate directory, relative to this file (null: models/wakesteer-residual)
   variant: niayifar       # niayifar | bastankhah (the wake model's; replay scores with it too)
   rotor_average: gq4x4    # gq4x4 | centre
 

@@ -1,6 +1,12 @@
-"""Decision latency of the control core on Horns Rev 1 with the wake-model objective and the
-default optimiser and budget: a release dry run on a veering wind (re-optimising at every
-decision), then the compute_seconds of every recorded Decision. Prints p50, p99 and the max."""
+"""Decision latency of the control core on Horns Rev 1 with the default optimiser and budget:
+a release dry run on a veering wind (re-optimising at every decision), then the
+compute_seconds of every recorded Decision. Prints p50, p99, the max and the fallbacks.
+
+    scripts/bench_control.py [--objective wake_model|surrogate] [--model DIR]
+
+The targets: p99 under 1 s with the wake model, under 5 s with the surrogate (the shipped
+one unless --model names another)."""
+import argparse
 import math
 import os
 import subprocess
@@ -14,7 +20,18 @@ from mcap_ros2.decoder import DecoderFactory
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
+TARGETS = {"wake_model": 1.0, "surrogate": 5.0}
+
+
 def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--objective", choices=sorted(TARGETS), default="wake_model")
+    parser.add_argument("--model", help="surrogate directory (with --objective surrogate)")
+    options = parser.parse_args()
+    objective = f"objective: {{kind: {options.objective}"
+    if options.model:
+        objective += f", model: {os.path.abspath(options.model)}"
+    objective += "}\n"
     with tempfile.TemporaryDirectory() as tmp:
         wind = os.path.join(tmp, "wind.csv")
         with open(wind, "w") as f:
@@ -24,21 +41,27 @@ def main():
         config = os.path.join(tmp, "controller.yaml")
         with open(config, "w") as f:
             f.write(f"layout: {ROOT}/config/layouts/hornsrev1.yaml\n"
-                    "control: {reoptimise_direction: 0.0, filter_seconds: 10.0}\n")
+                    "control: {reoptimise_direction: 0.0, filter_seconds: 10.0}\n" + objective)
         subprocess.run([os.path.join(ROOT, "target", "release", "wakesteer"), "dry-run", "--config", config,
                         "--wind", wind, "-o", tmp], check=True, capture_output=True)
-        seconds, evaluations = [], []
+        seconds, evaluations, fallbacks = [], [], 0
         with open(os.path.join(tmp, "dry_run_000.mcap"), "rb") as f:
             for _, channel, _, d in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
-                if channel.topic == "/wakesteer/decision" and not d.fallback:
+                if channel.topic != "/wakesteer/decision":
+                    continue
+                if d.fallback:
+                    fallbacks += 1
+                else:
                     seconds.append(d.compute_seconds)
                     evaluations.append(d.evaluations)
     s = np.array(seconds)
-    print(f"Horns Rev 1, wake_model (niayifar, gq4x4), anytime, default budget: "
+    target = TARGETS[options.objective]
+    print(f"Horns Rev 1, {options.objective} (niayifar, gq4x4), anytime, default budget: "
           f"{len(s)} decisions, latency p50 {np.percentile(s, 50):.3f} s, p99 {np.percentile(s, 99):.3f} s, "
-          f"max {s.max():.3f} s; evaluations per decision median {int(np.median(evaluations))}")
-    if np.percentile(s, 99) > 1.0:
-        sys.exit("p99 decision latency above the 1 s target")
+          f"max {s.max():.3f} s; evaluations per decision median {int(np.median(evaluations))}; "
+          f"{fallbacks} fallbacks")
+    if np.percentile(s, 99) > target:
+        sys.exit(f"p99 decision latency above the {target:g} s target")
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Rebuilds the shipped surrogate (models/wakesteer-cpu) from nothing, by the path it was
-# reached on: every dataset it learned from, each training stage, each growth into a wider
-# preset, and each average of weights ("soup"), in order. docs/surrogate.md says why.
+# Rebuilds the graph-transformer surrogate (models/wakesteer-cpu) from nothing, by the path
+# it was reached on: every dataset it learned from, each training stage, each growth into a
+# wider preset, and each average of weights ("soup"), in order. docs/surrogate.md says why.
 #
 #   scripts/rebuild_model.sh [--smoke] [WORK_DIR]     (default WORK_DIR: rebuild/)
 #

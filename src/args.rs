@@ -89,9 +89,10 @@ pub struct TrainArgs {
     /// Dataset directories (train and validation splits are used).
     #[arg(long, required = true, num_args = 1..)]
     pub data: Vec<PathBuf>,
-    /// Architecture: one of the presets (docs/surrogate.md; `cpu-prior-power` is the shipped
-    /// model's), ignored when resuming.
-    #[arg(long, default_value = "cpu")]
+    /// Architecture: one of the presets (docs/surrogate.md): `residual` (the shipped
+    /// model's), `residual-dense`, the paper's `paper-small` and `paper-final`, or the graph
+    /// transformer's `cpu` family; ignored when resuming.
+    #[arg(long, default_value = "residual")]
     pub preset: String,
     /// Total optimiser steps of the run (a resumed run continues to this).
     #[arg(long, default_value_t = TrainSettings::default().steps)]

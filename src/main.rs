@@ -419,16 +419,10 @@ fn replay(args: ReplayArgs) -> Result<()> {
 fn train(args: TrainArgs) -> Result<()> {
     wakesteer::surrogate::train::keep_freed_memory();
     use wakesteer::surrogate::train::InitFrom;
-    use wakesteer::surrogate::{ModelConfig, Normalisation, SurrogateConfig};
-    let model = ModelConfig::preset(&args.preset)?;
+    use wakesteer::surrogate::{Architecture, SurrogateConfig};
+    let architecture = Architecture::preset(&args.preset)?;
     let settings = args.settings();
-    let config = SurrogateConfig {
-        preset: Some(args.preset.clone()),
-        model,
-        normalisation: Normalisation::v80(),
-        turbine: Turbine::v80(),
-        trained_on: "niayifar gq4x4".into(),
-    };
+    let config = SurrogateConfig::v80(Some(args.preset.clone()), architecture);
     let init = args.init.as_deref().map(|model| InitFrom {
         model,
         grow: args.grow,

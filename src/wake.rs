@@ -293,6 +293,7 @@ impl FarmModel for WakeModel {
 }
 
 /// Bounds that decide, before any yaw is known, whether a pair can ever matter.
+#[derive(Debug, Clone, Copy)]
 struct PairBounds {
     k: f64,
     /// Largest ε·D any operating point gives.
@@ -330,6 +331,48 @@ impl PairBounds {
         let gap = (hcw.abs() - max_shift).max(0.0);
         let sigma = self.k * dw + self.eps_d_max;
         gap * gap / (2.0 * sigma * sigma) > NEGLIGIBLE_EXPONENT
+    }
+}
+
+/// An upper bound on the deficit one turbine's wake causes anywhere on another's rotor, as a
+/// fraction of the free stream, over every yaw and operating point: what decides which pairs
+/// a sparse model must look at (`surrogate::residual`).
+#[derive(Debug, Clone, Copy)]
+pub struct DeficitBound {
+    bounds: PairBounds,
+    ct_max: f64,
+    diameter: f64,
+}
+
+impl WakeModel {
+    /// The bound for ambient turbulence `ti` (which sets Niayifar's k).
+    pub fn deficit_bound(&self, ti: f64) -> DeficitBound {
+        let k = self.variant.expansion_rate(ti);
+        DeficitBound {
+            bounds: PairBounds::new(&self.turbine, self.rotor_average, k),
+            ct_max: self.turbine.max_ct(),
+            diameter: self.turbine.diameter,
+        }
+    }
+}
+
+impl DeficitBound {
+    /// For a destination `dw` ≥ 0 m downwind of the source and `hcw` m across: the centre-line
+    /// amplitude at the largest ct and the narrowest initial width ε = 0.2 D (ct = 0), times
+    /// the Gaussian at the widest one, `hcw` less the largest deflection and node offset.
+    pub fn max_deficit(&self, dw: f64, hcw: f64) -> f64 {
+        if dw < 0.0 {
+            return 0.0;
+        }
+        let b = &self.bounds;
+        let d = self.diameter;
+        let narrowest = b.k * dw + 0.2 * d;
+        let amplitude =
+            (2.0 * madsen_a(self.ct_max * d * d / (8.0 * narrowest * narrowest))).min(1.0);
+        let max_shift = dw * deflection_g0(dw, d) * b.tan_alpha_max + b.node_reach;
+        let gap = (hcw.abs() - max_shift).max(0.0);
+        let widest = b.k * dw + b.eps_d_max;
+        amplitude * (-0.5 * gap * gap / (widest * widest)).exp()
     }
 }
 

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::temp_dir;
+use common::{randomise, temp_dir};
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -25,7 +25,8 @@ use wakesteer::surrogate::train::{
     TrainSettings, MIN_ACCURACY_TARGET,
 };
 use wakesteer::surrogate::{
-    load_weights, GraphTransformer, ModelConfig, Normalisation, Surrogate, SurrogateConfig,
+    load_weights, Architecture, GraphTransformer, ModelConfig, Network, Normalisation, Surrogate,
+    SurrogateConfig,
 };
 use wakesteer::{FarmModel, RotorAverage, Variant, WakeModel, WindCondition};
 
@@ -42,24 +43,7 @@ fn fresh(cfg: &ModelConfig) -> (VarMap, GraphTransformer) {
     let vm = VarMap::new();
     let m = GraphTransformer::load(VarBuilder::from_varmap(&vm, DType::F32, &Device::Cpu), cfg)
         .unwrap();
-    let mut rng = ChaCha8Rng::seed_from_u64(7);
-    let data = vm.data().lock().unwrap();
-    let mut names: Vec<&String> = data.keys().collect();
-    names.sort();
-    for name in names {
-        let v = &data[name];
-        let (centre, spread) = match v.dims() {
-            [_, fan_in] => (0.0, 1.0 / (*fan_in as f32).sqrt()),
-            _ if name.ends_with(".weight") => (1.0, 0.3),
-            _ => (0.0, 0.3),
-        };
-        let values: Vec<f32> = (0..v.elem_count())
-            .map(|_| centre + rng.gen_range(-spread..spread))
-            .collect();
-        v.set(&Tensor::from_vec(values, v.shape(), &Device::Cpu).unwrap())
-            .unwrap();
-    }
-    drop(data);
+    randomise(&vm, 7);
     (vm, m)
 }
 
@@ -538,7 +522,7 @@ fn mirror_average_is_symmetric_and_the_mean_of_both_passes() {
 fn tiny_config() -> SurrogateConfig {
     SurrogateConfig {
         preset: None,
-        model: tiny(),
+        architecture: Architecture::Graph(tiny()),
         normalisation: Normalisation::v80(),
         turbine: Turbine::v80(),
         trained_on: "niayifar gq4x4".into(),
@@ -695,7 +679,7 @@ fn loading_gives_the_validated_model() {
     let t = trained();
     let (s, last) = (&t.model, &t.metrics.history[1]);
     let validation = load_samples(std::slice::from_ref(&t.data), 1).unwrap();
-    let again = accuracy(s.model(), &s.config, &validation, &Device::Cpu).unwrap();
+    let again = accuracy(s.network(), &s.config, &validation, &Device::Cpu).unwrap();
     // Training batched the validation samples in another order, so f32 sums may differ in
     // the last bits; loading twice (below) gives identical outputs.
     assert_eq!(again.samples, last.validation.samples);
@@ -707,15 +691,22 @@ fn loading_gives_the_validated_model() {
         (again.mean - last.validation.mean).abs() < 1e-6,
         "{again:?}"
     );
-    let b = batch(&validation, &[0, 1, 2], &s.config, &Device::Cpu).unwrap();
-    let l1 = loss(s.model(), &b, 0.0)
+    let b = batch(
+        s.network(),
+        &validation,
+        &[0, 1, 2],
+        &s.config,
+        &Device::Cpu,
+    )
+    .unwrap();
+    let l1 = loss(s.network(), &b, 0.0)
         .unwrap()
         .to_scalar::<f32>()
         .unwrap();
     let s2 = Surrogate::load(&t.dir, &Device::Cpu).unwrap();
     assert_eq!(
         l1,
-        loss(s2.model(), &b, 0.0)
+        loss(s2.network(), &b, 0.0)
             .unwrap()
             .to_scalar::<f32>()
             .unwrap()
@@ -723,7 +714,7 @@ fn loading_gives_the_validated_model() {
     // The farm term, here from the model's outputs by hand.
     let rows = |t: &Tensor| t.to_vec2::<f32>().unwrap();
     let (y, target, mask) = (
-        rows(&s.model().forward(&b.x, Some(&b.mask)).unwrap()),
+        rows(&s.network().forward(&b).unwrap()),
         rows(&b.target),
         rows(&b.mask),
     );
@@ -736,7 +727,7 @@ fn loading_gives_the_validated_model() {
         .sum::<f64>()
         / 3.0;
     assert!(farm > 0.0);
-    let with_farm = loss(s.model(), &b, 2.0)
+    let with_farm = loss(s.network(), &b, 2.0)
         .unwrap()
         .to_scalar::<f32>()
         .unwrap();
@@ -840,7 +831,7 @@ fn evaluation(s: &Surrogate, data: &Path) {
     let report = evaluate(s, &dirs, &yaw, &out).unwrap();
 
     let together = accuracy(
-        s.model(),
+        s.network(),
         &s.config,
         &load_samples(&dirs, 2).unwrap(),
         &Device::Cpu,
@@ -870,7 +861,7 @@ fn evaluation(s: &Surrogate, data: &Path) {
         (worst.turbines, worst.wind, worst.style)
     );
     let alone = accuracy(
-        s.model(),
+        s.network(),
         &s.config,
         std::slice::from_ref(sample),
         &Device::Cpu,
@@ -886,7 +877,7 @@ fn evaluation(s: &Surrogate, data: &Path) {
     for (entry, dir) in report.test_by_data.iter().zip([data, other.as_path()]) {
         assert_eq!(entry.data, dir);
         let own = accuracy(
-            s.model(),
+            s.network(),
             &s.config,
             &load_samples(std::slice::from_ref(&entry.data), 2).unwrap(),
             &Device::Cpu,
@@ -899,7 +890,12 @@ fn evaluation(s: &Surrogate, data: &Path) {
         .unwrap()
         .iter()
         .filter(|t| {
-            let alone = accuracy(s.model(), &s.config, std::slice::from_ref(*t), &Device::Cpu);
+            let alone = accuracy(
+                s.network(),
+                &s.config,
+                std::slice::from_ref(*t),
+                &Device::Cpu,
+            );
             alone.unwrap().min < MIN_ACCURACY_TARGET
         })
         .count();
@@ -1042,7 +1038,7 @@ fn fine_tuning(data: &Path, init: &Path, at_init: &Accuracy, settings: TrainSett
         &[data.to_owned()],
         &out,
         SurrogateConfig {
-            model: ModelConfig::preset("tiny").unwrap(),
+            architecture: Architecture::preset("tiny").unwrap(),
             ..unused.clone()
         },
         Some(InitFrom {
@@ -1074,7 +1070,7 @@ fn fine_tuning(data: &Path, init: &Path, at_init: &Accuracy, settings: TrainSett
 fn growing(data: &Path, config: &SurrogateConfig, settings: TrainSettings) {
     let data = [data.to_owned()];
     let with = |model: ModelConfig| SurrogateConfig {
-        model,
+        architecture: Architecture::Graph(model),
         ..config.clone()
     };
     // A model without wake cones or messages, one step trained.
@@ -1127,18 +1123,21 @@ fn growing(data: &Path, config: &SurrogateConfig, settings: TrainSettings) {
         let config = SurrogateConfig::load(dir).unwrap();
         let w = dir.join("model.safetensors");
         let bytes = std::fs::read(&w).unwrap();
-        let tensors = load_weights(&w, &bytes, &config.model, &Device::Cpu).unwrap();
+        let tensors = load_weights(&w, &bytes, &config, &Device::Cpu).unwrap();
         let vb = VarBuilder::from_tensors(tensors, DType::F32, &Device::Cpu);
-        let model = GraphTransformer::load(vb, &config.model).unwrap();
+        let network = Network::load(vb, &config).unwrap();
         let validation = load_samples(&data, 1).unwrap();
-        let b = batch(&validation, &[0, 1, 2, 3], &config, &Device::Cpu).unwrap();
-        let y = model.forward(&b.x, Some(&b.mask)).unwrap();
+        let b = batch(&network, &validation, &[0, 1, 2, 3], &config, &Device::Cpu).unwrap();
+        let y = network.forward(&b).unwrap();
         y.flatten_all().unwrap().to_vec1::<f32>().unwrap()
     };
     for (a, b) in predict(&before).iter().zip(predict(&grown)) {
         assert!((a - b).abs() < 1e-6, "{a} grew into {b}");
     }
-    assert_eq!(SurrogateConfig::load(&grown).unwrap().model, tiny());
+    assert_eq!(
+        SurrogateConfig::load(&grown).unwrap().architecture,
+        Architecture::Graph(tiny())
+    );
     // Grown into adding the prior's power, which the old output already approximates: the
     // decoder's output layer starts at zero, so the model starts from the prior alone.
     let mut with_power = tiny();
@@ -1420,14 +1419,16 @@ fn bad_weights(model: &Path) {
     std::fs::remove_dir_all(dir).unwrap();
 }
 
-/// The shipped model against the wake simulator it learned, on the evaluation's three farms
-/// (none in any dataset): every 10° at zero yaw, and at the yaw the wake simulator's own
-/// optimiser picks at 270°. The bounds sit below what `wakesteer evaluate` measured (README),
-/// so this catches a broken or badly regressed model, not noise.
+/// The graph transformer shipped before the residual model, `models/wakesteer-cpu`.
+const GRAPH_MODEL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/models/wakesteer-cpu");
+
+/// The graph transformer against the wake simulator it learned, on the evaluation's three
+/// farms (none in any dataset): every 10° at zero yaw, and at the yaw the wake simulator's
+/// own optimiser picks at 270°. The bounds sit below what `wakesteer evaluate` measured
+/// (docs/surrogate.md), so this catches a broken or badly regressed model, not noise.
 #[test]
-fn the_shipped_model_loads_and_keeps_its_measured_accuracy() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(Surrogate::DEFAULT_DIR);
-    let s = Surrogate::load(&dir, &Device::Cpu).unwrap();
+fn the_graph_model_loads_and_keeps_its_measured_accuracy() {
+    let s = Surrogate::load(Path::new(GRAPH_MODEL), &Device::Cpu).unwrap();
     let truth = WakeModel::new(Turbine::v80(), Variant::Niayifar, RotorAverage::Gq4x4);
     let accuracy = |xy: &[[f64; 2]], wind: WindCondition, yaw: &[f64]| {
         let p = s.prepare(xy, wind).unwrap().farm_power(yaw).unwrap();
@@ -1477,12 +1478,11 @@ fn the_shipped_model_loads_and_keeps_its_measured_accuracy() {
 }
 
 /// Wakes only slow the wind, so every turbine's power lies between nothing and what it
-/// would make unwaked at its yaw. The shipped model's raw output overshoots that cap in
+/// would make unwaked at its yaw. The graph transformer's raw output overshoots that cap in
 /// free stream, so some turbines must sit on it exactly.
 #[test]
 fn no_turbine_makes_more_than_it_would_unwaked() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(Surrogate::DEFAULT_DIR);
-    let s = Surrogate::load(&dir, &Device::Cpu).unwrap();
+    let s = Surrogate::load(Path::new(GRAPH_MODEL), &Device::Cpu).unwrap();
     let (_, xy) = wakesteer::surrogate::evaluate::sweep_farms()
         .unwrap()
         .remove(0);

@@ -49,8 +49,8 @@ pub enum ObjectiveKind {
     /// The PyWake-exact wake simulator.
     #[value(name = "wake")]
     WakeModel,
-    /// The graph-transformer surrogate (`--model`, default the shipped one). It predicts
-    /// power only: ws_eff and ct come out null, and the case's variant is the model's.
+    /// A surrogate (`--model`, default the shipped residual one). It predicts power only:
+    /// ws_eff and ct come out null, and the case's variant is the model's.
     Surrogate,
 }
 
@@ -164,10 +164,12 @@ impl ObjectiveConfig {
                 self.variant,
                 self.rotor_average,
             )),
-            ObjectiveKind::Surrogate => Box::new(
-                crate::surrogate::Surrogate::load_or_shipped(self.model.as_deref())
-                    .map_err(|e| e.within("objective.model"))?,
-            ),
+            ObjectiveKind::Surrogate => {
+                let surrogate = crate::surrogate::Surrogate::load_or_shipped(self.model.as_deref())
+                    .map_err(|e| e.within("objective.model"))?;
+                surrogate.check_prior(self.variant, self.rotor_average)?;
+                Box::new(surrogate)
+            }
         })
     }
 }

@@ -10,8 +10,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::train::{accuracy_sums, Accuracy, AccuracySums};
-use super::Surrogate;
+use super::train::{accuracy_sums, prior_accuracy_sums, Accuracy, AccuracySums};
+use super::{Network, Surrogate};
 use crate::dataset::load_split;
 use crate::error::{write_file, Error, Result};
 use crate::farm::layout::Layout;
@@ -55,6 +55,12 @@ pub struct YawQuality {
     pub ratio_by_seed: Vec<f64>,
 }
 
+/// One dataset's test-split sums: the model's, and a residual model's prior's alone.
+struct DataSums {
+    model: AccuracySums,
+    prior: Option<AccuracySums>,
+}
+
 /// The GA of the yaw-quality runs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct YawQualitySettings {
@@ -79,6 +85,9 @@ impl Default for YawQualitySettings {
 pub struct DataTest {
     pub data: PathBuf,
     pub test: Accuracy,
+    /// A residual model's prior alone on the same samples.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prior: Option<Accuracy>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -87,6 +96,10 @@ pub struct Report {
     /// All the datasets' test splits together, then each one's (when there are several):
     /// the model can be accurate on random yaws and wrong on its own optima.
     pub test: Accuracy,
+    /// A residual model's prior alone on the same test splits: what the learned correction
+    /// is measured against.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prior_test: Option<Accuracy>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub test_by_data: Vec<DataTest>,
     pub sweeps: Vec<Sweep>,
@@ -152,6 +165,11 @@ pub fn evaluate(
             None => distinct.push((d, 1)),
         }
     }
+    // Each dataset's sums: the model's, and its prior's alone (a residual model's).
+    let prior = match surrogate.network() {
+        Network::Residual(_, prior) => Some(prior),
+        Network::Graph(_) => None,
+    };
     let sums = distinct
         .iter()
         .map(|(d, _)| {
@@ -162,20 +180,28 @@ pub fn evaluate(
                     format!("{}: no test samples", d.display()),
                 ));
             }
-            accuracy_sums(
-                surrogate.model(),
+            let model = accuracy_sums(
+                surrogate.network(),
                 &surrogate.config,
                 &samples,
                 surrogate.device(),
-            )
+            )?;
+            let prior = prior
+                .map(|p| prior_accuracy_sums(p, &surrogate.config, &samples))
+                .transpose()?;
+            Ok(DataSums { model, prior })
         })
         .collect::<Result<Vec<_>>>()?;
-    let test = distinct
-        .iter()
-        .zip(&sums)
-        .flat_map(|((_, times), s)| std::iter::repeat_n(s, *times))
-        .fold(AccuracySums::ZERO, |total, s| total + *s)
-        .accuracy();
+    let total = |pick: &dyn Fn(&DataSums) -> AccuracySums| {
+        distinct
+            .iter()
+            .zip(&sums)
+            .flat_map(|((_, times), s)| std::iter::repeat_n(pick(s), *times))
+            .fold(AccuracySums::ZERO, |total, s| total + s)
+            .accuracy()
+    };
+    let test = total(&|s| s.model);
+    let prior_test = prior.map(|_| total(&|s| s.prior.unwrap_or(AccuracySums::ZERO)));
     let test_by_data = match distinct.len() {
         1 => Vec::new(),
         _ => distinct
@@ -183,7 +209,8 @@ pub fn evaluate(
             .zip(&sums)
             .map(|((d, _), s)| DataTest {
                 data: (*d).clone(),
-                test: s.accuracy(),
+                test: s.model.accuracy(),
+                prior: s.prior.map(|p| p.accuracy()),
             })
             .collect(),
     };
@@ -314,6 +341,7 @@ pub fn evaluate(
     let report = Report {
         model: surrogate.dir.clone(),
         test,
+        prior_test,
         test_by_data,
         sweeps,
         yaw_quality,

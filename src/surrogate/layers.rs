@@ -29,32 +29,63 @@ impl LayerNorm {
     }
 }
 
-/// Linear → GELU → Linear.
+/// Linear → activation → Linear.
 #[derive(Debug, Clone)]
 pub struct Mlp {
     fc1: Linear,
     fc2: Linear,
+    activation: Activation,
+}
+
+/// An MLP's activation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Activation {
+    /// The exact GELU (the graph transformer's).
+    GeluErf,
+    /// x·σ(x): as smooth, and a third of the exact GELU's cost on a CPU (the residual
+    /// surrogate's, whose inference runs in the control loop).
+    Silu,
+}
+
+/// An MLP's output layer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputLayer {
+    Biased,
+    /// No bias.
+    Unbiased,
+    /// Weight and bias start at zero, so that the MLP starts by giving 0.
+    Zero,
 }
 
 impl Mlp {
     pub fn load(vb: VarBuilder, input: usize, hidden: usize, output: usize) -> Result<Self> {
-        Ok(Mlp {
-            fc1: candle_nn::linear(input, hidden, vb.pp("fc1"))?,
-            fc2: candle_nn::linear(hidden, output, vb.pp("fc2"))?,
-        })
+        Self::load_with(vb, input, hidden, output, OutputLayer::Biased)
     }
 
-    /// As [`Mlp::load`], with no bias on the output layer.
-    pub fn load_without_output_bias(
+    /// As [`Mlp::load`], with the output layer `out`.
+    pub fn load_with(
         vb: VarBuilder,
         input: usize,
         hidden: usize,
         output: usize,
+        out: OutputLayer,
     ) -> Result<Self> {
+        let fc1 = candle_nn::linear(input, hidden, vb.pp("fc1"))?;
+        let fc2 = match out {
+            OutputLayer::Biased => candle_nn::linear(hidden, output, vb.pp("fc2"))?,
+            OutputLayer::Unbiased => candle_nn::linear_no_bias(hidden, output, vb.pp("fc2"))?,
+            OutputLayer::Zero => zero_linear(vb.pp("fc2"), hidden, output)?,
+        };
         Ok(Mlp {
-            fc1: candle_nn::linear(input, hidden, vb.pp("fc1"))?,
-            fc2: candle_nn::linear_no_bias(hidden, output, vb.pp("fc2"))?,
+            fc1,
+            fc2,
+            activation: Activation::GeluErf,
         })
+    }
+
+    /// The same MLP with `activation` instead.
+    pub fn with_activation(self, activation: Activation) -> Self {
+        Mlp { activation, ..self }
     }
 
     /// (.., input) → (.., output)
@@ -62,9 +93,13 @@ impl Mlp {
         Ok(self.forward_with_hidden(x)?.0)
     }
 
-    /// (.., input) → (.., output) and the hidden layer after its GELU (.., hidden).
+    /// (.., input) → (.., output) and the hidden layer after its activation (.., hidden).
     pub fn forward_with_hidden(&self, x: &Tensor) -> Result<(Tensor, Tensor)> {
-        let hidden = self.fc1.forward(x)?.gelu_erf()?;
+        let pre = self.fc1.forward(x)?;
+        let hidden = match self.activation {
+            Activation::GeluErf => pre.gelu_erf()?,
+            Activation::Silu => pre.silu()?,
+        };
         Ok((self.fc2.forward(&hidden)?, hidden))
     }
 }
@@ -209,11 +244,12 @@ pub struct PairBias {
 impl PairBias {
     pub fn load(vb: VarBuilder, cfg: &ModelConfig) -> Result<Self> {
         Ok(PairBias {
-            mlp: Mlp::load_without_output_bias(
+            mlp: Mlp::load_with(
                 vb,
                 cfg.pair_inputs(),
                 cfg.pair_hidden,
                 cfg.heads * cfg.blocks,
+                OutputLayer::Unbiased,
             )?,
             heads: cfg.heads,
         })

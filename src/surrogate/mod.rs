@@ -1,6 +1,10 @@
-//! The graph-transformer surrogate: it predicts every turbine's power from layout, yaw and
-//! wind, and answers the same batched farm-power trait as the wake simulator, so every
-//! optimiser, the controller and replay take it unchanged.
+//! The learned surrogates: each predicts every turbine's power from layout, yaw and wind,
+//! and answers the same batched farm-power trait as the wake simulator, so every optimiser,
+//! the controller and replay take it unchanged. Two architectures ([`Architecture`]):
+//! - the residual surrogate (`residual.rs`, the shipped one): the wake simulator's result
+//!   plus a correction from a compact graph transformer over upstream neighbourhoods;
+//! - the paper's graph transformer (`model.rs`, `layers.rs`, `prior.rs`), which rebuilds the
+//!   wake model inside the network.
 //!
 //! Features per turbine (5, as in the paper), for wind direction wd:
 //! - the stream-wise and span-wise coordinates in the wind frame ([`WindFrame`]: x along the
@@ -10,18 +14,19 @@
 //! - (ws − `ws_mean`) / `ws_scale` and (TI − `ti_mean`) / `ti_scale`, the farm's wind on every
 //!   turbine.
 //!
-//! The output is each turbine's power as a fraction of the free-stream power: what the
-//! same turbine, unyawed and unwaked, makes at the farm's ws (its power curve, which the
-//! config carries). The model then learns only the wake and yaw losses, not the power curve,
-//! and its errors are relative ones, as the accuracy metric is. A model directory holds
-//! `model.safetensors`, `config.json` (architecture, normalisation, turbine) and
-//! `metrics.json`.
+//! The residual surrogate adds the prior's own results for the turbine. The output is each
+//! turbine's power as a fraction of the free-stream power: what the same turbine, unyawed and
+//! unwaked, makes at the farm's ws (its power curve, which the config carries). The models
+//! then learn only the wake and yaw losses, not the power curve, and their errors are
+//! relative ones, as the accuracy metric is. A model directory holds `model.safetensors`,
+//! `config.json` (architecture, normalisation, turbine) and `metrics.json`.
 
 pub mod config;
 pub mod evaluate;
 pub mod layers;
 pub mod model;
 pub mod prior;
+pub mod residual;
 pub mod train;
 
 use std::collections::HashMap;
@@ -35,8 +40,10 @@ use serde::{Deserialize, Serialize};
 use crate::error::{read_bytes, read_file, write_file, Error, Result};
 use crate::farm::turbine::Turbine;
 use crate::objective::{check_yaw_batch, FarmModel, FarmPower, WindCondition, WindFrame};
+use crate::wake::{FarmFlow, RotorAverage, Variant, WakeModel};
 pub use config::{ModelConfig, PRESETS};
 pub use model::GraphTransformer;
+pub use residual::{FarmGraph, ResidualConfig, ResidualTransformer};
 
 /// How raw quantities become features and targets.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -87,13 +94,62 @@ impl Normalisation {
     }
 }
 
+/// An architecture: the paper's graph transformer, or the residual one over the wake
+/// simulator's prior.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Architecture {
+    Graph(ModelConfig),
+    Residual(ResidualConfig),
+}
+
+impl Architecture {
+    /// The residual presets' names; the others are [`PRESETS`].
+    pub const RESIDUAL_PRESETS: [&'static str; 2] = ["residual", "residual-dense"];
+
+    /// The preset named `name`: `residual`, `residual-dense` (every upstream turbine in each
+    /// neighbourhood, to measure what the sparsity costs), or one of [`PRESETS`].
+    pub fn preset(name: &str) -> Result<Self> {
+        match name {
+            "residual" => Ok(Architecture::Residual(residual::preset())),
+            "residual-dense" => Ok(Architecture::Residual(ResidualConfig {
+                neighbourhood: residual::Neighbourhood { min_deficit: 0.0 },
+                ..residual::preset()
+            })),
+            _ if ModelConfig::preset_names().any(|p| p == name) => {
+                ModelConfig::preset(name).map(Architecture::Graph)
+            }
+            _ => Err(Error::invalid(
+                "preset",
+                format!(
+                    "unknown preset {name:?}; presets: {}",
+                    Self::preset_names().collect::<Vec<_>>().join(", ")
+                ),
+            )),
+        }
+    }
+
+    /// Every preset's name: the residual ones first.
+    pub fn preset_names() -> impl Iterator<Item = &'static str> {
+        Self::RESIDUAL_PRESETS
+            .into_iter()
+            .chain(ModelConfig::preset_names())
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            Architecture::Graph(m) => m.validate(),
+            Architecture::Residual(r) => r.validate(),
+        }
+    }
+}
+
 /// `config.json`: everything a model directory needs besides its weights.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(try_from = "SurrogateConfigFile", into = "SurrogateConfigFile")]
 pub struct SurrogateConfig {
     /// Preset the architecture came from, if any.
     pub preset: Option<String>,
-    pub model: ModelConfig,
+    pub architecture: Architecture,
     pub normalisation: Normalisation,
     /// The turbine type of every training farm: its power curve scales the output.
     pub turbine: Turbine,
@@ -101,19 +157,84 @@ pub struct SurrogateConfig {
     pub trained_on: String,
 }
 
+/// `config.json` as written: the architecture under `model` (the graph transformer's) or
+/// `residual`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SurrogateConfigFile {
+    preset: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    model: Option<ModelConfig>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    residual: Option<ResidualConfig>,
+    normalisation: Normalisation,
+    turbine: Turbine,
+    trained_on: String,
+}
+
+impl TryFrom<SurrogateConfigFile> for SurrogateConfig {
+    type Error = String;
+
+    fn try_from(f: SurrogateConfigFile) -> std::result::Result<Self, String> {
+        let architecture = match (f.model, f.residual) {
+            (Some(m), None) => Architecture::Graph(m),
+            (None, Some(r)) => Architecture::Residual(r),
+            (Some(_), Some(_)) => {
+                return Err("holds both `model` and `residual`: one architecture only".into())
+            }
+            (None, None) => return Err("needs `model` (a graph transformer) or `residual`".into()),
+        };
+        Ok(SurrogateConfig {
+            preset: f.preset,
+            architecture,
+            normalisation: f.normalisation,
+            turbine: f.turbine,
+            trained_on: f.trained_on,
+        })
+    }
+}
+
+impl From<SurrogateConfig> for SurrogateConfigFile {
+    fn from(c: SurrogateConfig) -> Self {
+        let (model, residual) = match c.architecture {
+            Architecture::Graph(m) => (Some(m), None),
+            Architecture::Residual(r) => (None, Some(r)),
+        };
+        SurrogateConfigFile {
+            preset: c.preset,
+            model,
+            residual,
+            normalisation: c.normalisation,
+            turbine: c.turbine,
+            trained_on: c.trained_on,
+        }
+    }
+}
+
 impl SurrogateConfig {
+    /// An architecture for the V80 datasets wakesteer makes (`niayifar`, `gq4x4`).
+    pub fn v80(preset: Option<String>, architecture: Architecture) -> Self {
+        SurrogateConfig {
+            preset,
+            architecture,
+            normalisation: Normalisation::v80(),
+            turbine: Turbine::v80(),
+            trained_on: "niayifar gq4x4".into(),
+        }
+    }
+
     /// The power the model's output is a fraction of: the turbine unyawed in free stream ws.
     pub fn reference_power(&self, ws: f64) -> f64 {
         self.turbine.operating_point(ws, 1.0).power
     }
 
-    /// A turbine's power [W] from the model's output for it, in free stream `ws` (whose
-    /// [`Self::reference_power`] is `reference`) at `yaw` degrees. The wake model only slows
-    /// the wind, so a turbine makes between nothing and what it would unwaked at its yaw;
-    /// the raw output overshoots both, slightly.
-    pub fn turbine_power(&self, output: f64, reference: f64, ws: f64, yaw: f64) -> f64 {
+    /// A turbine's `power` [W] as predicted, held within what the physics allows in free
+    /// stream `ws` at `yaw` degrees: the wake model only slows the wind, so a turbine makes
+    /// between nothing and what it would unwaked at its yaw; a raw prediction overshoots
+    /// both, slightly.
+    pub fn clamp_power(&self, power: f64, ws: f64, yaw: f64) -> f64 {
         let most = self.turbine.max_power_up_to(ws, yaw.to_radians().cos());
-        (output * reference).max(0.0).min(most)
+        power.max(0.0).min(most)
     }
 
     pub fn load(dir: &Path) -> Result<Self> {
@@ -129,7 +250,7 @@ impl SurrogateConfig {
 
     /// Checks the architecture, its restatement of the normalisation and the turbine.
     pub fn validate(&self) -> Result<()> {
-        self.model.validate()?;
+        self.architecture.validate()?;
         self.restated_problem()
             .map_err(|reason| Error::invalid("model", reason))?;
         self.turbine.validate()
@@ -138,7 +259,10 @@ impl SurrogateConfig {
     /// The wake cones restate the normalisation (the model config does not see it): a
     /// mismatch would silently put the cones, deflection or Niayifar's k in the wrong place.
     fn restated_problem(&self) -> std::result::Result<(), String> {
-        let Some(cone) = &self.model.wake_cone else {
+        let Architecture::Graph(model) = &self.architecture else {
+            return Ok(());
+        };
+        let Some(cone) = &model.wake_cone else {
             return Ok(());
         };
         let n = &self.normalisation;
@@ -202,11 +326,34 @@ fn candle_err(context: impl std::fmt::Display) -> impl Fn(candle_core::Error) ->
     move |e| Error::invalid("surrogate", format!("{context}: {e}"))
 }
 
+/// A model's layers, with the prior it corrects.
+#[derive(Debug, Clone)]
+pub enum Network {
+    Graph(GraphTransformer),
+    /// The learned correction and the wake model it corrects.
+    Residual(ResidualTransformer, WakeModel),
+}
+
+impl Network {
+    pub fn load(vb: VarBuilder, config: &SurrogateConfig) -> candle_core::Result<Self> {
+        Ok(match &config.architecture {
+            Architecture::Graph(m) => Network::Graph(GraphTransformer::load(vb, m)?),
+            Architecture::Residual(r) => Network::Residual(
+                ResidualTransformer::load(vb, r)?,
+                r.prior_model(&config.turbine),
+            ),
+        })
+    }
+}
+
 /// The parameter names and shapes the architecture has, from a fresh build.
-pub fn expected_shapes(cfg: &ModelConfig) -> Result<HashMap<String, Vec<usize>>> {
+pub fn expected_shapes(config: &SurrogateConfig) -> Result<HashMap<String, Vec<usize>>> {
     let vm = VarMap::new();
-    GraphTransformer::load(VarBuilder::from_varmap(&vm, DType::F32, &Device::Cpu), cfg)
-        .map_err(candle_err("building the model"))?;
+    Network::load(
+        VarBuilder::from_varmap(&vm, DType::F32, &Device::Cpu),
+        config,
+    )
+    .map_err(candle_err("building the model"))?;
     let data = vm.data().lock().expect("not poisoned");
     Ok(data
         .iter()
@@ -219,7 +366,7 @@ pub fn expected_shapes(cfg: &ModelConfig) -> Result<HashMap<String, Vec<usize>>>
 pub fn load_weights(
     path: &Path,
     bytes: &[u8],
-    cfg: &ModelConfig,
+    config: &SurrogateConfig,
     device: &Device,
 ) -> Result<HashMap<String, Tensor>> {
     let bad = |reason: String| Error::Parse {
@@ -228,7 +375,7 @@ pub fn load_weights(
     };
     let tensors = candle_core::safetensors::load_buffer(bytes, device)
         .map_err(|e| bad(format!("not readable as safetensors: {e}")))?;
-    let expected = expected_shapes(cfg)?;
+    let expected = expected_shapes(config)?;
     let mut names: Vec<&String> = expected.keys().collect();
     names.sort();
     for name in names {
@@ -286,7 +433,7 @@ pub struct Surrogate {
     pub dir: PathBuf,
     /// `surrogate sha256:…` of the weights file as loaded: names the model in what it made.
     pub identity: String,
-    model: GraphTransformer,
+    network: Network,
     device: Device,
 }
 
@@ -294,6 +441,10 @@ pub struct Surrogate {
 /// ops (among them the pair MLP's GELU over B·N² pairs) use one thread each; the size is
 /// fixed, so that outputs do not depend on the number of threads.
 const CHUNK: usize = 32;
+
+/// Configurations per forward pass of the residual surrogate, one pass at a time: candle
+/// spreads each op over the cores itself, and a larger pass amortises its per-op cost.
+const RESIDUAL_CHUNK: usize = 128;
 
 /// Where candle runs a model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -321,7 +472,7 @@ impl DeviceKind {
 
 impl Surrogate {
     /// The model shipped in `models/` (used when none is named).
-    pub const DEFAULT_DIR: &'static str = "models/wakesteer-cpu";
+    pub const DEFAULT_DIR: &'static str = "models/wakesteer-residual";
 
     /// The model in `dir` on the CPU, or the shipped one when none is named.
     pub fn load_or_shipped(dir: Option<&Path>) -> Result<Self> {
@@ -329,19 +480,22 @@ impl Surrogate {
     }
 
     pub fn load(dir: &Path, device: &Device) -> Result<Self> {
+        // Inference allocates large tensors op by op: page-faulting each one in anew would
+        // cost more than the ops (train::keep_freed_memory).
+        train::keep_freed_memory();
         let config = SurrogateConfig::load(dir)?;
         let weights = dir.join("model.safetensors");
         // Read once: the identity names exactly the weights that were loaded.
         let bytes = read_bytes(&weights)?;
         let identity = format!("surrogate sha256:{}", crate::dataset::sha256(&bytes));
-        let tensors = load_weights(&weights, &bytes, &config.model, device)?;
+        let tensors = load_weights(&weights, &bytes, &config, device)?;
         let vb = VarBuilder::from_tensors(tensors, DType::F32, device);
-        let model = GraphTransformer::load(vb, &config.model).map_err(candle_err(dir.display()))?;
+        let network = Network::load(vb, &config).map_err(candle_err(dir.display()))?;
         let surrogate = Surrogate {
             config,
             dir: dir.to_owned(),
             identity,
-            model,
+            network,
             device: device.clone(),
         };
         surrogate.check_reference_case()?;
@@ -374,8 +528,31 @@ impl Surrogate {
         }
     }
 
-    pub fn model(&self) -> &GraphTransformer {
-        &self.model
+    pub fn network(&self) -> &Network {
+        &self.network
+    }
+
+    /// Refuses to stand in for a wake model other than a residual model's prior: its
+    /// correction was learned on top of that one. A graph transformer has no prior.
+    pub fn check_prior(&self, variant: Variant, rotor_average: RotorAverage) -> Result<()> {
+        let Network::Residual(_, prior) = &self.network else {
+            return Ok(());
+        };
+        if (prior.variant, prior.rotor_average) == (variant, rotor_average) {
+            return Ok(());
+        }
+        Err(Error::invalid(
+            "objective",
+            format!(
+                "the residual model in {} corrects {} with {} rotor averaging, not the {} with {} \
+                 asked for: train one on that prior, or ask for its own",
+                self.dir.display(),
+                prior.variant.as_str(),
+                prior.rotor_average.as_str(),
+                variant.as_str(),
+                rotor_average.as_str()
+            ),
+        ))
     }
 
     pub fn device(&self) -> &Device {
@@ -406,30 +583,86 @@ impl Surrogate {
         let n = xy.len();
         check_yaw_batch(yaw, n, 1)?;
         let base = self.config.normalisation.farm_features(xy, wind);
-        let x = self.features(&base, n, yaw)?;
-        let (_, weights) = self
-            .model
-            .forward_with_attention(&x, None)
-            .map_err(candle_err("forward"))?;
-        let Some(w) = weights else {
-            return Ok(vec![vec![0.0; n]; n]);
-        };
-        w.mean(1)
-            .and_then(|m| m.squeeze(0))
-            .and_then(|m| m.to_vec2::<f32>())
-            .map_err(candle_err("attention"))
+        match &self.network {
+            Network::Graph(model) => {
+                let x = self.features(&base, n, yaw)?;
+                let (_, weights) = model
+                    .forward_with_attention(&x, None)
+                    .map_err(candle_err("forward"))?;
+                let Some(w) = weights else {
+                    return Ok(vec![vec![0.0; n]; n]);
+                };
+                w.mean(1)
+                    .and_then(|m| m.squeeze(0))
+                    .and_then(|m| m.to_vec2::<f32>())
+                    .map_err(candle_err("attention"))
+            }
+            Network::Residual(transformer, prior) => {
+                let graph = FarmGraph::new(xy, wind, prior, &transformer.neighbourhood);
+                let flow = prior.prepare(xy, wind)?.evaluate(yaw)?;
+                let nodes = residual::node_features(
+                    &self.config.normalisation,
+                    &base,
+                    yaw,
+                    wind.ws,
+                    self.config.reference_power(wind.ws),
+                    &flow,
+                );
+                let rows = residual::Rows::new(
+                    &[residual::FarmRows {
+                        graph: &graph,
+                        nodes,
+                    }],
+                    &self.device,
+                )
+                .map_err(candle_err("rows"))?;
+                // (K, N): each slot's weight, mean of heads.
+                let weights = transformer
+                    .last_attention(&rows)
+                    .and_then(|w| w.mean(2))
+                    .and_then(|w| w.to_vec2::<f32>())
+                    .map_err(candle_err("attention"))?;
+                let mut out = vec![vec![0.0; n]; n];
+                for (s, row) in weights.iter().enumerate() {
+                    for (i, w) in row.iter().enumerate() {
+                        let slot = i * graph.slots + s;
+                        if graph.real[slot] {
+                            out[i][graph.neighbours[slot] as usize] += w;
+                        }
+                    }
+                }
+                Ok(out)
+            }
+        }
     }
 }
 
-/// A farm prepared for the surrogate: its yaw-independent features.
+/// A farm prepared for the graph transformer: its yaw-independent features.
 pub struct SurrogateFarm<'a> {
     surrogate: &'a Surrogate,
+    model: &'a GraphTransformer,
     n: usize,
     base: Vec<f32>,
     /// The free stream's speed [m/s].
     ws: f64,
     /// [`SurrogateConfig::reference_power`] at `ws` [W], read once per farm and wind.
     reference_power: f64,
+}
+
+/// A farm prepared for the residual surrogate: the prior prepared for it, its neighbourhoods,
+/// and what every chunk of configurations shares, built once.
+pub struct ResidualFarm<'a> {
+    surrogate: &'a Surrogate,
+    transformer: &'a ResidualTransformer,
+    flow: FarmFlow<'a>,
+    n: usize,
+    base: Vec<f32>,
+    ws: f64,
+    reference_power: f64,
+    /// (K, RESIDUAL_CHUNK·N) each slot's key row: a smaller chunk takes the first rows.
+    neighbours: Tensor,
+    /// Each block's pair biases (K, RESIDUAL_CHUNK·N, H).
+    biases: Vec<Tensor>,
 }
 
 impl FarmModel for Surrogate {
@@ -448,13 +681,76 @@ impl FarmModel for Surrogate {
     ) -> Result<Box<dyn FarmPower + 'a>> {
         wind.validate()?;
         crate::farm::layout::validate_positions(xy)?;
-        Ok(Box::new(SurrogateFarm {
-            surrogate: self,
-            n: xy.len(),
-            base: self.config.normalisation.farm_features(xy, wind),
-            ws: wind.ws,
-            reference_power: self.config.reference_power(wind.ws),
-        }))
+        let base = self.config.normalisation.farm_features(xy, wind);
+        let reference_power = self.config.reference_power(wind.ws);
+        Ok(match &self.network {
+            Network::Graph(model) => Box::new(SurrogateFarm {
+                surrogate: self,
+                model,
+                n: xy.len(),
+                base,
+                ws: wind.ws,
+                reference_power,
+            }),
+            Network::Residual(transformer, prior) => {
+                let graph = FarmGraph::new(xy, wind, prior, &transformer.neighbourhood);
+                let (neighbours, biases) = chunk_structure(transformer, &graph, &self.device)
+                    .map_err(candle_err("neighbourhoods"))?;
+                Box::new(ResidualFarm {
+                    surrogate: self,
+                    transformer,
+                    flow: prior.prepare(xy, wind)?,
+                    n: xy.len(),
+                    base,
+                    ws: wind.ws,
+                    reference_power,
+                    neighbours,
+                    biases,
+                })
+            }
+        })
+    }
+}
+
+/// RESIDUAL_CHUNK configurations' slot key rows (K, RESIDUAL_CHUNK·N) and each block's pair
+/// biases (K, RESIDUAL_CHUNK·N, H): a smaller chunk takes the first rows of each slot.
+fn chunk_structure(
+    transformer: &ResidualTransformer,
+    graph: &FarmGraph,
+    device: &Device,
+) -> candle_core::Result<(Tensor, Vec<Tensor>)> {
+    let rows = residual::Rows::new(
+        &[residual::FarmRows {
+            graph,
+            nodes: vec![0.0; RESIDUAL_CHUNK * graph.n * residual::NODE_FEATURES],
+        }],
+        device,
+    )?;
+    let biases = transformer.pair_biases(&rows.pairs, &rows.padding)?;
+    Ok((rows.neighbours.reshape((graph.slots, ()))?, biases))
+}
+
+/// Checks a batch's output room: one value per turbine and configuration.
+fn check_power_batch(yaw: &[f64], n: usize, power: &[f64]) -> Result<()> {
+    check_yaw_batch(yaw, n, power.len())?;
+    if power.len() != yaw.len() {
+        return Err(Error::invalid(
+            "power",
+            "needs one value per turbine and configuration",
+        ));
+    }
+    Ok(())
+}
+
+/// Refuses a non-finite network output before the clamp to the power curve, which would
+/// turn NaN into 0 W: a model failure, which the controller falls back on, with this.
+fn check_finite(v: f32) -> Result<()> {
+    match v.is_finite() {
+        true => Ok(()),
+        false => Err(Error::invalid(
+            "surrogate",
+            format!("the network's output is {v}, not finite"),
+        )),
     }
 }
 
@@ -465,35 +761,67 @@ impl FarmPower for SurrogateFarm<'_> {
 
     fn turbine_power_batch(&self, yaw: &[f64], power: &mut [f64]) -> Result<()> {
         let n = self.n;
-        check_yaw_batch(yaw, n, power.len())?;
-        if power.len() != yaw.len() {
-            return Err(Error::invalid(
-                "power",
-                "needs one value per turbine and configuration",
-            ));
-        }
+        check_power_batch(yaw, n, power)?;
         let config = &self.surrogate.config;
         yaw.par_chunks(CHUNK * n)
             .zip(power.par_chunks_mut(CHUNK * n))
             .try_for_each(|(rows, out)| {
                 let x = self.surrogate.features(&self.base, n, rows)?;
                 let y = self
-                    .surrogate
                     .model
                     .forward(&x, None)
                     .and_then(|y| y.flatten_all())
                     .and_then(|y| y.to_vec1::<f32>())
                     .map_err(candle_err("forward"))?;
                 for ((o, v), yaw) in out.iter_mut().zip(y).zip(rows) {
-                    // Checked before the clamp to the power curve, which would turn NaN into
-                    // 0 W: a model failure, which the controller falls back on, with this.
-                    if !v.is_finite() {
-                        return Err(Error::invalid(
-                            "surrogate",
-                            format!("the network's output is {v}, not finite"),
-                        ));
-                    }
-                    *o = config.turbine_power(v as f64, self.reference_power, self.ws, *yaw);
+                    check_finite(v)?;
+                    *o = config.clamp_power(v as f64 * self.reference_power, self.ws, *yaw);
+                }
+                Ok(())
+            })
+    }
+}
+
+impl FarmPower for ResidualFarm<'_> {
+    fn n_turbines(&self) -> usize {
+        self.n
+    }
+
+    fn turbine_power_batch(&self, yaw: &[f64], power: &mut [f64]) -> Result<()> {
+        let n = self.n;
+        check_power_batch(yaw, n, power)?;
+        let config = &self.surrogate.config;
+        yaw.chunks(RESIDUAL_CHUNK * n)
+            .zip(power.chunks_mut(RESIDUAL_CHUNK * n))
+            .try_for_each(|(rows, out)| {
+                let prior = self.flow.evaluate_batch(rows)?;
+                let m = rows.len();
+                let nodes = residual::node_features(
+                    &config.normalisation,
+                    &self.base,
+                    rows,
+                    self.ws,
+                    self.reference_power,
+                    &prior,
+                );
+                let correction =
+                    Tensor::from_vec(nodes, (m, residual::NODE_FEATURES), &self.surrogate.device)
+                        .and_then(|nodes| {
+                            let first = |t: &Tensor| t.narrow(1, 0, m)?.contiguous();
+                            let neighbours = first(&self.neighbours)?.flatten_all()?;
+                            let biases = self
+                                .biases
+                                .iter()
+                                .map(first)
+                                .collect::<candle_core::Result<Vec<_>>>()?;
+                            self.transformer.forward(&nodes, &neighbours, &biases)
+                        })
+                        .and_then(|c| c.to_vec1::<f32>())
+                        .map_err(candle_err("forward"))?;
+                for (((o, c), p), yaw) in out.iter_mut().zip(correction).zip(&prior.power).zip(rows)
+                {
+                    check_finite(c)?;
+                    *o = config.clamp_power(p + c as f64 * self.reference_power, self.ws, *yaw);
                 }
                 Ok(())
             })

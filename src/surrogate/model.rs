@@ -178,7 +178,11 @@ mod tests {
     fn preset_shapes(name: &str) -> std::collections::HashMap<String, Vec<usize>> {
         let cfg = ModelConfig::preset(name).unwrap();
         assert!(cfg.validate().is_ok(), "{name}");
-        crate::surrogate::expected_shapes(&cfg).unwrap()
+        let config = crate::surrogate::SurrogateConfig::v80(
+            None,
+            crate::surrogate::Architecture::Graph(cfg),
+        );
+        crate::surrogate::expected_shapes(&config).unwrap()
     }
 
     /// So that `--grow` turns a `cpu` model into a `cpu-deflected` one, and a

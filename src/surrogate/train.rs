@@ -22,11 +22,12 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
-use super::{candle_err, GraphTransformer, SurrogateConfig};
+use super::{candle_err, residual, Architecture, FarmGraph, Network, SurrogateConfig};
 use crate::dataset::{load_split, Sample};
 use crate::error::{read_file, write_file, Error, Result};
 use crate::farm::playgen::Style;
 use crate::limits;
+use crate::wake::WakeModel;
 use crate::WindCondition;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -199,15 +200,44 @@ pub struct Init {
     pub wall_seconds: f64,
 }
 
-/// A padded batch: features (B, N, 5), mask (B, N), targets (B, N).
+/// A padded batch of B farms of up to N turbines: the network's inputs, mask (B, N) and
+/// targets (B, N), each turbine's power as a fraction of the free stream's.
 pub struct Batch {
-    pub x: Tensor,
+    pub inputs: Inputs,
     pub mask: Tensor,
     pub target: Tensor,
 }
 
-/// Pads the samples `idx` to their largest farm.
+/// What each architecture reads.
+pub enum Inputs {
+    /// Features (B, N, 5).
+    Graph(Tensor),
+    /// The farms' rows, and for each of the B·N padded places its row (R: padding).
+    Residual {
+        rows: residual::Rows,
+        places: Tensor,
+    },
+}
+
+impl Network {
+    /// Each turbine's power as a fraction of the free stream's (B, N); 0 on padding for the
+    /// residual architecture.
+    pub fn forward(&self, b: &Batch) -> candle_core::Result<Tensor> {
+        match (self, &b.inputs) {
+            (Network::Graph(model), Inputs::Graph(x)) => model.forward(x, Some(&b.mask)),
+            (Network::Residual(model, _), Inputs::Residual { rows, places }) => {
+                let y = (residual::prior_fraction(&rows.nodes)? + model.forward_rows(rows)?)?;
+                let y = Tensor::cat(&[&y, &y.zeros_like()?.narrow(0, 0, 1)?], 0)?;
+                y.index_select(places, 0)?.reshape(b.mask.dims2()?)
+            }
+            _ => candle_core::bail!("the batch was made for another architecture"),
+        }
+    }
+}
+
+/// Pads the samples `idx` to their largest farm, as `network` reads them.
 pub fn batch(
+    network: &Network,
     samples: &[Sample],
     idx: &[usize],
     config: &SurrogateConfig,
@@ -216,23 +246,77 @@ pub fn batch(
     let norm = &config.normalisation;
     let n = idx.iter().map(|&i| samples[i].xy.len()).max().unwrap_or(1);
     let b = idx.len();
-    let (mut x, mut mask, mut target) =
-        (vec![0f32; b * n * 5], vec![0f32; b * n], vec![0f32; b * n]);
+    let (mut mask, mut target) = (vec![0f32; b * n], vec![0f32; b * n]);
     for (k, &i) in idx.iter().enumerate() {
         let s = &samples[i];
-        let base = norm.farm_features(&s.xy, s.wind);
         let reference = config.reference_power(s.wind.ws);
         for t in 0..s.xy.len() {
-            let row = (k * n + t) * 5;
-            x[row..row + 5].copy_from_slice(&base[5 * t..5 * t + 5]);
-            x[row + 2] = (s.yaw[t] / norm.yaw_scale) as f32;
             mask[k * n + t] = 1.0;
             target[k * n + t] = fraction(s.power[t], reference) as f32;
         }
     }
     let err = candle_err("batch");
+    let inputs = match network {
+        Network::Graph(_) => {
+            let mut x = vec![0f32; b * n * 5];
+            for (k, &i) in idx.iter().enumerate() {
+                let s = &samples[i];
+                let base = norm.farm_features(&s.xy, s.wind);
+                for t in 0..s.xy.len() {
+                    let row = (k * n + t) * 5;
+                    x[row..row + 5].copy_from_slice(&base[5 * t..5 * t + 5]);
+                    x[row + 2] = (s.yaw[t] / norm.yaw_scale) as f32;
+                }
+            }
+            Inputs::Graph(Tensor::from_vec(x, (b, n, 5), device).map_err(&err)?)
+        }
+        Network::Residual(transformer, prior) => {
+            // The prior runs on every batch: it is the simulator's work, a small part of a
+            // step's, and keeps the datasets free of any one prior's features.
+            let graphs: Vec<FarmGraph> = idx
+                .iter()
+                .map(|&i| {
+                    let s = &samples[i];
+                    FarmGraph::new(&s.xy, s.wind, prior, &transformer.neighbourhood)
+                })
+                .collect();
+            let farms = idx
+                .iter()
+                .zip(&graphs)
+                .map(|(&i, graph)| {
+                    let s = &samples[i];
+                    let flow = prior.prepare(&s.xy, s.wind)?.evaluate(&s.yaw)?;
+                    Ok(residual::FarmRows {
+                        graph,
+                        nodes: residual::node_features(
+                            norm,
+                            &norm.farm_features(&s.xy, s.wind),
+                            &s.yaw,
+                            s.wind.ws,
+                            config.reference_power(s.wind.ws),
+                            &flow,
+                        ),
+                    })
+                })
+                .collect::<Result<Vec<_>>>()?;
+            let rows = residual::Rows::new(&farms, device).map_err(&err)?;
+            let total: usize = idx.iter().map(|&i| samples[i].xy.len()).sum();
+            let mut places = vec![total as u32; b * n];
+            let mut row = 0;
+            for (k, &i) in idx.iter().enumerate() {
+                for t in 0..samples[i].xy.len() {
+                    places[k * n + t] = row;
+                    row += 1;
+                }
+            }
+            Inputs::Residual {
+                rows,
+                places: Tensor::from_vec(places, b * n, device).map_err(&err)?,
+            }
+        }
+    };
     Ok(Batch {
-        x: Tensor::from_vec(x, (b, n, 5), device).map_err(&err)?,
+        inputs,
         mask: Tensor::from_vec(mask, (b, n), device).map_err(&err)?,
         target: Tensor::from_vec(target, (b, n), device).map_err(&err)?,
     })
@@ -354,8 +438,8 @@ pub fn bucketed(samples: &[Sample], size: usize, rng: &mut ChaCha8Rng) -> Vec<Ve
 /// Masked mean squared error of turbine power, plus `farm_weight` times the mean squared
 /// relative error of farm power. The paper's accuracy is a farm sum, where errors of one sign
 /// down a string add up while each turbine's stays small: the per-turbine MSE barely sees them.
-pub fn loss(model: &GraphTransformer, b: &Batch, farm_weight: f64) -> candle_core::Result<Tensor> {
-    let y = model.forward(&b.x, Some(&b.mask))?;
+pub fn loss(network: &Network, b: &Batch, farm_weight: f64) -> candle_core::Result<Tensor> {
+    let y = network.forward(b)?;
     let err = ((y - &b.target)? * &b.mask)?; // (B, N)
     let mse = (err.sqr()?.sum_all()? / b.mask.sum_all()?.to_scalar::<f32>()? as f64)?;
     if farm_weight == 0.0 {
@@ -369,12 +453,12 @@ pub fn loss(model: &GraphTransformer, b: &Batch, farm_weight: f64) -> candle_cor
 
 /// The paper's metrics of `model` on `samples`.
 pub fn accuracy(
-    model: &GraphTransformer,
+    network: &Network,
     config: &SurrogateConfig,
     samples: &[Sample],
     device: &Device,
 ) -> Result<Accuracy> {
-    Ok(accuracy_sums(model, config, samples, device)?.accuracy())
+    Ok(accuracy_sums(network, config, samples, device)?.accuracy())
 }
 
 /// The sums behind an [`Accuracy`]: those of several sample sets add up to the figures of
@@ -435,50 +519,74 @@ impl std::ops::Add for AccuracySums {
 
 /// [`accuracy`]'s sums.
 pub fn accuracy_sums(
-    model: &GraphTransformer,
+    network: &Network,
     config: &SurrogateConfig,
     samples: &[Sample],
     device: &Device,
 ) -> Result<AccuracySums> {
     let mut rng = ChaCha8Rng::seed_from_u64(0);
-    let mut sums = AccuracySums {
-        samples: samples.len(),
-        ..AccuracySums::ZERO
-    };
+    let mut sums = AccuracySums::ZERO;
     for idx in bucketed(samples, 64, &mut rng) {
-        let b = batch(samples, &idx, config, device)?;
-        let y = model
-            .forward(&b.x, Some(&b.mask))
+        let b = batch(network, samples, &idx, config, device)?;
+        let y = network
+            .forward(&b)
             .and_then(|y| y.to_vec2::<f32>())
             .map_err(candle_err("forward"))?;
         for (row, &i) in y.iter().zip(&idx) {
-            let s = &samples[i];
-            let reference = config.reference_power(s.wind.ws);
-            let mut predicted = 0.0;
-            for ((v, p), yaw) in row.iter().zip(&s.power).zip(&s.yaw) {
-                let v = *v as f64;
-                sums.squared_error += (v - fraction(*p, reference)).powi(2);
-                predicted += config.turbine_power(v, reference, s.wind.ws, *yaw);
-            }
-            sums.turbines += s.power.len();
-            let acc = 1.0 - (predicted - s.farm_power).abs() / s.farm_power;
-            sums.accuracy += acc;
-            sums.below_target += usize::from(acc < MIN_ACCURACY_TARGET);
-            if acc < sums.min {
-                sums.min = acc;
-                sums.worst = Some(WorstSample {
-                    scenario: s.scenario,
-                    style: s.style,
-                    turbines: s.power.len(),
-                    wind: s.wind,
-                    max_abs_yaw: s.yaw.iter().fold(0.0, |m, y| y.abs().max(m)),
-                    farm_power: s.farm_power,
-                    predicted,
-                });
-            }
+            sums.record(&samples[i], row.iter().map(|v| *v as f64), config);
         }
     }
     Ok(sums)
+}
+
+/// The sums of a wake model's own predictions (the residual surrogate's prior, alone).
+pub fn prior_accuracy_sums(
+    prior: &WakeModel,
+    config: &SurrogateConfig,
+    samples: &[Sample],
+) -> Result<AccuracySums> {
+    let mut sums = AccuracySums::ZERO;
+    for s in samples {
+        let power = prior.prepare(&s.xy, s.wind)?.evaluate(&s.yaw)?.power;
+        let reference = config.reference_power(s.wind.ws);
+        sums.record(s, power.iter().map(|p| fraction(*p, reference)), config);
+    }
+    Ok(sums)
+}
+
+impl AccuracySums {
+    /// Adds sample `s`, for which each turbine's predicted power as a fraction of the free
+    /// stream's is `fractions`.
+    fn record(
+        &mut self,
+        s: &Sample,
+        fractions: impl Iterator<Item = f64>,
+        config: &SurrogateConfig,
+    ) {
+        let reference = config.reference_power(s.wind.ws);
+        let mut predicted = 0.0;
+        for ((v, p), yaw) in fractions.zip(&s.power).zip(&s.yaw) {
+            self.squared_error += (v - fraction(*p, reference)).powi(2);
+            predicted += config.clamp_power(v * reference, s.wind.ws, *yaw);
+        }
+        self.samples += 1;
+        self.turbines += s.power.len();
+        let acc = 1.0 - (predicted - s.farm_power).abs() / s.farm_power;
+        self.accuracy += acc;
+        self.below_target += usize::from(acc < MIN_ACCURACY_TARGET);
+        if acc < self.min {
+            self.min = acc;
+            self.worst = Some(WorstSample {
+                scenario: s.scenario,
+                style: s.style,
+                turbines: s.power.len(),
+                wind: s.wind,
+                max_abs_yaw: s.yaw.iter().fold(0.0, |m, y| y.abs().max(m)),
+                farm_power: s.farm_power,
+                predicted,
+            });
+        }
+    }
 }
 
 /// Samples of a split from several datasets.
@@ -533,6 +641,12 @@ pub fn zero_output_layer(vm: &VarMap) -> candle_core::Result<()> {
         var.set(&var.zeros_like()?)?;
     }
     Ok(())
+}
+
+/// Whether a graph transformer's output adds the prior's own power
+/// (`prior_thrust.curve_power`).
+fn adds_prior_power(config: &SurrogateConfig) -> bool {
+    matches!(&config.architecture, Architecture::Graph(m) if m.adds_prior_power())
 }
 
 fn read_metrics(dir: &Path) -> Result<Metrics> {
@@ -604,7 +718,7 @@ pub fn train(
     let config = match (start_from, &start_config) {
         (Some(InitFrom { grow: true, .. }), Some(own)) => SurrogateConfig {
             preset: config.preset,
-            model: config.model,
+            architecture: config.architecture,
             ..own.clone()
         },
         (_, Some(own)) => own.clone(),
@@ -626,18 +740,15 @@ pub fn train(
     }
 
     let vm = VarMap::new();
-    let model = GraphTransformer::load(
-        SeededInit::var_builder(&vm, settings.seed, device),
-        &config.model,
-    )
-    .map_err(candle_err("building the model"))?;
+    let network = Network::load(SeededInit::var_builder(&vm, settings.seed, device), &config)
+        .map_err(candle_err("building the model"))?;
     if let (Some(from), Some(own)) = (start_from, &start_config) {
         let w = from.model.join("model.safetensors");
         let bytes = crate::error::read_bytes(&w)?;
-        let tensors = super::load_weights(&w, &bytes, &own.model, device)?;
+        let tensors = super::load_weights(&w, &bytes, own, device)?;
         // Into the model's own architecture this is a plain copy of every tensor.
         grow(&vm, &tensors).map_err(|e| e.within(w.display()))?;
-        if config.model.adds_prior_power() && !own.model.adds_prior_power() {
+        if adds_prior_power(&config) && !adds_prior_power(own) {
             // The old output already approximates the prior's power, which is now added to
             // it: the grown model starts from the prior alone instead of twice that.
             zero_output_layer(&vm).map_err(candle_err("zeroing the decoder's output"))?;
@@ -717,6 +828,7 @@ pub fn train(
             batches = epoch_batches(epoch);
         }
         let b = batch(
+            &network,
             &train_set,
             &batches[(step % per_epoch) as usize],
             &config,
@@ -724,7 +836,7 @@ pub fn train(
         )?;
         let lr = settings.learning_rate(step);
         opt.set_learning_rate(lr);
-        let l = loss(&model, &b, settings.farm_weight).map_err(candle_err("loss"))?;
+        let l = loss(&network, &b, settings.farm_weight).map_err(candle_err("loss"))?;
         let value = l.to_scalar::<f32>().map_err(candle_err("loss"))? as f64;
         if !value.is_finite() {
             return Err(diverged(
@@ -747,7 +859,7 @@ pub fn train(
             );
         }
         if metrics.step % settings.validate_every == 0 || metrics.step == settings.steps {
-            let v = accuracy(&model, &config, &validation, device)?;
+            let v = accuracy(&network, &config, &validation, device)?;
             if ![v.mse, v.mean, v.min].iter().all(|x| x.is_finite()) {
                 return Err(diverged(
                     out,

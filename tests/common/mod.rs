@@ -6,6 +6,32 @@ use std::ffi::OsStr;
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
+/// Draws every parameter in `vm` at random from `seed`, around 0 (weights of a layer within
+/// 1/√fan-in, biases within 0.3) and 1 for vectors named `.weight` (layer norms): weights
+/// that no layer starts from, so that each output depends on every parameter.
+pub fn randomise(vm: &candle_nn::VarMap, seed: u64) {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let data = vm.data().lock().unwrap();
+    let mut names: Vec<&String> = data.keys().collect();
+    names.sort();
+    for name in names {
+        let v = &data[name];
+        let (centre, spread) = match v.dims() {
+            [_, fan_in] => (0.0, 1.0 / (*fan_in as f32).sqrt()),
+            _ if name.ends_with(".weight") => (1.0, 0.3),
+            _ => (0.0, 0.3),
+        };
+        let values: Vec<f32> = (0..v.elem_count())
+            .map(|_| centre + rng.gen_range(-spread..spread))
+            .collect();
+        v.set(
+            &candle_core::Tensor::from_vec(values, v.shape(), &candle_core::Device::Cpu).unwrap(),
+        )
+        .unwrap();
+    }
+}
+
 /// A fresh, empty directory for one test, unique to this process.
 pub fn temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("wakesteer-{name}-{}", std::process::id()));

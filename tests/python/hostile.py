@@ -12,8 +12,9 @@ due), `unclear` (refused without the expected text, or with debug text) or `left
 (a refused command that changed its directory).
 
 Placeholders in arguments and files: `{root}` (this checkout), `{dir}` (the case's directory)
-and `{fixture:NAME}` (a dataset, model or recording made once per run by the binary under test;
-NAME/ in the case's directory when the case lists it under `copy`, so that it can be damaged).
+and `{fixture:NAME}` (a dataset or recording made once per run by the binary under test, or a
+shipped model; NAME/ in the case's directory when the case lists it under `copy`, so that it
+can be damaged).
 
 `python tests/python/hostile.py [--bin PATH]` prints the count of each outcome and every case
 that did not meet its expectation: the before/after figure for any build.
@@ -92,7 +93,8 @@ def load_cases() -> list[Case]:
 
 
 class Fixtures:
-    """A dataset and a recording, made once by the binary under test, and the shipped model."""
+    """A dataset and a recording, made once by the binary under test, and the shipped models:
+    `model` the graph transformer (models/wakesteer-cpu), `residual` the residual surrogate."""
 
     RECIPES = {
         "dataset": [["datagen", "--kind", "standard", "--scenarios", "40", "--max-turbines", "6",
@@ -108,6 +110,8 @@ class Fixtures:
     def get(self, name: str) -> pathlib.Path:
         if name == "model":
             return ROOT / "models" / "wakesteer-cpu"
+        if name == "residual":
+            return ROOT / "models" / "wakesteer-residual"
         if name not in self.made:
             out = self.work / name
             if name == "recording":
@@ -134,7 +138,10 @@ def expand(text: str, case_dir: pathlib.Path, fixtures: Fixtures, copied: set[st
 def damage(kind: str, case_dir: pathlib.Path) -> None:
     """The named damage to the copied fixture in `case_dir`."""
     if kind in ("nan_label", "nan_weights", "huge_weights"):
-        target = "dataset" if kind == "nan_label" else "model"
+        if kind == "nan_label":
+            target = "dataset"
+        else:
+            target = "residual" if (case_dir / "residual").exists() else "model"
         path = sorted((case_dir / target).glob("*.safetensors"))[0]
         tensors = load_file(str(path))
         for key, value in tensors.items():

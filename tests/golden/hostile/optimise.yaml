@@ -183,3 +183,6 @@
   files: {row.yaml: "turbine: {root}/config/turbines/v80.yaml\nturbines:\n  - {id: A, x: 0, y: 0}\n"}
   args: [optimise, --layout, row.yaml, --ws, 8, --wd, 270, --ti, 0.06, --optimiser, serial-refine, --json]
   answer: '"gain":0.0'
+- name: the residual surrogate standing in for another wake model
+  args: [optimise, --layout, '{root}/config/layouts/hornsrev1.yaml', --ws, 8, --wd, 270, --ti, 0.06, --backend, surrogate, --model, '{root}/models/wakesteer-residual', --rotor-average, centre, --generations, 2]
+  refuse: ['residual model', 'niayifar with gq4x4', 'centre']

@@ -94,3 +94,13 @@
 - name: evaluate with ten million GA generations
   args: [evaluate, --model, '{root}/models/wakesteer-cpu', --data, '{fixture:dataset}', --plots, ev, --yaw-generations, 10000000]
   refuse: ['yaw_generations', '10000000']
+- name: evaluate a NaN residual model
+  copy: [residual]
+  damage: nan_weights
+  args: [evaluate, --model, residual, --data, '{fixture:dataset}', --plots, ev]
+  refuse: ['model.safetensors', 'not finite']
+- name: optimise on a 1e30 residual model
+  copy: [residual]
+  damage: huge_weights
+  args: [optimise, --layout, '{root}/config/layouts/hornsrev1.yaml', --ws, 8, --wd, 270, --ti, 0.06, --backend, surrogate, --model, residual, --generations, 2]
+  refuse: ['reference case']
