@@ -451,7 +451,6 @@ fn train(args: TrainArgs) -> Result<()> {
 }
 
 fn evaluate(args: EvaluateArgs) -> Result<()> {
-    wakesteer::surrogate::train::keep_freed_memory();
     let surrogate = Surrogate::load(&args.model, &args.device.device()?)?;
     let yaw = YawQualitySettings {
         population: args.yaw_population,

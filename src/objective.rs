@@ -151,6 +151,19 @@ pub fn check_yaw_batch(yaw: &[f64], n: usize, outputs: usize) -> Result<usize> {
     Ok(b)
 }
 
+/// Checks a per-turbine batch: its yaw as [`check_yaw_batch`] does, and room for one power
+/// value per turbine and configuration.
+pub fn check_power_batch(yaw: &[f64], n: usize, power: &[f64]) -> Result<()> {
+    check_yaw_batch(yaw, n, power.len())?;
+    if power.len() != yaw.len() {
+        return Err(Error::invalid(
+            "power",
+            "needs one value per turbine and configuration",
+        ));
+    }
+    Ok(())
+}
+
 /// Per-turbine power [W] for a batch of whole-farm yaw configurations (B×N, row-major) when
 /// only the `available` turbines stand: the others make nothing and cast no wake.
 pub fn available_power_batch(

@@ -17,7 +17,9 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::farm::layout::validate_positions;
 use crate::farm::turbine::Turbine;
-use crate::objective::{check_yaw_batch, FarmModel, FarmPower, WindCondition, WindFrame};
+use crate::objective::{
+    check_power_batch, check_yaw_batch, FarmModel, FarmPower, WindCondition, WindFrame,
+};
 
 /// The deficit model's expansion rate (§4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -327,10 +329,16 @@ impl PairBounds {
 
     /// `g0` is Σ_n w_n g_n: tan(α0 g) ≤ g·tan(α0) bounds the deflection by dw·g0·tan(α_max).
     fn negligible(&self, dw: f64, hcw: f64, g0: f64) -> bool {
+        let (gap, sigma) = self.gap_and_width(dw, hcw, g0);
+        gap * gap / (2.0 * sigma * sigma) > NEGLIGIBLE_EXPONENT
+    }
+
+    /// The least cross-wind distance from any deflected wake centre to any rotor node [m],
+    /// and the widest the wake can be there [m].
+    fn gap_and_width(&self, dw: f64, hcw: f64, g0: f64) -> (f64, f64) {
         let max_shift = dw * g0 * self.tan_alpha_max + self.node_reach;
         let gap = (hcw.abs() - max_shift).max(0.0);
-        let sigma = self.k * dw + self.eps_d_max;
-        gap * gap / (2.0 * sigma * sigma) > NEGLIGIBLE_EXPONENT
+        (gap, self.k * dw + self.eps_d_max)
     }
 }
 
@@ -369,9 +377,7 @@ impl DeficitBound {
         let narrowest = b.k * dw + 0.2 * d;
         let amplitude =
             (2.0 * madsen_a(self.ct_max * d * d / (8.0 * narrowest * narrowest))).min(1.0);
-        let max_shift = dw * deflection_g0(dw, d) * b.tan_alpha_max + b.node_reach;
-        let gap = (hcw.abs() - max_shift).max(0.0);
-        let widest = b.k * dw + b.eps_d_max;
+        let (gap, widest) = b.gap_and_width(dw, hcw, deflection_g0(dw, d));
         amplitude * (-0.5 * gap * gap / (widest * widest)).exp()
     }
 }
@@ -832,10 +838,7 @@ impl FarmPower for FarmFlow<'_> {
 
     fn turbine_power_batch(&self, yaw: &[f64], power: &mut [f64]) -> Result<()> {
         let n = self.n_turbines();
-        check_yaw_batch(yaw, n, power.len())?;
-        if power.len() != yaw.len() {
-            return Err(Error::invalid("output", "turbine power needs B×N values"));
-        }
+        check_power_batch(yaw, n, power)?;
         power
             .par_chunks_mut(LANES * n)
             .zip(yaw.par_chunks(LANES * n))

@@ -158,18 +158,7 @@ fn the_residual_model_is_padding_invariant() {
     let wind = WindCondition::new(8.0, 270.0, 0.06);
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let rows_of = |xy: &[[f64; 2]], yaw: &[f64], graph| {
-        let flow = prior.prepare(xy, wind).unwrap().evaluate(yaw).unwrap();
-        FarmRows {
-            graph,
-            nodes: residual::node_features(
-                &config.normalisation,
-                &config.normalisation.farm_features(xy, wind),
-                yaw,
-                wind.ws,
-                config.reference_power(wind.ws),
-                &flow,
-            ),
-        }
+        FarmRows::new(graph, config, prior, xy, wind, yaw).unwrap()
     };
     let (g_small, g_big) = (
         FarmGraph::new(&small, wind, prior, neighbourhood),
@@ -349,22 +338,8 @@ fn every_residual_parameter_receives_a_gradient() {
     let wind = WindCondition::new(8.0, 270.0, 0.06);
     let yaw = [20.0, -10.0, 5.0, 0.0];
     let graph = FarmGraph::new(&xy, wind, prior, &transformer.neighbourhood);
-    let flow = prior.prepare(&xy, wind).unwrap().evaluate(&yaw).unwrap();
-    let rows = Rows::new(
-        &[FarmRows {
-            graph: &graph,
-            nodes: residual::node_features(
-                &config.normalisation,
-                &config.normalisation.farm_features(&xy, wind),
-                &yaw,
-                wind.ws,
-                config.reference_power(wind.ws),
-                &flow,
-            ),
-        }],
-        &Device::Cpu,
-    )
-    .unwrap();
+    let farm = FarmRows::new(&graph, &config, prior, &xy, wind, &yaw).unwrap();
+    let rows = Rows::new(&[farm], &Device::Cpu).unwrap();
     let loss = transformer
         .forward_rows(&rows)
         .unwrap()

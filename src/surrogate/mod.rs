@@ -38,7 +38,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{read_bytes, read_file, write_file, Error, Result};
 use crate::farm::turbine::Turbine;
-use crate::objective::{check_yaw_batch, FarmModel, FarmPower, WindCondition, WindFrame};
+use crate::objective::{
+    check_power_batch, check_yaw_batch, FarmModel, FarmPower, WindCondition, WindFrame,
+};
 use crate::wake::{FarmFlow, RotorAverage, Variant, WakeModel};
 pub use config::{ModelConfig, PRESETS};
 pub use model::GraphTransformer;
@@ -582,9 +584,9 @@ impl Surrogate {
     ) -> Result<Vec<Vec<f32>>> {
         let n = xy.len();
         check_yaw_batch(yaw, n, 1)?;
-        let base = self.config.normalisation.farm_features(xy, wind);
         match &self.network {
             Network::Graph(model) => {
+                let base = self.config.normalisation.farm_features(xy, wind);
                 let x = self.features(&base, n, yaw)?;
                 let (_, weights) = model
                     .forward_with_attention(&x, None)
@@ -599,23 +601,9 @@ impl Surrogate {
             }
             Network::Residual(transformer, prior) => {
                 let graph = FarmGraph::new(xy, wind, prior, &transformer.neighbourhood);
-                let flow = prior.prepare(xy, wind)?.evaluate(yaw)?;
-                let nodes = residual::node_features(
-                    &self.config.normalisation,
-                    &base,
-                    yaw,
-                    wind.ws,
-                    self.config.reference_power(wind.ws),
-                    &flow,
-                );
-                let rows = residual::Rows::new(
-                    &[residual::FarmRows {
-                        graph: &graph,
-                        nodes,
-                    }],
-                    &self.device,
-                )
-                .map_err(candle_err("rows"))?;
+                let farm = residual::FarmRows::new(&graph, &self.config, prior, xy, wind, yaw)?;
+                let rows =
+                    residual::Rows::new(&[farm], &self.device).map_err(candle_err("rows"))?;
                 // (K, N): each slot's weight, mean of heads.
                 let weights = transformer
                     .last_attention(&rows)
@@ -713,33 +701,36 @@ impl FarmModel for Surrogate {
 }
 
 /// RESIDUAL_CHUNK configurations' slot key rows (K, RESIDUAL_CHUNK·N) and each block's pair
-/// biases (K, RESIDUAL_CHUNK·N, H): a smaller chunk takes the first rows of each slot.
+/// biases (K, RESIDUAL_CHUNK·N, H): a smaller chunk takes the first rows of each slot. The
+/// biases are every configuration's alike, so the pair MLP runs on one and they are repeated.
 fn chunk_structure(
     transformer: &ResidualTransformer,
     graph: &FarmGraph,
     device: &Device,
 ) -> candle_core::Result<(Tensor, Vec<Tensor>)> {
-    let rows = residual::Rows::new(
-        &[residual::FarmRows {
-            graph,
-            nodes: vec![0.0; RESIDUAL_CHUNK * graph.n * residual::NODE_FEATURES],
-        }],
-        device,
-    )?;
-    let biases = transformer.pair_biases(&rows.pairs, &rows.padding)?;
-    Ok((rows.neighbours.reshape((graph.slots, ()))?, biases))
-}
-
-/// Checks a batch's output room: one value per turbine and configuration.
-fn check_power_batch(yaw: &[f64], n: usize, power: &[f64]) -> Result<()> {
-    check_yaw_batch(yaw, n, power.len())?;
-    if power.len() != yaw.len() {
-        return Err(Error::invalid(
-            "power",
-            "needs one value per turbine and configuration",
-        ));
-    }
-    Ok(())
+    let rows = |configurations: usize| {
+        residual::Rows::new(
+            &[residual::FarmRows {
+                graph,
+                nodes: vec![0.0; configurations * graph.n * residual::NODE_FEATURES],
+            }],
+            device,
+        )
+    };
+    let (k, n) = (graph.slots, graph.n);
+    let one = rows(1)?;
+    let biases = transformer
+        .pair_biases(&one.pairs, &one.padding)?
+        .iter()
+        .map(|b| {
+            let h = b.dim(2)?;
+            b.unsqueeze(1)?
+                .broadcast_as((k, RESIDUAL_CHUNK, n, h))?
+                .reshape((k, RESIDUAL_CHUNK * n, h))
+        })
+        .collect::<candle_core::Result<_>>()?;
+    let neighbours = rows(RESIDUAL_CHUNK)?.neighbours.reshape((k, ()))?;
+    Ok((neighbours, biases))
 }
 
 /// Refuses a non-finite network output before the clamp to the power curve, which would

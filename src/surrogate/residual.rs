@@ -24,7 +24,7 @@ use candle_nn::{Linear, VarBuilder};
 use serde::{Deserialize, Serialize};
 
 use super::layers::{Activation, LayerNorm, Mlp, OutputLayer};
-use super::Normalisation;
+use super::{Normalisation, SurrogateConfig};
 use crate::objective::{WindCondition, WindFrame};
 use crate::wake::{FlowBatch, RotorAverage, Variant, WakeModel};
 
@@ -226,6 +226,33 @@ pub struct FarmRows<'a> {
     pub graph: &'a FarmGraph,
     /// (configurations · N · NODE_FEATURES).
     pub nodes: Vec<f32>,
+}
+
+impl<'a> FarmRows<'a> {
+    /// Configurations `yaw` (B × N) of the farm at `xy` in `wind`: the prior run on them,
+    /// and their features.
+    pub fn new(
+        graph: &'a FarmGraph,
+        config: &SurrogateConfig,
+        prior: &WakeModel,
+        xy: &[[f64; 2]],
+        wind: WindCondition,
+        yaw: &[f64],
+    ) -> crate::Result<Self> {
+        let flow = prior.prepare(xy, wind)?.evaluate_batch(yaw)?;
+        let norm = &config.normalisation;
+        Ok(FarmRows {
+            graph,
+            nodes: node_features(
+                norm,
+                &norm.farm_features(xy, wind),
+                yaw,
+                wind.ws,
+                config.reference_power(wind.ws),
+                &flow,
+            ),
+        })
+    }
 }
 
 /// The node features of configurations of one farm, from the graph transformer's five

@@ -285,18 +285,7 @@ pub fn batch(
                 .zip(&graphs)
                 .map(|(&i, graph)| {
                     let s = &samples[i];
-                    let flow = prior.prepare(&s.xy, s.wind)?.evaluate(&s.yaw)?;
-                    Ok(residual::FarmRows {
-                        graph,
-                        nodes: residual::node_features(
-                            norm,
-                            &norm.farm_features(&s.xy, s.wind),
-                            &s.yaw,
-                            s.wind.ws,
-                            config.reference_power(s.wind.ws),
-                            &flow,
-                        ),
-                    })
+                    residual::FarmRows::new(graph, config, prior, &s.xy, s.wind, &s.yaw)
                 })
                 .collect::<Result<Vec<_>>>()?;
             let rows = residual::Rows::new(&farms, device).map_err(&err)?;
