@@ -26,6 +26,16 @@ objective:
   model: null             # surrogate directory, relative to this file (null: models/wakesteer-residual)
   variant: niayifar       # niayifar | bastankhah (the wake model's; replay scores with it too)
   rotor_average: gq4x4    # gq4x4 | centre
+  # Maximise the expected power over the wind direction's uncertainty, wd ~ N(filtered, σ²),
+  # offsets held relative to the filtered direction (null: for the filtered direction
+  # exactly, the deterministic objective).
+  uncertainty:
+    wd_std: estimate      # deg, or estimate: the circular std of the measured direction
+                          # over the filter window
+    sensor_std: 1.0       # deg: a direction error common to the window (vane, nacelle
+                          # bias), added in quadrature
+    spacing: 1.75         # deg between the directions averaged over; each candidate costs
+                          # one evaluation of the budget per direction
 
 control:
   # Safety: offsets never leave [yaw_min, yaw_max] (deg); 0 must lie inside.
@@ -43,6 +53,7 @@ control:
   reoptimise_direction: 2.0   # deg
   reoptimise_speed: 0.5       # m/s
   reoptimise_ti: 0.01
+  min_dwell: 30.0             # s after an optimisation before the wind may trigger another
   # Older data than this falls back to zero offsets, with the reason in Decision.fallback.
   wind_timeout: 30.0      # s
   turbine_timeout: 30.0   # s
@@ -52,8 +63,9 @@ control:
     passes: [9, 4, 4]
     min_gain: 1.0e-6
     min_window: 0.5
-  # Farm-power evaluations per optimisation (reproducible); budget_seconds adds a wall-clock
-  # cap (then decisions depend on machine speed).
+  # Farm-power evaluations per optimisation (reproducible; under direction uncertainty a
+  # candidate costs one per direction); budget_seconds adds a wall-clock cap (then decisions
+  # depend on machine speed).
   budget_evaluations: 8000
   budget_seconds: null
 

@@ -52,3 +52,7 @@ seed: 1                   # the wind generator and the measurement noise
 duration: 3600.0          # sim s
 speed: 60.0               # sim s per wall s
 wait_for_controller: 30.0 # wall s to hold sim time at 0 until a controller's setpoints arrive (0: don't)
+# Lockstep with a sim-time controller: at every multiple of control_period (sim s, the
+# controller's, a whole number of publish periods) hold sim time until the setpoints of that
+# instant arrive, or count an overrun after timeout wall s. null: free-running at `speed`.
+lockstep: {control_period: 10.0, timeout: 10.0}

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Remakes the committed recordings and their golden replay summaries. Run from the project
-# root with a release build (cargo build --release). The closed-loop one comes from DDS, so
-# its inputs differ from run to run; each recording's golden summary is of that file.
+# root with a release build (cargo build --release). The closed-loop one comes from DDS in
+# lockstep sim time, so its decisions are the same from run to run (its file names and the
+# setpoints published between decisions are not); each golden summary is of its file.
 set -euo pipefail
 bin=target/release/wakesteer
 tmp=$(mktemp -d)

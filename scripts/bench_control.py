@@ -2,10 +2,12 @@
 a release dry run on a veering wind (re-optimising at every decision), then the
 compute_seconds of every recorded Decision. Prints p50, p99, the max and the fallbacks.
 
-    scripts/bench_control.py [--objective wake_model|surrogate] [--model DIR]
+    scripts/bench_control.py [--objective wake_model|surrogate] [--model DIR] [--wd-std DEG|estimate|none]
 
-The targets: p99 under 1 s with the wake model, under 5 s with the surrogate (the shipped
-one unless --model names another)."""
+The objective averages over the direction's uncertainty as config/controller.yaml sets it
+unless --wd-std says otherwise (none: the deterministic objective). The targets: p99 under
+1 s with the wake model, under 5 s with the surrogate (the shipped one unless --model names
+another)."""
 import argparse
 import math
 import os
@@ -27,10 +29,18 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--objective", choices=sorted(TARGETS), default="wake_model")
     parser.add_argument("--model", help="surrogate directory (with --objective surrogate)")
+    parser.add_argument("--wd-std", help="optimise the expected power over this direction σ "
+                        "(degrees, estimate, or none for the deterministic objective)")
     options = parser.parse_args()
     objective = f"objective: {{kind: {options.objective}"
     if options.model:
         objective += f", model: {os.path.abspath(options.model)}"
+    if options.wd_std == "none":
+        objective += ", uncertainty: null"
+    elif options.wd_std == "estimate":
+        objective += ", uncertainty: {wd_std: estimate}"
+    elif options.wd_std:
+        objective += f", uncertainty: {{wd_std: {float(options.wd_std)}, sensor_std: 0.0}}"
     objective += "}\n"
     with tempfile.TemporaryDirectory() as tmp:
         wind = os.path.join(tmp, "wind.csv")
@@ -41,7 +51,7 @@ def main():
         config = os.path.join(tmp, "controller.yaml")
         with open(config, "w") as f:
             f.write(f"layout: {ROOT}/config/layouts/hornsrev1.yaml\n"
-                    "control: {reoptimise_direction: 0.0, filter_seconds: 10.0}\n" + objective)
+                    "control: {reoptimise_direction: 0.0, min_dwell: 0.0, filter_seconds: 10.0}\n" + objective)
         subprocess.run([os.path.join(ROOT, "target", "release", "wakesteer"), "dry-run", "--config", config,
                         "--wind", wind, "-o", tmp], check=True, capture_output=True)
         seconds, evaluations, fallbacks = [], [], 0
@@ -56,7 +66,8 @@ def main():
                     evaluations.append(d.evaluations)
     s = np.array(seconds)
     target = TARGETS[options.objective]
-    print(f"Horns Rev 1, {options.objective} (niayifar, gq4x4), anytime, default budget: "
+    uncertainty = f", wd σ {options.wd_std}" if options.wd_std else ", wd σ as configured"
+    print(f"Horns Rev 1, {options.objective} (niayifar, gq4x4){uncertainty}, anytime, default budget: "
           f"{len(s)} decisions, latency p50 {np.percentile(s, 50):.3f} s, p99 {np.percentile(s, 99):.3f} s, "
           f"max {s.max():.3f} s; evaluations per decision median {int(np.median(evaluations))}; "
           f"{fallbacks} fallbacks")

@@ -23,6 +23,20 @@ use wakesteer::{RotorAverage, Variant};
 pub const DEFAULT_LOG: &str =
     "warn,wakesteer=info,rustdds=error,rustdds::network::udp_listener=off,ros2_client::distributions=error";
 
+/// The closed-loop commands print their summary and nothing else unless something is wrong.
+pub const QUIET_LOG: &str =
+    "warn,rustdds=error,rustdds::network::udp_listener=off,ros2_client::distributions=error";
+
+impl Command {
+    /// The log filter when none is given.
+    pub fn default_log(&self) -> &'static str {
+        match self {
+            Command::Demo(_) | Command::Simulate(_) => QUIET_LOG,
+            _ => DEFAULT_LOG,
+        }
+    }
+}
+
 // Every command with numeric options allows negative numbers: `--ws -8` is a (bad) wind
 // speed to refuse by name, not an unknown flag `-8`.
 #[derive(Parser)]
@@ -34,7 +48,7 @@ pub const DEFAULT_LOG: &str =
 pub struct Cli {
     /// Log filter (tracing's env-filter syntax), e.g. `debug` or `wakesteer=trace`; else
     /// `RUST_LOG`; else wakesteer's INFO lines and its dependencies' warnings (see
-    /// [`DEFAULT_LOG`]).
+    /// [`DEFAULT_LOG`]), warnings only for `demo` and `simulate`.
     #[arg(long, global = true, env = "WAKESTEER_LOG")]
     pub log: Option<String>,
     #[command(subcommand)]
@@ -69,9 +83,13 @@ pub enum Command {
         #[arg(long, default_value = "config/plant.yaml")]
         config: PathBuf,
     },
-    /// The closed loop on loopback DDS in sim time: the plant steered by the controller,
-    /// then the same wind with steering off; energy, gain and a plot.
+    /// The closed loop on loopback DDS in lockstep sim time: the plant steered by the
+    /// controller, then the same wind with steering off; energy, gain, yaw travel and a plot.
+    /// With --seeds, many seeds offline, two controllers side by side.
     Demo(DemoArgs),
+    /// The closed loop offline, in one process: the plant under the control core (the
+    /// node's session driver), then the same wind with steering off.
+    Simulate(SimulateArgs),
     /// Re-run the control core on recordings (files of one session, in order): check every
     /// decision and setpoint byte for byte and score the decisions with the wake simulator.
     /// Exits with status 3 when something was not reproduced.
@@ -186,28 +204,86 @@ pub struct ReplayArgs {
     pub bound_evaluations: u64,
 }
 
+/// What the closed-loop commands (`demo`, `simulate`) share.
 #[derive(Args)]
 #[command(allow_negative_numbers = true)]
-pub struct DemoArgs {
-    /// Sim minutes to run.
-    #[arg(long, default_value_t = 60.0)]
-    pub minutes: f64,
-    /// Sim seconds per wall second.
-    #[arg(long, default_value_t = 60.0)]
-    pub speed: f64,
+pub struct LoopArgs {
+    /// Sim minutes to run (default: the plant configuration's duration; the demo's: 60).
+    #[arg(long)]
+    pub minutes: Option<f64>,
     #[arg(long, default_value = "config/controller.yaml")]
     pub config: PathBuf,
     #[arg(long, default_value = "config/plant.yaml")]
     pub plant_config: PathBuf,
-    /// Recording directory (default: the controller configuration's).
-    #[arg(short, long)]
-    pub output: Option<PathBuf>,
-    /// Farm power and yaw offsets over time (default: demo.png in the recording directory).
+    /// The wind generator's direction fluctuation [deg] (default: the plant configuration's).
+    #[arg(long)]
+    pub direction_std: Option<f64>,
+    /// The figure (default: demo.png, or seeds.png with --seeds, in the recording directory;
+    /// `simulate` draws one only when asked).
     #[arg(long)]
     pub plot: Option<PathBuf>,
     /// Also write the summary as JSON here.
     #[arg(long)]
     pub json: Option<PathBuf>,
+}
+
+#[derive(Args)]
+pub struct DemoArgs {
+    #[command(flatten)]
+    pub run: LoopArgs,
+    /// At most this many sim seconds per wall second (lockstep holds it back while the
+    /// controller decides).
+    #[arg(long, default_value_t = 60.0)]
+    pub speed: f64,
+    /// Recording directory (default: the controller configuration's).
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Evaluate these seeds of the plant's wind offline instead (`1..8`, `3,5` or `4`): the
+    /// controller as configured and its twin (robust if it is deterministic, and the reverse).
+    #[arg(long, value_parser = parse_seeds)]
+    pub seeds: Option<Seeds>,
+}
+
+/// The seeds `--seeds` names, in order.
+#[derive(Debug, Clone)]
+pub struct Seeds(pub Vec<u64>);
+
+#[derive(Args)]
+pub struct SimulateArgs {
+    #[command(flatten)]
+    pub run: LoopArgs,
+    /// The plant's seed (default: the plant configuration's).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Record the controller's inputs and decisions to MCAP files here (default: none).
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+}
+
+/// `A..B` (inclusive), `A,B,C` or `A`: at most 1,000 seeds.
+fn parse_seeds(text: &str) -> Result<Seeds, String> {
+    let number = |t: &str| {
+        t.trim()
+            .parse::<u64>()
+            .map_err(|e| format!("{t:?} is not a seed: {e}"))
+    };
+    let seeds: Vec<u64> = match text.split_once("..") {
+        Some((a, b)) => {
+            let (a, b) = (number(a)?, number(b)?);
+            if a > b {
+                return Err(format!("{text:?}: the range runs backwards"));
+            }
+            if b - a >= 1_000 {
+                return Err(format!("{text:?}: more than 1000 seeds"));
+            }
+            (a..=b).collect()
+        }
+        None => text.split(',').map(number).collect::<Result<_, _>>()?,
+    };
+    if seeds.len() > 1_000 {
+        return Err(format!("{} seeds: at most 1000", seeds.len()));
+    }
+    Ok(Seeds(seeds))
 }
 
 #[derive(Args)]
@@ -458,6 +534,14 @@ pub struct OptimiseArgs {
     /// Turbine ids to treat as unavailable (removed from the farm, commanded 0).
     #[arg(long, value_delimiter = ',')]
     pub unavailable: Vec<String>,
+    /// Maximise the expected power over wd ~ N(--wd, σ²) with this σ [deg] (offsets held
+    /// relative to --wd); farm_power and gain are then expected values, and each candidate
+    /// costs one evaluation per direction.
+    #[arg(long)]
+    pub wd_std: Option<f64>,
+    /// Largest angle between the directions of that expectation [deg].
+    #[arg(long, default_value_t = wakesteer::objective::uncertainty::DEFAULT_SPACING)]
+    pub wd_spacing: f64,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,

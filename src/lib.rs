@@ -15,6 +15,7 @@ pub mod plant;
 pub mod plot;
 pub mod report;
 pub mod ros;
+pub mod simulate;
 pub mod surrogate;
 pub mod wake;
 

@@ -16,6 +16,7 @@ use wakesteer::farm::layout::Layout;
 use wakesteer::farm::playgen::{self, Limits, Style, TurbineCount};
 use wakesteer::farm::turbine::Turbine;
 use wakesteer::io::cases::{CaseFile, CaseModel};
+use wakesteer::objective::uncertainty::{Uncertain, Uncertainty, WdStd};
 use wakesteer::optimise::{optimise_farm, Budget};
 use wakesteer::plant::{PlantConfig, WindSeries};
 use wakesteer::surrogate::evaluate::YawQualitySettings;
@@ -24,15 +25,16 @@ use wakesteer::{report, WindCondition};
 
 fn main() {
     let cli = Cli::parse();
-    if let Err(e) = init_logging(cli.log.as_deref()).and_then(|()| run(cli.command)) {
+    let default_log = cli.command.default_log();
+    if let Err(e) = init_logging(cli.log.as_deref(), default_log).and_then(|()| run(cli.command)) {
         eprintln!("error: {e:#}");
         std::process::exit(1);
     }
 }
 
-fn init_logging(log: Option<&str>) -> Result<()> {
+fn init_logging(log: Option<&str>, default: &str) -> Result<()> {
     let rust_log = std::env::var("RUST_LOG").ok();
-    let filter = log.or(rust_log.as_deref()).unwrap_or(DEFAULT_LOG);
+    let filter = log.or(rust_log.as_deref()).unwrap_or(default);
     // env-filter takes "not a level" as a target name; no directive holds a space.
     if filter
         .split(',')
@@ -60,6 +62,7 @@ fn run(command: Command) -> Result<()> {
         Command::Run { config } => run_node(&config),
         Command::Plant { config } => run_plant(&config),
         Command::Demo(args) => demo(args),
+        Command::Simulate(args) => simulate(args),
         Command::Replay(args) => replay(args),
         Command::Train(args) => train(args),
         Command::Evaluate(args) => evaluate(args),
@@ -173,26 +176,36 @@ fn optimise(args: OptimiseArgs) -> Result<()> {
         model: args.model.clone(),
         variant: args.variant,
         rotor_average: args.rotor_average,
+        uncertainty: None,
     };
-    let model = objective.load(&turbine)?;
+    let base = objective.load(&turbine)?;
+    let uncertain = args
+        .wd_std
+        .map(|std| {
+            Uncertainty {
+                wd_std: WdStd::Fixed(std),
+                sensor_std: 0.0,
+                spacing: args.wd_spacing,
+            }
+            .validate()?;
+            Uncertain::new(base.as_ref(), std, args.wd_spacing)
+        })
+        .transpose()?;
+    let model: &dyn wakesteer::FarmModel = match &uncertain {
+        Some(u) => u,
+        None => base.as_ref(),
+    };
     let xy = layout.positions();
     let bounds = (args.yaw_min, args.yaw_max);
     let result = optimise_farm(
-        model.as_ref(),
-        &xy,
-        &available,
-        wind,
-        bounds,
-        &optimiser,
-        budget,
-        None,
+        model, &xy, &available, wind, bounds, &optimiser, budget, None,
     )?;
     let run = report::OptimiseRun {
         layout: &layout,
         available: &available,
         wind,
         optimiser: &optimiser,
-        model: model.as_ref(),
+        model,
         variant: args.variant,
         rotor_average: args.rotor_average,
         result: &result,
@@ -337,17 +350,50 @@ fn run_plant(path: &Path) -> Result<()> {
     Ok(())
 }
 
-fn demo(args: DemoArgs) -> Result<()> {
-    use wakesteer::limits::{Interval, SIM_SECONDS, SIM_SPEED};
-    Interval::open_closed(0.0, SIM_SECONDS.hi / 60.0).check("minutes", args.minutes)?;
-    SIM_SPEED.check("speed", args.speed)?;
+/// The two configurations of a closed loop, with the command line's overrides.
+fn loop_configs(
+    args: &LoopArgs,
+    default_minutes: Option<f64>,
+) -> Result<(NodeConfig, PlantConfig)> {
+    use wakesteer::limits::{Interval, SIM_SECONDS};
     check_outputs([&args.plot, &args.json])?;
-    let mut node = NodeConfig::load(&args.config)?;
+    let node = NodeConfig::load(&args.config)?;
+    let mut plant = PlantConfig::load(&args.plant_config)?;
+    if let Some(minutes) = args.minutes.or(default_minutes) {
+        Interval::open_closed(0.0, SIM_SECONDS.hi / 60.0).check("minutes", minutes)?;
+        plant.duration = minutes * 60.0;
+    }
+    if let Some(std) = args.direction_std {
+        let wakesteer::plant::WindSource::Generator(g) = &mut plant.wind else {
+            bail!("--direction-std needs the plant's wind generator, not a CSV series");
+        };
+        g.direction_std = std;
+        plant.validate()?;
+    }
+    Ok((node, plant))
+}
+
+fn demo(args: DemoArgs) -> Result<()> {
+    let (mut node, mut plant) = loop_configs(&args.run, Some(60.0))?;
+    wakesteer::limits::SIM_SPEED.check("speed", args.speed)?;
     if let Some(dir) = &args.output {
         node.recording.dir = dir.clone();
     }
-    let mut plant = PlantConfig::load(&args.plant_config)?;
-    plant.duration = args.minutes * 60.0;
+    let dir = node.recording.dir.clone();
+    if let Some(Seeds(seeds)) = &args.seeds {
+        let bar = indicatif::ProgressBar::new(2 * seeds.len() as u64);
+        let r = wakesteer::simulate::seeds::evaluate(&node, &plant, seeds, || bar.inc(1))?;
+        bar.finish_and_clear();
+        print!("{}", report::seeds_summary(&r));
+        let plot = args
+            .run
+            .plot
+            .clone()
+            .unwrap_or_else(|| dir.join("seeds.png"));
+        r.figure().save(&plot)?;
+        println!("plot {}", plot.display());
+        return write_json(&args.run.json, &r);
+    }
     plant.speed = args.speed;
     // The demo stays on this machine: loopback DDS unless the environment says otherwise.
     if std::env::var_os("ROS_LOCALHOST_ONLY").is_none()
@@ -355,15 +401,37 @@ fn demo(args: DemoArgs) -> Result<()> {
     {
         std::env::set_var("ROS_LOCALHOST_ONLY", "1");
     }
-    let dir = node.recording.dir.clone();
-    let r = runtime()?.block_on(wakesteer::ros::run_demo(node, plant.clone()))?;
-    let summary = r.summary(plant.publish_period);
-    print!("{}", report::demo_summary(&summary));
-    let plot = args.plot.clone().unwrap_or_else(|| dir.join("demo.png"));
-    r.figure(&summary).save(&plot)?;
-    println!("plot {}", plot.display());
-    if let Some(path) = &args.json {
-        let text = serde_json::to_string_pretty(&summary)? + "\n";
+    let r = runtime()?.block_on(wakesteer::ros::run_demo(node, plant))?;
+    closed_loop_outputs(&r, &args.run, Some(dir.join("demo.png")))
+}
+
+fn simulate(args: SimulateArgs) -> Result<()> {
+    let (node, mut plant) = loop_configs(&args.run, None)?;
+    if let Some(seed) = args.seed {
+        plant.seed = seed;
+    }
+    let r = wakesteer::simulate::simulate(&node, &plant, args.output.as_deref())?;
+    closed_loop_outputs(&r, &args.run, None)
+}
+
+/// Prints a closed loop's summary, draws its figure and writes its JSON.
+fn closed_loop_outputs(
+    r: &wakesteer::simulate::ClosedLoop,
+    args: &LoopArgs,
+    default_plot: Option<PathBuf>,
+) -> Result<()> {
+    let summary = r.summary();
+    print!("{}", report::closed_loop_summary(&summary));
+    if let Some(plot) = args.plot.clone().or(default_plot) {
+        r.figure(&summary).save(&plot)?;
+        println!("plot {}", plot.display());
+    }
+    write_json(&args.json, &summary)
+}
+
+fn write_json(path: &Option<PathBuf>, value: &impl serde::Serialize) -> Result<()> {
+    if let Some(path) = path {
+        let text = serde_json::to_string_pretty(value)? + "\n";
         wakesteer::error::write_file(path, text)?;
     }
     Ok(())

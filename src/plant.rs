@@ -53,6 +53,39 @@ pub struct PlantConfig {
     /// Wall seconds to hold sim time at 0 until a controller's setpoints arrive (0: start at
     /// once). A controller that is still discovering would otherwise miss the start.
     pub wait_for_controller: f64,
+    /// Hold sim time at each control instant until the controller's decision for it has
+    /// arrived (null: sim time runs at `speed` whatever the controller does).
+    pub lockstep: Option<Lockstep>,
+}
+
+/// Lockstep with a controller in sim time: at every multiple of `control_period` the plant
+/// waits for setpoints stamped at that instant (the decision's), so the run does not depend
+/// on how fast the controller computes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Lockstep {
+    /// The controller's control period [sim s]: a whole number of publish periods.
+    pub control_period: f64,
+    /// Wall seconds to wait for a decision before going on without it (an overrun).
+    pub timeout: f64,
+}
+
+impl Default for Lockstep {
+    fn default() -> Self {
+        Lockstep {
+            control_period: 10.0,
+            timeout: 10.0,
+        }
+    }
+}
+
+impl Lockstep {
+    /// Whether sim time `now` [ns] is a control instant (t = 0 is not: nothing is decided
+    /// before the first period).
+    pub fn due(&self, now: i64) -> bool {
+        let period = (self.control_period * NS).round() as i64;
+        now > 0 && now % period == 0
+    }
 }
 
 /// Where the true wind comes from.
@@ -134,6 +167,7 @@ impl Default for PlantConfig {
             duration: 3600.0,
             speed: 60.0,
             wait_for_controller: 30.0,
+            lockstep: Some(Lockstep::default()),
         }
     }
 }
@@ -181,12 +215,16 @@ impl PlantConfig {
         if !(self.wait_for_controller.is_finite() && self.wait_for_controller >= 0.0) {
             return Err(Error::invalid("wait_for_controller", "must be ≥ 0"));
         }
-        let steps = self.publish_period / self.step;
-        if (steps - steps.round()).abs() > 1e-9 {
-            return Err(Error::invalid(
-                "publish_period",
-                format!("must be a whole number of steps ({} s)", self.step),
-            ));
+        whole_multiple("publish_period", self.publish_period, self.step, "steps")?;
+        if let Some(l) = &self.lockstep {
+            limits::PERIOD.check("lockstep.control_period", l.control_period)?;
+            limits::POSITIVE.check("lockstep.timeout", l.timeout)?;
+            whole_multiple(
+                "lockstep.control_period",
+                l.control_period,
+                self.publish_period,
+                "publish periods",
+            )?;
         }
         for (i, o) in self.outages.iter().enumerate() {
             if !(o.start.is_finite() && o.end.is_finite() && o.start < o.end) {
@@ -217,10 +255,15 @@ impl PlantConfig {
                 g.ti_std,
                 g.time_constant,
             ];
-            if values.iter().any(|v| !v.is_finite()) || g.time_constant <= 0.0 {
+            if values.iter().any(|v| !v.is_finite())
+                || g.time_constant <= 0.0
+                || [g.direction_std, g.speed_std, g.ti_std]
+                    .iter()
+                    .any(|s| *s < 0.0)
+            {
                 return Err(Error::invalid(
                     "wind",
-                    "generator values must be finite, time_constant > 0",
+                    "generator values must be finite, stds ≥ 0, time_constant > 0",
                 ));
             }
             limits::WIND_SPEED.check("wind.speed", g.speed)?;
@@ -238,6 +281,18 @@ impl PlantConfig {
             WakeModel::new(turbine, self.variant, self.rotor_average),
         ))
     }
+}
+
+/// Refuses `value` unless it is a whole number of `unit`s.
+fn whole_multiple(field: &str, value: f64, unit: f64, units: &str) -> Result<()> {
+    let n = value / unit;
+    if (n - n.round()).abs() > 1e-9 {
+        return Err(Error::invalid(
+            field,
+            format!("must be a whole number of {units} ({unit} s)"),
+        ));
+    }
+    Ok(())
 }
 
 /// A wind time series: (t [s], wind), t non-decreasing.
@@ -378,6 +433,32 @@ pub struct Trace {
     pub yaw_offset: Vec<Vec<f64>>,
     /// Energy over the run [J]: power sampled at each publication, held for one period.
     pub energy: f64,
+    /// Yaw-drive wear: degrees turned, all drives together, and how many times a drive
+    /// started moving.
+    pub yaw_travel: f64,
+    pub drive_starts: u64,
+    /// Control instants at which the lockstep gave up waiting for a decision.
+    pub overruns: u64,
+    /// Sim seconds between rows.
+    pub publish_period: f64,
+}
+
+impl Trace {
+    /// Sim seconds the trace covers.
+    pub fn sim_seconds(&self) -> f64 {
+        self.t.len() as f64 * self.publish_period
+    }
+
+    /// Yaw travel per turbine and hour of sim time [deg].
+    pub fn travel_per_turbine_hour(&self) -> f64 {
+        let turbines = self.yaw_offset.first().map_or(0, |y| y.len());
+        let hours = self.sim_seconds() / 3600.0;
+        if hours > 0.0 && turbines > 0 {
+            self.yaw_travel / (turbines as f64 * hours)
+        } else {
+            0.0
+        }
+    }
 }
 
 /// The simulated farm.
@@ -455,7 +536,10 @@ impl Plant {
             moving: vec![false; n],
             command: vec![0.0; n],
             available: vec![true; n],
-            trace: Trace::default(),
+            trace: Trace {
+                publish_period: config.publish_period,
+                ..Trace::default()
+            },
             rejected: 0,
             config: config.clone(),
         };
@@ -562,28 +646,44 @@ impl Plant {
             let target = self.true_wind.wd - self.command[i];
             let error = angle_diff(self.heading[i], target);
             if error.abs() > self.config.deadband {
+                if !self.moving[i] {
+                    self.trace.drive_starts += 1;
+                }
                 self.moving[i] = true;
             }
             if self.moving[i] {
                 if error.abs() <= reach {
                     self.heading[i] = target.rem_euclid(360.0);
                     self.moving[i] = false;
+                    self.trace.yaw_travel += error.abs();
                 } else {
                     self.heading[i] = (self.heading[i] + reach * error.signum()).rem_euclid(360.0);
+                    self.trace.yaw_travel += reach;
                 }
             }
         }
     }
 
-    /// Publishes (at t = 0 and every publish period) or advances one step: the wind moves,
-    /// the schedule sets availability, the drives turn. Returns the measurements when this
-    /// instant is a publication.
+    /// [`Plant::publication`], then [`Plant::step`]: what an open loop does each step.
     pub fn advance(&mut self) -> Result<Option<Measurements>> {
-        let out = if self.steps.is_multiple_of(self.publish_every) {
-            Some(self.publish()?)
+        let out = self.publication()?;
+        self.step()?;
+        Ok(out)
+    }
+
+    /// The measurements of this instant when it is a publication (t = 0 and every publish
+    /// period), recorded in the trace; `None` between publications.
+    pub fn publication(&mut self) -> Result<Option<Measurements>> {
+        if self.steps.is_multiple_of(self.publish_every) {
+            self.publish().map(Some)
         } else {
-            None
-        };
+            Ok(None)
+        }
+    }
+
+    /// Advances one step: the wind moves, the schedule sets availability, the drives turn
+    /// towards the commands as they stand.
+    pub fn step(&mut self) -> Result<()> {
         self.steps += 1;
         self.true_wind = self.wind.at(self.now() as f64 / NS, self.config.step);
         self.true_wind
@@ -591,7 +691,7 @@ impl Plant {
             .map_err(|e| e.within(format!("true wind at t = {} s", self.now() as f64 / NS)))?;
         self.update_availability();
         self.drive();
-        Ok(out)
+        Ok(())
     }
 
     /// Runs to the end with the commands as they stand (all 0 for a new plant: greedy
@@ -726,6 +826,12 @@ mod tests {
             (p.yaw_offsets()[0] - 20.0).abs() < 1e-9,
             "arrives and stops"
         );
+        assert!(
+            (p.trace.yaw_travel - 20.0).abs() < 1e-9,
+            "{}",
+            p.trace.yaw_travel
+        );
+        assert_eq!(p.trace.drive_starts, 1, "one drive started, once");
     }
 
     #[test]

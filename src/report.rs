@@ -14,7 +14,8 @@ use crate::farm::turbine::Turbine;
 use crate::io::msgs;
 use crate::objective::{FarmModel, WindCondition};
 use crate::optimise::{FarmOutcome, Optimiser};
-use crate::ros::DemoSummary;
+use crate::simulate::seeds::{Evaluation, SeedsReport};
+use crate::simulate::Summary;
 use crate::wake::{RotorAverage, Variant, WakeModel};
 
 /// `farm-power` with no cases: Horns Rev 1 at 8 m/s from the west, each variant and rotor
@@ -253,27 +254,93 @@ pub fn dry_run_summary(r: &DryRunReport) -> String {
     )
 }
 
-pub fn demo_summary(s: &DemoSummary) -> String {
+/// What `demo` and `simulate` print: what was measured, and on what assumption.
+pub fn closed_loop_summary(s: &Summary) -> String {
     let mut out = format!(
-        "{:.1} sim-minutes in {:.1} s of wall time ({:.0}x)\n",
+        "{:.1} sim-minutes in {:.1} s of wall time ({:.0}x real time), {}\n",
         s.sim_seconds / 60.0,
         s.wall_seconds,
-        s.sim_seconds / s.wall_seconds
+        s.speed_up,
+        if s.lockstep {
+            format!("in lockstep ({} overruns)", s.overruns)
+        } else {
+            "not in lockstep: the result depends on this machine's speed".to_string()
+        }
     );
     let _ = writeln!(
         out,
-        "energy with steering {:.4} MWh, without {:.4} MWh: gain {:+.2} %",
+        "energy with steering {:.4} MWh, without {:.4} MWh: gain {:+.2} %; {:.0} % of 10-minute windows lost over 0.5 %",
         s.energy_steering_mwh,
         s.energy_greedy_mwh,
-        100.0 * s.gain
+        100.0 * s.gain,
+        100.0 * s.losing_window_share
     );
     let _ = writeln!(
         out,
-        "{} decisions, {} fallbacks; invalid messages: {} wind, {} turbine states",
-        s.decisions, s.fallbacks, s.invalid_wind, s.invalid_turbine_states
+        "yaw travel {:.1} deg per turbine-hour, {} drive starts (greedy: {:.1}, {})",
+        s.yaw_travel_deg_per_turbine_hour,
+        s.drive_starts,
+        s.greedy_yaw_travel_deg_per_turbine_hour,
+        s.greedy_drive_starts
+    );
+    let _ = writeln!(
+        out,
+        "{} decisions, {} fallbacks, latency p50 {:.3} s, p99 {:.3} s; invalid messages: {} wind, {} turbine states",
+        s.decisions,
+        s.fallbacks,
+        s.latency_p50_s,
+        s.latency_p99_s,
+        s.invalid_wind,
+        s.invalid_turbine_states
     );
     for f in &s.recordings {
         let _ = writeln!(out, "recorded {}", f.display());
+    }
+    out
+}
+
+/// What `demo --seeds` prints: a line per seed and controller, then the means.
+pub fn seeds_summary(r: &SeedsReport) -> String {
+    let mut out = format!(
+        "{} seeds of {:.0} sim-minutes, direction_std {}°, offline in lockstep\n",
+        r.configured.seeds.len(),
+        r.minutes,
+        r.direction_std
+    );
+    let _ = writeln!(
+        out,
+        "{:<58} {:>5} {:>8} {:>8} {:>8} {:>7} {:>9} {:>9}",
+        "objective", "seed", "gain %", "travel", "losing", "starts", "decisions", "fallbacks"
+    );
+    let line = |out: &mut String, e: &Evaluation| {
+        for s in &e.seeds {
+            let _ = writeln!(
+                out,
+                "{:<58} {:>5} {:>+8.2} {:>8.1} {:>7.0}% {:>7} {:>9} {:>9}",
+                e.objective,
+                s.seed,
+                s.mean_gain_pct,
+                s.yaw_travel_deg_per_turbine_hour,
+                100.0 * s.losing_window_share,
+                s.drive_starts,
+                s.decisions,
+                s.fallbacks
+            );
+        }
+    };
+    line(&mut out, &r.configured);
+    line(&mut out, &r.compared);
+    for e in [&r.configured, &r.compared] {
+        let _ = writeln!(
+            out,
+            "{}: mean gain {:+.2} %, yaw travel {:.1} deg per turbine-hour (greedy {:.1}), {:.1} % of windows losing, {} fallbacks",
+            e.objective,
+            e.mean_gain_pct,
+            e.yaw_travel_deg_per_turbine_hour,
+            e.greedy_yaw_travel_deg_per_turbine_hour,
+            100.0 * e.losing_window_share,
+            e.fallbacks
+        );
     }
     out
 }

@@ -245,6 +245,7 @@ fn a_released_flip_completes_in_bounded_steps() {
         max_step: 5.0,
         hysteresis: 4.0,
         reoptimise_direction: 0.1,
+        min_dwell: 0.0,
         filter_seconds: 0.0,
         ..Default::default()
     };

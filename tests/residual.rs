@@ -442,7 +442,12 @@ fn decisions_on_the_residual_surrogate_replay_byte_for_byte() {
             .map(|m| {
                 let mut d: Decision = from_cdr(&m.data).unwrap();
                 assert!(d.fallback.is_empty(), "{}", d.fallback);
-                assert_eq!(d.objective, "surrogate");
+                // The default objective: the surrogate averaged over the direction's spread.
+                assert!(
+                    d.objective.starts_with("surrogate over wd σ"),
+                    "{}",
+                    d.objective
+                );
                 d.compute_seconds = 0.0;
                 to_cdr(&d).unwrap()
             })

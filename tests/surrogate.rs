@@ -1233,7 +1233,11 @@ fn controller_and_replay(model: &Path) {
         .find(|m| m.topic == rec.config.topics.decision)
         .map(|m| wakesteer::io::record::from_cdr(&m.data).unwrap())
         .unwrap();
-    assert_eq!(decision.objective, "surrogate");
+    assert!(
+        decision.objective.starts_with("surrogate over wd σ"),
+        "the default objective averages the surrogate over the direction: {}",
+        decision.objective
+    );
     assert!(decision.fallback.is_empty(), "{}", decision.fallback);
     let report = wakesteer::control::replay::replay(
         &[rec],

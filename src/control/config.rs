@@ -9,6 +9,7 @@ use crate::control::ControlConfig;
 use crate::error::{read_yaml, Error, Result};
 use crate::io::record::{Qos, Rotation, Topic};
 use crate::limits;
+use crate::objective::uncertainty::Uncertainty;
 use crate::wake::{RotorAverage, Variant};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -54,6 +55,16 @@ pub enum ObjectiveKind {
     Surrogate,
 }
 
+impl ObjectiveKind {
+    /// The name config files use.
+    pub fn name(self) -> &'static str {
+        match self {
+            ObjectiveKind::WakeModel => "wake_model",
+            ObjectiveKind::Surrogate => "surrogate",
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ObjectiveConfig {
@@ -62,6 +73,9 @@ pub struct ObjectiveConfig {
     pub model: Option<PathBuf>,
     pub variant: Variant,
     pub rotor_average: RotorAverage,
+    /// Maximise the expected power over the wind direction's uncertainty (null: for the
+    /// filtered direction exactly).
+    pub uncertainty: Option<Uncertainty>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -147,6 +161,7 @@ impl Default for ObjectiveConfig {
             model: None,
             variant: Variant::Niayifar,
             rotor_average: RotorAverage::Gq4x4,
+            uncertainty: Some(Uncertainty::default()),
         }
     }
 }
@@ -211,6 +226,9 @@ impl NodeConfig {
         }
         self.topics.validate()?;
         self.control.validate().map_err(|e| e.within("control"))?;
+        if let Some(u) = &self.objective.uncertainty {
+            u.validate().map_err(|e| e.within("objective"))?;
+        }
         limits::check_count(
             "recording.rotate_megabytes",
             self.recording.rotate_megabytes,

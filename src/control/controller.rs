@@ -20,7 +20,10 @@ use serde::{Deserialize, Serialize};
 use crate::error::Error;
 use crate::io::msgs::{self, Header, Time};
 use crate::limits;
-use crate::objective::{angle_diff, available_power_batch, FarmModel, WindCondition};
+use crate::objective::uncertainty::{Uncertain, Uncertainty};
+use crate::objective::{
+    angle_diff, available_power_batch, circular_mean_std, FarmModel, WindCondition,
+};
 use crate::optimise::{optimise_farm, AnytimeSettings, Budget, Optimiser};
 
 /// Wind-speed ramp of the offsets: none at or below `start`, full from `full` to `fade`,
@@ -79,12 +82,17 @@ pub struct ControlConfig {
     pub reoptimise_direction: f64,
     pub reoptimise_speed: f64,
     pub reoptimise_ti: f64,
+    /// Seconds after an optimisation before the wind may trigger another (a change of the
+    /// available turbines always does): fewer re-optimisations, fewer drive starts.
+    pub min_dwell: f64,
     /// Wind and turbine-state data older than this falls back to zero offsets [s].
     pub wind_timeout: f64,
     pub turbine_timeout: f64,
     pub optimiser: Optimiser,
     /// Evaluation budget per optimisation. Evaluations, not seconds, so that decisions are
-    /// reproducible; `budget_seconds` adds a wall-clock cap for slow objectives.
+    /// reproducible; `budget_seconds` adds a wall-clock cap for slow objectives. Under
+    /// direction uncertainty a candidate costs one evaluation per direction, so the budget
+    /// bounds the work whatever σ.
     pub budget_evaluations: u64,
     pub budget_seconds: Option<f64>,
 }
@@ -101,6 +109,7 @@ impl Default for ControlConfig {
             reoptimise_direction: 2.0,
             reoptimise_speed: 0.5,
             reoptimise_ti: 0.01,
+            min_dwell: 30.0,
             wind_timeout: 30.0,
             turbine_timeout: 30.0,
             optimiser: Optimiser::Anytime(AnytimeSettings::default()),
@@ -130,6 +139,7 @@ impl ControlConfig {
             ("reoptimise_direction", self.reoptimise_direction),
             ("reoptimise_speed", self.reoptimise_speed),
             ("reoptimise_ti", self.reoptimise_ti),
+            ("min_dwell", self.min_dwell),
         ] {
             limits::NON_NEGATIVE.check(name, v)?;
         }
@@ -172,6 +182,8 @@ pub struct Rejected(pub String);
 /// The state kept from the last optimisation, to decide whether to re-optimise.
 #[derive(Debug, Clone, PartialEq)]
 struct Optimised {
+    /// When [ns].
+    at: i64,
     wind: WindCondition,
     available: Vec<bool>,
     /// The optimiser's offsets before ramp, hysteresis and step limits.
@@ -200,6 +212,9 @@ pub struct Controller<'m> {
     index: HashMap<String, usize>,
     xy: Vec<[f64; 2]>,
     model: &'m dyn FarmModel,
+    /// Optimise the expected power over this direction uncertainty (none: the filtered
+    /// direction exactly).
+    uncertainty: Option<Uncertainty>,
     /// (receive time [ns], wind), oldest first, within the filter window.
     wind: VecDeque<(i64, WindCondition)>,
     /// The newest wind message was invalid: the reason, until a valid one arrives.
@@ -248,6 +263,7 @@ impl<'m> Controller<'m> {
             index,
             xy,
             model,
+            uncertainty: None,
             wind: VecDeque::new(),
             wind_invalid: None,
             turbines: None,
@@ -259,6 +275,15 @@ impl<'m> Controller<'m> {
             sequence: 0,
             counters: Counters::default(),
         })
+    }
+
+    /// Optimises the expected power over `uncertainty` from now on.
+    pub fn with_uncertainty(mut self, uncertainty: Option<Uncertainty>) -> crate::Result<Self> {
+        if let Some(u) = &uncertainty {
+            u.validate()?;
+        }
+        self.uncertainty = uncertainty;
+        Ok(self)
     }
 
     pub fn turbine_ids(&self) -> &[String] {
@@ -330,8 +355,9 @@ impl<'m> Controller<'m> {
     }
 
     /// The filtered wind at `now`: circular mean of direction and means of speed and TI over
-    /// the filter window, or why there is none.
-    fn filtered_wind(&mut self, now: i64) -> Result<WindCondition, String> {
+    /// the filter window, with the direction's circular standard deviation [deg] over it; or
+    /// why there is none.
+    fn filtered_wind(&mut self, now: i64) -> Result<Filtered, String> {
         let window = (self.config.filter_seconds * NS) as i64;
         // Keep the newest message even when older than the window: staleness decides.
         while self.wind.len() > 1 && self.wind.front().is_some_and(|(t, _)| now - t > window) {
@@ -348,20 +374,14 @@ impl<'m> Controller<'m> {
             return Err(reason.clone());
         }
         let n = self.wind.len() as f64;
-        let (mut s, mut c, mut ws, mut ti) = (0.0, 0.0, 0.0, 0.0);
-        for (_, w) in &self.wind {
-            let (sin, cos) = w.wd.to_radians().sin_cos();
-            s += sin;
-            c += cos;
-            ws += w.ws;
-            ti += w.ti;
-        }
-        let wd = s.atan2(c).to_degrees().rem_euclid(360.0);
-        Ok(WindCondition::new(
-            ws / n,
-            if wd >= 360.0 { 0.0 } else { wd },
-            ti / n,
-        ))
+        let ws = self.wind.iter().map(|(_, w)| w.ws).sum::<f64>() / n;
+        let ti = self.wind.iter().map(|(_, w)| w.ti).sum::<f64>() / n;
+        let (wd, spread) =
+            circular_mean_std(self.wind.iter().map(|(_, w)| w.wd)).ok_or("no wind data yet")?;
+        Ok(Filtered {
+            wind: WindCondition::new(ws, wd, ti),
+            spread,
+        })
     }
 
     fn availability(&self, now: i64) -> Result<Vec<bool>, String> {
@@ -381,15 +401,18 @@ impl<'m> Controller<'m> {
         Ok(available.clone())
     }
 
-    fn needs_optimising(&self, wind: &WindCondition, available: &[bool]) -> bool {
+    fn needs_optimising(&self, now: i64, wind: &WindCondition, available: &[bool]) -> bool {
         let Some(prev) = &self.optimised else {
             return true;
         };
         let c = &self.config;
-        prev.available != available
-            || angle_diff(prev.wind.wd, wind.wd).abs() > c.reoptimise_direction
-            || (prev.wind.ws - wind.ws).abs() > c.reoptimise_speed
-            || (prev.wind.ti - wind.ti).abs() > c.reoptimise_ti
+        if prev.available != available {
+            return true;
+        }
+        ((now - prev.at) as f64 / NS >= c.min_dwell)
+            && (angle_diff(prev.wind.wd, wind.wd).abs() > c.reoptimise_direction
+                || (prev.wind.ws - wind.ws).abs() > c.reoptimise_speed
+                || (prev.wind.ti - wind.ti).abs() > c.reoptimise_ti)
     }
 
     /// Makes one decision at `now` [ns]: a Decision record and the setpoints to publish.
@@ -401,18 +424,24 @@ impl<'m> Controller<'m> {
             .and_then(|w| Ok((w, self.availability(now)?)));
         let (wind, available, result) = match inputs {
             Err(reason) => (None, vec![false; self.ids.len()], Err(reason)),
-            Ok((wind, available)) => {
-                let r = self.steer(&wind, &available);
-                (Some(wind), available, r)
+            Ok((filtered, available)) => {
+                let r = self.steer(now, &filtered, &available);
+                (Some(filtered.wind), available, r)
             }
         };
         let n = self.ids.len();
-        let (yaw, predicted, evaluations, fallback) = match result {
-            Ok(s) => (s.yaw, Some(s.predicted), s.evaluations, String::new()),
+        let (yaw, predicted, evaluations, objective, fallback) = match result {
+            Ok(s) => (
+                s.yaw,
+                Some(s.predicted),
+                s.evaluations,
+                s.objective,
+                String::new(),
+            ),
             Err(reason) => {
                 self.counters.fallbacks += 1;
                 self.optimised = None;
-                (vec![0.0; n], None, 0, reason)
+                (vec![0.0; n], None, 0, self.model.name().to_owned(), reason)
             }
         };
         // The last guard: whatever happened above, nothing outside the bounds leaves here.
@@ -445,7 +474,7 @@ impl<'m> Controller<'m> {
                 direction: wd,
                 turbulence_intensity: wind.map_or(0.0, |w| w.ti),
             },
-            objective: self.model.name().to_owned(),
+            objective,
             optimiser: self.config.optimiser.name().to_owned(),
             turbine_ids: self.ids.clone(),
             available,
@@ -483,11 +512,28 @@ impl<'m> Controller<'m> {
     }
 
     /// Optimises (or holds), then applies ramp, hysteresis and step limits.
-    fn steer(&mut self, wind: &WindCondition, available: &[bool]) -> Result<Steered, String> {
+    fn steer(
+        &mut self,
+        now: i64,
+        filtered: &Filtered,
+        available: &[bool],
+    ) -> Result<Steered, String> {
         let c = self.config.clone();
         let n = self.ids.len();
+        let wind = &filtered.wind;
+        let uncertain = match &self.uncertainty {
+            Some(u) => Some(
+                Uncertain::new(self.model, u.std(filtered.spread), u.spacing)
+                    .map_err(|e| format!("objective: {e}"))?,
+            ),
+            None => None,
+        };
+        let model: &dyn FarmModel = match &uncertain {
+            Some(u) => u,
+            None => self.model,
+        };
         let mut evaluations = 0;
-        if self.needs_optimising(wind, available) {
+        if self.needs_optimising(now, wind, available) {
             let raw = if c.ramp.factor(wind.ws) == 0.0 {
                 vec![0.0; n]
             } else {
@@ -500,7 +546,7 @@ impl<'m> Controller<'m> {
                     seconds: c.budget_seconds,
                 };
                 let r = optimise_farm(
-                    self.model,
+                    model,
                     &self.xy,
                     available,
                     *wind,
@@ -514,6 +560,7 @@ impl<'m> Controller<'m> {
                 r.yaw
             };
             self.optimised = Some(Optimised {
+                at: now,
                 wind: *wind,
                 available: available.to_vec(),
                 raw,
@@ -528,18 +575,20 @@ impl<'m> Controller<'m> {
             yaw[i] =
                 (prev + (target - prev).clamp(-c.max_step, c.max_step)).clamp(c.yaw_min, c.yaw_max);
         }
-        let predicted = self.predict(wind, available, &yaw)?;
+        let predicted = self.predict(model, wind, available, &yaw)?;
         Ok(Steered {
             yaw,
             predicted,
             evaluations: evaluations + 2,
+            objective: model.name().to_owned(),
         })
     }
 
-    /// Per-turbine power at `yaw` and the zero-yaw farm power, by the objective model, over
+    /// Per-turbine power at `yaw` and the zero-yaw farm power, by the objective `model`, over
     /// the available turbines (the others produce nothing).
     fn predict(
         &self,
+        model: &dyn FarmModel,
         wind: &WindCondition,
         available: &[bool],
         yaw: &[f64],
@@ -547,7 +596,7 @@ impl<'m> Controller<'m> {
         let n = self.ids.len();
         let mut batch = yaw.to_vec();
         batch.extend(std::iter::repeat_n(0.0, n));
-        let power = available_power_batch(self.model, &self.xy, available, *wind, &batch)
+        let power = available_power_batch(model, &self.xy, available, *wind, &batch)
             .map_err(|e| format!("model failed: {e}"))?;
         let (per_turbine, zero) = power.split_at(n);
         let farm: f64 = per_turbine.iter().sum();
@@ -607,6 +656,14 @@ struct Steered {
     /// Per-turbine power at `yaw`, farm power, zero-yaw farm power [W].
     predicted: (Vec<f64>, f64, f64),
     evaluations: u64,
+    /// The objective's name (with its uncertainty).
+    objective: String,
+}
+
+/// The filtered wind and the direction's spread over the filter window [deg].
+struct Filtered {
+    wind: WindCondition,
+    spread: f64,
 }
 
 #[cfg(test)]

@@ -20,7 +20,7 @@ use crate::io::msgs;
 use crate::io::record::{from_cdr, to_cdr, RECORDING_FORMAT_VERSION, SESSION_METADATA};
 use crate::objective::{available_power_batch, WindCondition};
 use crate::optimise::{optimise_farm, Budget, Optimiser};
-use crate::plot::{Panel, RGBColor, Series, TimeSeriesFigure};
+use crate::plot::{Mark, Panel, RGBColor, Series, TimeSeriesFigure};
 use crate::wake::WakeModel;
 
 /// One recorded message, in file order.
@@ -220,6 +220,7 @@ impl Report {
         let line = |label: &str, colour, f: fn(&DecisionReport) -> Option<f64>| Series {
             label: label.into(),
             colour,
+            mark: Mark::Line,
             points: self
                 .per_decision
                 .iter()

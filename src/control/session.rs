@@ -35,9 +35,10 @@ impl Schedule {
         }
     }
 
-    /// (decide, publish setpoints) at `now`. The first decision comes one control period
-    /// after the first call; a late call decides once and skips the periods it missed; time
-    /// running backwards (a restarted simulation) starts the schedule over.
+    /// (decide, publish setpoints) at `now`. Decisions fall on whole multiples of the control
+    /// period of the clock (so a sim-time plant knows the instants), the first at most one
+    /// period after the first call; a late call decides once and skips the periods it
+    /// missed; time running backwards (a restarted simulation) starts the schedule over.
     pub fn due(&mut self, now: i64) -> (bool, bool) {
         if now < self.last {
             tracing::warn!(
@@ -47,9 +48,10 @@ impl Schedule {
             self.next_decision = None;
         }
         self.last = now;
+        let control = self.control_ns;
         let next = *self.next_decision.get_or_insert_with(|| {
             self.next_setpoint = now;
-            now + self.control_ns
+            (now.div_euclid(control) + 1) * control
         });
         let decide = now >= next;
         if decide {
@@ -81,6 +83,8 @@ pub enum Tick {
 pub struct SessionReport {
     pub decisions: u64,
     pub counters: Counters,
+    /// Wall time of each decision [s], in order.
+    pub compute_seconds: Vec<f64>,
     /// The recording's files, in order (none when not recording).
     pub files: Vec<PathBuf>,
 }
@@ -92,6 +96,7 @@ pub struct Session<'m> {
     schedule: Schedule,
     recorder: Option<Recorder>,
     topics: Topics,
+    compute_seconds: Vec<f64>,
 }
 
 /// Log and publish times in a recording are unsigned; a clock before 1970 records as 0.
@@ -113,12 +118,14 @@ impl<'m> Session<'m> {
             layout.ids(),
             layout.positions(),
             model,
-        )?;
+        )?
+        .with_uncertainty(config.objective.uncertainty)?;
         Ok(Session {
             controller,
             schedule: Schedule::new(config.control_period, config.setpoint_period),
             recorder,
             topics: config.topics.clone(),
+            compute_seconds: Vec::new(),
         })
     }
 
@@ -163,6 +170,7 @@ impl<'m> Session<'m> {
     /// says so; replay where the recording decided.
     pub fn decide(&mut self, now: i64) -> Result<Output> {
         let out = self.controller.decide(now);
+        self.compute_seconds.push(out.decision.compute_seconds);
         if let Some(rec) = &mut self.recorder {
             let t = log_time(now);
             rec.write(&self.topics.decision, t, t, &out.decision)?;
@@ -191,6 +199,7 @@ impl<'m> Session<'m> {
         Ok(SessionReport {
             decisions: self.controller.decisions(),
             counters: self.controller.counters,
+            compute_seconds: self.compute_seconds,
             files,
         })
     }

@@ -1,7 +1,9 @@
 //! The controller's optimiser: seed, then Serial-Refine sweeps until the budget runs out.
 //!
-//! It starts from the best of zero yaw, the warm start (the previous decision) and geometric
-//! yaw. Each round is a Serial-Refine schedule whose first pass has an odd number of points,
+//! It starts from the best of zero yaw, the warm start (the previous decision), its mirror
+//! image and geometric yaw: once the wind has crossed a row's direction the mirrored offsets
+//! are the other basin, which one-turbine-at-a-time sweeps would not reach from the warm
+//! start. Each round is a Serial-Refine schedule whose first pass has an odd number of points,
 //! so that zero and small offsets are always tried (plain Serial-Refine with 5 points over
 //! ±30° never tries below ±15°). Rounds repeat while they gain; then the search window
 //! halves. Any stop returns the best configuration so far.
@@ -60,6 +62,7 @@ pub(super) fn run(
     let mut seeds = geometric;
     if let Some(w) = warm_start {
         seeds.extend_from_slice(w);
+        seeds.extend(w.iter().map(|y| -y));
     }
     search.evaluate(&seeds, 0)?;
     let (lo, hi) = search.bounds();

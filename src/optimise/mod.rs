@@ -43,7 +43,8 @@ pub struct Problem<'a> {
 /// When to stop: whichever limit comes first. `None` means no limit of that kind.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Budget {
-    /// Farm-power evaluations, the zero-yaw baseline not counted.
+    /// Farm-power evaluations (a configuration costs [`FarmPower::cost`]), the zero-yaw
+    /// baseline not counted.
     pub evaluations: Option<u64>,
     /// Wall-clock seconds.
     pub seconds: Option<f64>,
@@ -67,7 +68,7 @@ pub struct Outcome {
     pub farm_power: f64,
     /// Farm power at zero yaw, same model [W].
     pub baseline_farm_power: f64,
-    /// Evaluations spent, the baseline included.
+    /// Model evaluations spent, the baseline included.
     pub evaluations: u64,
     pub seconds: f64,
     /// Best farm power after each generation or pass [W].
@@ -306,7 +307,7 @@ impl<'p> Search<'p> {
         (&self.best_yaw, self.best_power)
     }
 
-    /// Evaluations still allowed (u64::MAX when unlimited; 0 once time is up).
+    /// Configurations still allowed (u64::MAX when unlimited; 0 once time is up).
     pub fn remaining(&self) -> u64 {
         if let Some(s) = self.budget.seconds {
             if self.start.elapsed().as_secs_f64() >= s {
@@ -314,7 +315,7 @@ impl<'p> Search<'p> {
             }
         }
         match self.budget.evaluations {
-            Some(max) => max.saturating_sub(self.spent),
+            Some(max) => max.saturating_sub(self.spent) / self.problem.objective.cost().max(1),
             None => u64::MAX,
         }
     }
@@ -366,7 +367,7 @@ impl<'p> Search<'p> {
         self.problem
             .objective
             .farm_power_batch(&batch, &mut powers)?;
-        self.spent += rows as u64;
+        self.spent += rows as u64 * self.problem.objective.cost();
         for (row, &p) in batch.chunks(n).zip(&powers) {
             if !p.is_finite() {
                 return Err(Error::invalid(
@@ -400,7 +401,7 @@ impl<'p> Search<'p> {
             yaw: self.best_yaw,
             farm_power: self.best_power,
             baseline_farm_power: self.baseline,
-            evaluations: self.spent + 1,
+            evaluations: self.spent + self.problem.objective.cost(),
             seconds: self.start.elapsed().as_secs_f64(),
             history: self.history,
             evaluated: self.evaluated,

@@ -197,11 +197,19 @@ impl FarmFigure<'_> {
     }
 }
 
-/// One line of a [`TimeSeriesFigure`] panel; an empty label leaves it out of the legend.
+/// One series of a [`TimeSeriesFigure`] panel; an empty label leaves it out of the legend.
 pub struct Series {
     pub label: String,
     pub colour: RGBColor,
+    pub mark: Mark,
     pub points: Vec<(f64, f64)>,
+}
+
+/// How a [`Series`] is drawn: joined up, or a dot per point (a scatter).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mark {
+    Line,
+    Dots,
 }
 
 /// A panel of a [`TimeSeriesFigure`]: lines over a shared x axis.
@@ -210,7 +218,8 @@ pub struct Panel {
     pub series: Vec<Series>,
 }
 
-/// Panels stacked above each other over one x axis (time, or decision number).
+/// Panels stacked above each other over one x axis (time, decision number, or a measure a
+/// scatter is drawn against).
 pub struct TimeSeriesFigure {
     pub title: String,
     pub x_desc: String,
@@ -275,15 +284,30 @@ impl TimeSeriesFigure {
             .draw()?;
         let mut labelled = false;
         for s in &panel.series {
-            let line = chart.draw_series(LineSeries::new(
-                s.points.iter().copied(),
-                s.colour.stroke_width(2),
-            ))?;
+            let line = match s.mark {
+                Mark::Line => chart.draw_series(LineSeries::new(
+                    s.points.iter().copied(),
+                    s.colour.stroke_width(2),
+                ))?,
+                Mark::Dots => chart.draw_series(
+                    s.points
+                        .iter()
+                        .map(|p| Circle::new(*p, 4, s.colour.filled())),
+                )?,
+            };
             if !s.label.is_empty() {
-                let colour = s.colour;
-                line.label(s.label.as_str()).legend(move |(x, y)| {
-                    PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(3))
-                });
+                let (colour, mark) = (s.colour, s.mark);
+                line.label(s.label.as_str()).legend(
+                    move |(x, y)| -> DynElement<'static, DB, (i32, i32)> {
+                        match mark {
+                            Mark::Line => {
+                                PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(3))
+                                    .into_dyn()
+                            }
+                            Mark::Dots => Circle::new((x + 10, y), 4, colour.filled()).into_dyn(),
+                        }
+                    },
+                );
                 labelled = true;
             }
         }

@@ -8,6 +8,7 @@ use futures::StreamExt;
 use super::{clock_qos, context_from_env, create_node, create_topic, now_ns, qos};
 use crate::control::config::NodeConfig;
 use crate::control::session::{Session, SessionReport, Tick};
+use crate::control::Rejected;
 use crate::error::{Error, Result};
 use crate::farm::layout::Layout;
 use crate::farm::turbine::Turbine;
@@ -15,8 +16,43 @@ use crate::io::msgs;
 use crate::io::record::Recorder;
 use crate::objective::FarmModel;
 
+/// How long a decision in sim time waits for inputs stamped at its instant [wall].
+const SIM_INPUT_WAIT: Duration = Duration::from_secs(1);
+
+/// The newest stamps of the inputs received [ns], for the sim-time wait before a decision.
+#[derive(Default)]
+struct Latest {
+    wind: i64,
+    states: i64,
+}
+
+type Received<M> = ros2_client::ReadResult<(M, ros2_client::MessageInfo)>;
+
+/// Takes one received input: notes its stamp in `newest` and feeds it to the session at the
+/// time `at` gives for its stamp; a refusal or an undecodable message is logged.
+fn take<M>(
+    newest: &mut i64,
+    r: Received<M>,
+    what: &str,
+    stamp: impl Fn(&M) -> &msgs::Time,
+    at: impl Fn(&msgs::Time) -> i64,
+    feed: impl FnOnce(i64, &M) -> Result<std::result::Result<(), Rejected>>,
+) -> Result<()> {
+    match r {
+        Ok((msg, _)) => {
+            *newest = (*newest).max(stamp(&msg).as_nanos());
+            if let Err(e) = feed(at(stamp(&msg)), &msg)? {
+                tracing::warn!("{e}");
+            }
+        }
+        Err(e) => tracing::warn!("{what} not decoded: {e:?}"),
+    }
+    Ok(())
+}
+
 /// Runs the controller node until `stop` resolves. With `use_sim_time` its clock is the last
-/// `/clock` message, and the schedule advances only as sim time does.
+/// `/clock` message, the schedule advances only as sim time does, and a decision is made
+/// once the wind and turbine states of its instant are in (or a second has passed).
 pub async fn run(config: NodeConfig, stop: impl Future<Output = ()>) -> Result<SessionReport> {
     let (layout, turbine, model) = config.load_farm()?;
     run_with_model(config, &layout, &turbine, model.as_ref(), stop).await
@@ -93,10 +129,17 @@ pub async fn run_with_model(
     let mut clock_stream = clock_sub.as_ref().map(|s| Box::pin(s.async_stream()));
     // Wall time: look at the schedule often; sim time: at every /clock message.
     let mut wall_tick = tokio::time::interval(Duration::from_millis(20));
-    let mut sim_now: Option<i64> = None;
-    let clock = |sim_now: Option<i64>| {
-        if config.use_sim_time {
-            sim_now.unwrap_or(0)
+    let sim = config.use_sim_time;
+    let mut sim_now: i64 = 0;
+    // The newest stamps of wind and turbine states received (sim time).
+    let mut latest = Latest::default();
+    let control_ns = (config.control_period * 1e9).round() as i64;
+    // Sim time has no transport delay: a message counts as received at its own stamp (at
+    // most a control period ahead of the clock), so its place in the filter window does not
+    // depend on when DDS delivered it. Wall time: when it arrived.
+    let received = |stamp: &msgs::Time, sim_now: i64| {
+        if sim {
+            stamp.as_nanos().min(sim_now + control_ns)
         } else {
             now_ns()
         }
@@ -106,37 +149,28 @@ pub async fn run_with_model(
         "wakesteer_controller up: {} turbines, deciding every {} s of {} time",
         layout.len(),
         config.control_period,
-        if config.use_sim_time { "sim" } else { "wall" }
+        if sim { "sim" } else { "wall" }
     );
     loop {
+        // Inputs before the clock: a decision falls due only once what came before it is in.
         let now = tokio::select! {
+            biased;
             Some(r) = wind_stream.next() => {
-                match r {
-                    Ok((msg, _)) => if let Err(e) = session.on_wind(clock(sim_now), &msg)? {
-                        tracing::warn!("{e}");
-                    },
-                    Err(e) => tracing::warn!("wind message not decoded: {e:?}"),
-                }
+                take(&mut latest.wind, r, "wind message", |m| &m.header.stamp, |t| received(t, sim_now), |t, m| session.on_wind(t, m))?;
                 continue;
             }
             Some(r) = states_stream.next() => {
-                match r {
-                    Ok((msg, _)) => if let Err(e) = session.on_turbines(clock(sim_now), &msg)? {
-                        tracing::warn!("{e}");
-                    },
-                    Err(e) => tracing::warn!("turbine states not decoded: {e:?}"),
-                }
+                take(&mut latest.states, r, "turbine states", |m| &m.header.stamp, |t| received(t, sim_now), |t, m| session.on_turbines(t, m))?;
                 continue;
             }
             Some(r) = async { clock_stream.as_mut()?.next().await } => match r {
                 Ok((msg, _)) => {
-                    let now = msg.clock.as_nanos();
-                    sim_now = Some(now);
-                    now
+                    sim_now = msg.clock.as_nanos();
+                    sim_now
                 }
                 Err(e) => { tracing::warn!("clock message not decoded: {e:?}"); continue; }
             },
-            _ = wall_tick.tick(), if !config.use_sim_time => now_ns(),
+            _ = wall_tick.tick(), if !sim => now_ns(),
             _ = &mut stop => break,
         };
         match session.tick(now)? {
@@ -146,6 +180,19 @@ pub async fn run_with_model(
                 .await
                 .map_err(Error::ros("publishing setpoints"))?,
             Tick::Decide => {
+                if sim {
+                    // DDS orders messages within a topic, not across: wait (briefly) until
+                    // both inputs have reached this instant, so the decision has every
+                    // message stamped up to it.
+                    let deadline = tokio::time::Instant::now() + SIM_INPUT_WAIT;
+                    while latest.wind < now || latest.states < now {
+                        tokio::select! {
+                            Some(r) = wind_stream.next() => take(&mut latest.wind, r, "wind message", |m| &m.header.stamp, |t| received(t, sim_now), |t, m| session.on_wind(t, m))?,
+                            Some(r) = states_stream.next() => take(&mut latest.states, r, "turbine states", |m| &m.header.stamp, |t| received(t, sim_now), |t, m| session.on_turbines(t, m))?,
+                            _ = tokio::time::sleep_until(deadline) => break,
+                        }
+                    }
+                }
                 // Optimising blocks this task for up to the budget; DDS queues input meanwhile.
                 let out = tokio::task::block_in_place(|| session.decide(now))?;
                 if !out.decision.fallback.is_empty() {

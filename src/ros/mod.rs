@@ -22,7 +22,7 @@ mod demo;
 mod plant;
 
 pub use controller::{run, run_with_model};
-pub use demo::{run_demo, DemoReport, DemoSummary};
+pub use demo::run_demo;
 pub use plant::run_plant;
 
 impl Message for msgs::WindCondition {}

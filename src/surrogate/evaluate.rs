@@ -18,7 +18,7 @@ use crate::farm::layout::Layout;
 use crate::farm::playgen::{self, Limits, Style, TurbineCount, PLAYGEN_SPACING};
 use crate::objective::{FarmModel, WindCondition};
 use crate::optimise::{optimise_farm, Budget, GaSettings, Optimiser};
-use crate::plot::{AttentionFigure, Panel, RGBColor, Series, TimeSeriesFigure};
+use crate::plot::{AttentionFigure, Mark, Panel, RGBColor, Series, TimeSeriesFigure};
 use crate::wake::{RotorAverage, Variant, WakeModel};
 
 /// One farm's direction sweep at zero yaw.
@@ -241,6 +241,7 @@ pub fn evaluate(
         let line = |label: &str, colour, v: &[f64], scale: f64| Series {
             label: label.into(),
             colour,
+            mark: Mark::Line,
             points: v
                 .iter()
                 .enumerate()

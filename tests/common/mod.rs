@@ -93,3 +93,21 @@ impl wakesteer::FarmPower for NanFarm {
         Ok(())
     }
 }
+
+/// Reads one session's recording files and replays them without scoring.
+pub fn replay_unscored<P: AsRef<std::path::Path>>(
+    files: impl IntoIterator<Item = P>,
+) -> wakesteer::control::replay::Report {
+    use wakesteer::control::replay::{replay, Recording, ScoreOptions};
+    let recordings: Vec<Recording> = files
+        .into_iter()
+        .map(|f| Recording::read(f.as_ref()).unwrap())
+        .collect();
+    replay(
+        &recordings,
+        ScoreOptions {
+            bound_evaluations: 0,
+        },
+    )
+    .unwrap()
+}

@@ -205,3 +205,27 @@
   files: {<<: *farm, c.yaml: "layout: row.yaml\nrecording: {dir: rec}\n", w.csv: "t,speed,direction,ti\n0,8,270,0.06\n10,1e6,400,2\n20,8,270,0.06\n"}
   args: [dry-run, --config, c.yaml, --wind, w.csv]
   answer: 'invalid messages: 1 wind'
+- name: direction uncertainty of minus three degrees
+  files: {<<: *farm, c.yaml: "layout: row.yaml\nobjective: {uncertainty: {wd_std: -3}}\n"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['uncertainty.wd_std', '-3']
+- name: direction uncertainty neither a number nor estimate
+  files: {<<: *farm, c.yaml: "layout: row.yaml\nobjective: {uncertainty: {wd_std: guess}}\n"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['estimate']
+- name: direction uncertainty with a NaN sensor
+  files: {<<: *farm, c.yaml: "layout: row.yaml\nobjective: {uncertainty: {wd_std: estimate, sensor_std: .nan}}\n"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['sensor_std', 'NaN']
+- name: direction uncertainty spacing of a hundred degrees
+  files: {<<: *farm, c.yaml: "layout: row.yaml\nobjective: {uncertainty: {spacing: 100}}\n"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['spacing', '100']
+- name: negative dwell
+  files: {<<: *farm, c.yaml: "layout: row.yaml\ncontrol: {min_dwell: -10}\n"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['min_dwell', '-10']
+- name: estimated direction uncertainty on steady wind
+  files: {<<: *farm, c.yaml: "layout: row.yaml\nobjective: {uncertainty: {wd_std: estimate, sensor_std: 1.0}}\n"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  answer: '0 fallbacks'

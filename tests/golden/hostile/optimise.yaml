@@ -186,3 +186,23 @@
 - name: the residual surrogate standing in for another wake model
   args: [optimise, --layout, '{root}/config/layouts/hornsrev1.yaml', --ws, 8, --wd, 270, --ti, 0.06, --backend, surrogate, --model, '{root}/models/wakesteer-residual', --rotor-average, centre, --generations, 2]
   refuse: ['residual model', 'niayifar with gq4x4', 'centre']
+- name: direction std negative
+  files: *row
+  args: [optimise, --layout, row.yaml, --ws, 8, --wd, 270, --ti, 0.06, --wd-std, -3]
+  refuse: ['wd_std', '-3']
+- name: direction std NaN
+  files: *row
+  args: [optimise, --layout, row.yaml, --ws, 8, --wd, 270, --ti, 0.06, --wd-std, nan]
+  refuse: ['wd_std', 'NaN']
+- name: direction std of a billion degrees
+  files: *row
+  args: [optimise, --layout, row.yaml, --ws, 8, --wd, 270, --ti, 0.06, --wd-std, 1e9]
+  refuse: ['wd_std', '1000000000']
+- name: direction spacing zero
+  files: *row
+  args: [optimise, --layout, row.yaml, --ws, 8, --wd, 270, --ti, 0.06, --wd-std, 3, --wd-spacing, 0]
+  refuse: ['spacing', '0']
+- name: direction std of 30 degrees on the finest spacing
+  files: *row
+  args: [optimise, --layout, row.yaml, --ws, 8, --wd, 270, --ti, 0.06, --wd-std, 30, --wd-spacing, 0.1, --optimiser, anytime, --budget-evaluations, 5000]
+  answer: 'gain'

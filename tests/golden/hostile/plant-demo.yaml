@@ -111,3 +111,44 @@
   files: {p.yaml: "layout: {root}/config/layouts/hornsrev1.yaml\noutages: []\nyaw_rate: 0\n"}
   args: [demo, --config, '{root}/config/controller.yaml', --plant-config, p.yaml, --output, rec]
   refuse: ['yaw_rate', '0']
+- name: plant lockstep period not a whole number of publish periods
+  files: {<<: *plant, p.yaml: "layout: row.yaml\noutages: []\nlockstep: {control_period: 2.5}\n"}
+  args: [plant, --config, p.yaml]
+  refuse: ['lockstep.control_period', 'whole number']
+- name: plant lockstep timeout zero
+  files: {<<: *plant, p.yaml: "layout: row.yaml\noutages: []\nlockstep: {timeout: 0}\n"}
+  args: [plant, --config, p.yaml]
+  refuse: ['lockstep.timeout', '0']
+- name: plant negative direction fluctuation
+  files: {<<: *plant, p.yaml: "layout: row.yaml\noutages: []\nwind: {kind: generator, direction_std: -2}\n"}
+  args: [plant, --config, p.yaml]
+  refuse: ['wind', 'stds']
+- name: demo seeds running backwards
+  args: [demo, --seeds, '8..1', --output, rec]
+  refuse: ['seeds', 'backwards']
+- name: demo seeds that are not numbers
+  args: [demo, --seeds, 'one,two', --output, rec]
+  refuse: ['seeds', 'one']
+- name: demo of a million seeds
+  args: [demo, --seeds, '1..1000000', --output, rec]
+  refuse: ['seeds', '1000']
+- name: demo seeds with a negative direction std
+  args: [demo, --config, '{root}/config/controller.yaml', --plant-config, '{root}/config/plant.yaml', --seeds, '1..2', --direction-std, -4, --output, rec]
+  refuse: ['wind', 'stds']
+- name: demo seeds over a wind series
+  files: {<<: *plant, w.csv: "t,speed,direction,ti\n0,8,270,0.06\n", p.yaml: "layout: {root}/config/layouts/hornsrev1.yaml\noutages: []\nwind: {kind: csv, path: w.csv}\n"}
+  args: [demo, --config, '{root}/config/controller.yaml', --plant-config, p.yaml, --seeds, '1..2', --minutes, 1, --output, rec]
+  refuse: ['seeds', 'generator']
+- name: simulate of zero minutes
+  args: [simulate, --config, '{root}/config/controller.yaml', --plant-config, '{root}/config/plant.yaml', --minutes, 0]
+  refuse: ['minutes', '0']
+- name: simulate a plant of other turbines
+  files: {<<: *plant, p.yaml: "layout: row.yaml\noutages: []\n"}
+  args: [simulate, --config, '{root}/config/controller.yaml', --plant-config, p.yaml, --minutes, 1]
+  refuse: ['layout', 'different turbines']
+- name: simulate with a seed that is not a number
+  args: [simulate, --seed, '-1']
+  refuse: ['seed', '-1']
+- name: simulate JSON into a missing directory
+  args: [simulate, --config, '{root}/config/controller.yaml', --plant-config, '{root}/config/plant.yaml', --minutes, 1, --json, no/such/s.json]
+  refuse: ['no/such/s.json']

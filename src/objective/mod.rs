@@ -1,8 +1,11 @@
 //! The one question every model answers: farm power for a batch of yaw configurations.
 //!
-//! A [`FarmModel`] (the wake simulator, later the surrogate) is *prepared* for one farm and
-//! one wind condition, giving a [`FarmPower`] that evaluates many yaw vectors. Optimisers,
-//! the controller and replay take a `&dyn FarmPower` and never know which model is behind it.
+//! A [`FarmModel`] (the wake simulator, the surrogate, or either averaged over the wind
+//! direction's uncertainty, [`uncertainty`]) is *prepared* for one farm and one wind
+//! condition, giving a [`FarmPower`] that evaluates many yaw vectors. Optimisers, the
+//! controller and replay take a `&dyn FarmPower` and never know which model is behind it.
+
+pub mod uncertainty;
 
 use serde::{Deserialize, Serialize};
 
@@ -67,6 +70,36 @@ impl WindFrame {
     }
 }
 
+/// A direction wrapped into [0, 360) [deg] (rem_euclid alone can round up to 360).
+pub fn wrap_direction(wd: f64) -> f64 {
+    let w = wd.rem_euclid(360.0);
+    if w >= 360.0 {
+        0.0
+    } else {
+        w
+    }
+}
+
+/// The circular mean [deg, in [0, 360)] and circular standard deviation √(−2 ln R) [deg] of
+/// directions, R their mean resultant length; `None` for none.
+pub fn circular_mean_std(directions: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    let (mut s, mut c, mut n) = (0.0, 0.0, 0usize);
+    for wd in directions {
+        let (sin, cos) = wd.to_radians().sin_cos();
+        s += sin;
+        c += cos;
+        n += 1;
+    }
+    if n == 0 {
+        return None;
+    }
+    let r = ((s * s + c * c).sqrt() / n as f64).min(1.0);
+    Some((
+        wrap_direction(s.atan2(c).to_degrees()),
+        (-2.0 * r.ln()).max(0.0).sqrt().to_degrees(),
+    ))
+}
+
 /// b − a wrapped to (−180, 180] [deg].
 pub fn angle_diff(a: f64, b: f64) -> f64 {
     let d = (b - a).rem_euclid(360.0);
@@ -85,6 +118,12 @@ pub fn angle_diff(a: f64, b: f64) -> f64 {
 pub trait FarmPower: Sync {
     /// N, the number of turbines in the prepared farm.
     fn n_turbines(&self) -> usize;
+
+    /// Model evaluations one configuration costs against an optimiser's budget: 1, or one
+    /// per direction for an average over directions ([`uncertainty`]).
+    fn cost(&self) -> u64 {
+        1
+    }
 
     /// Per-turbine power [W] into `power` (B×N).
     fn turbine_power_batch(&self, yaw: &[f64], power: &mut [f64]) -> Result<()>;

@@ -1,0 +1,328 @@
+//! The closed loop: the simulated plant ([`crate::plant`]) under the control core, and the same
+//! wind with steering off, judged by energy, yaw-drive wear and 10-minute windows.
+//!
+//! [`simulate`] runs the loop in one process through the same [`Session`] as the node, in
+//! lockstep by construction: at each step the plant's measurements go in, a decision that
+//! falls due is made and its setpoints reach the drives, then sim time moves on. The DDS demo
+//! (`ros::run_demo`) runs the same loop in lockstep sim time, so a seed gives the same
+//! energies, decisions and fallbacks on any machine. [`seeds`] evaluates many seeds, with
+//! and without direction uncertainty in the objective.
+
+pub mod seeds;
+
+use std::path::Path;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::control::config::NodeConfig;
+use crate::control::session::{Session, SessionReport, Tick};
+use crate::error::{Error, Result};
+use crate::io::record::Recorder;
+use crate::objective::circular_mean_std;
+use crate::plant::{Plant, PlantConfig, Trace};
+use crate::plot::{Mark, Panel, RGBColor, Series, TimeSeriesFigure};
+
+/// One closed-loop run and its greedy twin.
+pub struct ClosedLoop {
+    /// The plant steered by the controller.
+    pub steered: Trace,
+    /// The same plant and wind with every offset commanded 0.
+    pub greedy: Trace,
+    pub session: SessionReport,
+    /// Wall time of the steered run [s].
+    pub wall_seconds: f64,
+    /// Whether sim time waited for every decision (always offline; over DDS when the plant's
+    /// lockstep is on).
+    pub lockstep: bool,
+}
+
+/// A steering loses a window when it makes this much less energy than greedy in it.
+pub const LOSING_MARGIN: f64 = 0.005;
+
+/// Length of the windows energies are compared over [s].
+pub const WINDOW_SECONDS: f64 = 600.0;
+
+/// Runs `plant` under the controller `node` describes, offline and in lockstep, recording to
+/// `record` if given, then the same plant with steering off.
+pub fn simulate(
+    node: &NodeConfig,
+    plant: &PlantConfig,
+    record: Option<&Path>,
+) -> Result<ClosedLoop> {
+    let (layout, turbine, model) = node.load_farm()?;
+    let (plant_layout, plant_model) = plant.load_farm()?;
+    if plant_layout.ids() != layout.ids() {
+        return Err(Error::invalid(
+            "layout",
+            "the controller's and the plant's layouts name different turbines",
+        ));
+    }
+    let recorder = record
+        .map(|dir| {
+            Recorder::create(
+                dir,
+                "simulate",
+                node.recorded_topics(),
+                node.session_metadata(&layout, &turbine, "simulate"),
+                node.rotation(),
+            )
+        })
+        .transpose()?;
+    let mut session = Session::new(node, &layout, model.as_ref(), recorder)?;
+    let mut p = Plant::new(plant, &plant_layout, plant_model.clone())?;
+    let started = Instant::now();
+    while !p.finished() {
+        let now = p.now();
+        if let Some(m) = p.publication()? {
+            if let Err(e) = session.on_wind(now, &m.wind)? {
+                tracing::warn!("{e}");
+            }
+            if let Err(e) = session.on_turbines(now, &m.states)? {
+                tracing::warn!("{e}");
+            }
+        }
+        match session.tick(now)? {
+            Tick::Idle => {}
+            Tick::Setpoints(sp) => p.command(&sp)?,
+            Tick::Decide => {
+                let out = session.decide(now)?;
+                if !out.decision.fallback.is_empty() {
+                    tracing::warn!(
+                        "decision {}: fallback: {}",
+                        out.decision.sequence,
+                        out.decision.fallback
+                    );
+                }
+                p.command(&out.setpoints)?;
+            }
+        }
+        p.step()?;
+    }
+    let wall_seconds = started.elapsed().as_secs_f64();
+    let steered = p.trace;
+    let greedy = Plant::new(plant, &plant_layout, plant_model)?.run_open_loop()?;
+    Ok(ClosedLoop {
+        steered,
+        greedy,
+        session: session.finish()?,
+        wall_seconds,
+        lockstep: true,
+    })
+}
+
+/// Energy of both runs over one window of sim time.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Window {
+    /// Start of the window [sim s].
+    pub start: f64,
+    /// Circular standard deviation of the true wind direction in the window [deg].
+    pub direction_spread: f64,
+    /// Energy with steering over greedy, − 1.
+    pub gain: f64,
+}
+
+/// The figures of one closed-loop run: what `demo` and `simulate` print.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    pub sim_seconds: f64,
+    pub wall_seconds: f64,
+    /// Sim seconds per wall second the steered run reached.
+    pub speed_up: f64,
+    pub lockstep: bool,
+    /// Control instants at which the lockstep gave up waiting for a decision.
+    pub overruns: u64,
+    pub energy_steering_mwh: f64,
+    pub energy_greedy_mwh: f64,
+    pub gain: f64,
+    pub yaw_travel_deg_per_turbine_hour: f64,
+    pub greedy_yaw_travel_deg_per_turbine_hour: f64,
+    pub drive_starts: u64,
+    pub greedy_drive_starts: u64,
+    /// Share of whole 10-minute windows in which steering made over 0.5 % less than greedy.
+    pub losing_window_share: f64,
+    pub decisions: u64,
+    pub fallbacks: u64,
+    pub invalid_wind: u64,
+    pub invalid_turbine_states: u64,
+    /// Wall time of a decision, median and 99th percentile [s].
+    pub latency_p50_s: f64,
+    pub latency_p99_s: f64,
+    pub recordings: Vec<std::path::PathBuf>,
+}
+
+/// The `q`-quantile of `values` (nearest rank; 0 when empty).
+pub fn quantile(values: &[f64], q: f64) -> f64 {
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => 0.0,
+        n => v[((q * n as f64).ceil() as usize).clamp(1, n) - 1],
+    }
+}
+
+fn gain(steered: f64, greedy: f64) -> f64 {
+    if greedy > 0.0 {
+        steered / greedy - 1.0
+    } else {
+        0.0
+    }
+}
+
+impl ClosedLoop {
+    /// Rows both runs covered (a Ctrl-C ends the steered one early).
+    fn rows(&self) -> usize {
+        self.steered.t.len().min(self.greedy.t.len())
+    }
+
+    fn energy_mwh(&self, trace: &Trace) -> f64 {
+        trace.farm_power[..self.rows()].iter().sum::<f64>() * trace.publish_period / 3.6e9
+    }
+
+    /// The whole 10-minute windows both runs covered.
+    pub fn windows(&self) -> Vec<Window> {
+        let per = ((WINDOW_SECONDS / self.steered.publish_period).round() as usize).max(1);
+        let n = self.rows() / per * per;
+        (0..n)
+            .step_by(per)
+            .map(|k| {
+                let sum = |tr: &Trace| tr.farm_power[k..k + per].iter().sum::<f64>();
+                Window {
+                    start: self.steered.t[k],
+                    direction_spread: circular_mean_std(
+                        self.steered.wind[k..k + per].iter().map(|w| w.wd),
+                    )
+                    .map_or(0.0, |(_, std)| std),
+                    gain: gain(sum(&self.steered), sum(&self.greedy)),
+                }
+            })
+            .collect()
+    }
+
+    pub fn summary(&self) -> Summary {
+        let (steered, greedy) = (
+            self.energy_mwh(&self.steered),
+            self.energy_mwh(&self.greedy),
+        );
+        let c = self.session.counters;
+        let windows = self.windows();
+        let sim_seconds = self.rows() as f64 * self.steered.publish_period;
+        let latency = &self.session.compute_seconds;
+        Summary {
+            sim_seconds,
+            wall_seconds: self.wall_seconds,
+            speed_up: sim_seconds / self.wall_seconds.max(1e-9),
+            lockstep: self.lockstep,
+            overruns: self.steered.overruns,
+            energy_steering_mwh: steered,
+            energy_greedy_mwh: greedy,
+            gain: gain(steered, greedy),
+            yaw_travel_deg_per_turbine_hour: self.steered.travel_per_turbine_hour(),
+            greedy_yaw_travel_deg_per_turbine_hour: self.greedy.travel_per_turbine_hour(),
+            drive_starts: self.steered.drive_starts,
+            greedy_drive_starts: self.greedy.drive_starts,
+            losing_window_share: losing_share(&windows),
+            decisions: self.session.decisions,
+            fallbacks: c.fallbacks,
+            invalid_wind: c.invalid_wind,
+            invalid_turbine_states: c.invalid_turbines,
+            latency_p50_s: quantile(latency, 0.5),
+            latency_p99_s: quantile(latency, 0.99),
+            recordings: self.session.files.clone(),
+        }
+    }
+
+    /// Farm power of both runs, the actual yaw offsets and the true wind direction over time.
+    pub fn figure(&self, summary: &Summary) -> TimeSeriesFigure {
+        let n = self.rows();
+        let t: Vec<f64> = self.steered.t[..n].iter().map(|t| t / 60.0).collect();
+        let over_time = |values: &mut dyn Iterator<Item = f64>| -> Vec<(f64, f64)> {
+            t.iter().copied().zip(values).collect()
+        };
+        let power = |tr: &Trace| over_time(&mut tr.farm_power.iter().map(|p| p / 1e6));
+        let turbines = self.steered.yaw_offset.first().map_or(0, |y| y.len());
+        let yaw_series = (0..turbines)
+            .map(|i| Series {
+                label: String::new(),
+                colour: RGBColor(
+                    40 + (150 * i / turbines.max(1)) as u8,
+                    90,
+                    200 - (150 * i / turbines.max(1)) as u8,
+                ),
+                mark: Mark::Line,
+                points: over_time(&mut self.steered.yaw_offset.iter().map(|y| y[i])),
+            })
+            .collect();
+        TimeSeriesFigure {
+            title: format!(
+                "closed loop: steering {:+.2} % energy over {:.0} min, yaw travel {:.0} deg per turbine-hour",
+                100.0 * summary.gain,
+                summary.sim_seconds / 60.0,
+                summary.yaw_travel_deg_per_turbine_hour
+            ),
+            x_desc: "sim time [min]".into(),
+            panels: vec![
+                Panel {
+                    y_desc: "farm power [MW]".into(),
+                    series: vec![
+                        Series {
+                            label: "steering".into(),
+                            colour: RGBColor(200, 40, 40),
+                            mark: Mark::Line,
+                            points: power(&self.steered),
+                        },
+                        Series {
+                            label: "greedy (zero offsets)".into(),
+                            colour: RGBColor(60, 60, 60),
+                            mark: Mark::Line,
+                            points: power(&self.greedy),
+                        },
+                    ],
+                },
+                Panel {
+                    y_desc: "actual yaw offset [deg]".into(),
+                    series: yaw_series,
+                },
+                Panel {
+                    y_desc: "true wind direction [deg]".into(),
+                    series: vec![Series {
+                        label: String::new(),
+                        colour: RGBColor(30, 120, 60),
+                        mark: Mark::Line,
+                        points: over_time(&mut self.steered.wind.iter().map(|w| w.wd)),
+                    }],
+                },
+            ],
+        }
+    }
+}
+
+/// The share of `windows` in which steering lost more than [`LOSING_MARGIN`] to greedy.
+pub fn losing_share(windows: &[Window]) -> f64 {
+    if windows.is_empty() {
+        return 0.0;
+    }
+    let losing = windows.iter().filter(|w| w.gain < -LOSING_MARGIN).count();
+    losing as f64 / windows.len() as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantiles_and_circular_spread() {
+        assert_eq!(quantile(&[3.0, 1.0, 2.0, 4.0], 0.5), 2.0);
+        assert_eq!(quantile(&[3.0, 1.0, 2.0, 4.0], 0.99), 4.0);
+        assert_eq!(quantile(&[], 0.5), 0.0);
+        let (_, steady) = circular_mean_std([270.0; 5].into_iter()).unwrap();
+        assert!(steady < 1e-6);
+        // ±2° either side of north, across 360: a mean of 0 and a spread of 2°.
+        let (mean, s) = circular_mean_std([358.0, 2.0].into_iter()).unwrap();
+        assert!(
+            (s - 2.0).abs() < 1e-3 && mean.min(360.0 - mean) < 1e-9,
+            "{mean} {s}"
+        );
+        assert_eq!(circular_mean_std(std::iter::empty()), None);
+    }
+}
