@@ -12,7 +12,7 @@
 //! (wakes switch which one dominates the added turbulence within a degree or two), so
 //! Gauss-Hermite converges slowly. On Horns Rev 1 (gq4x4, 8 m/s, TI 0.06, 270°, zero and
 //! optimised yaw, σ 1–4°) 5 Gauss-Hermite nodes were up to 0.66 % off a 200-direction
-//! average and 31 still 0.14 %; spacing 1.75° (5 to 17 nodes) stays within 0.08 %.
+//! average and 31 still 0.14 %; spacing 1.75° (5 to 17 nodes) stays within 0.1 %.
 
 use serde::{Deserialize, Serialize};
 
