@@ -16,7 +16,7 @@ use wakesteer::farm::layout::Layout;
 use wakesteer::farm::playgen::{self, Limits, Style, TurbineCount};
 use wakesteer::farm::turbine::Turbine;
 use wakesteer::io::cases::{CaseFile, CaseModel};
-use wakesteer::objective::uncertainty::{Uncertain, Uncertainty, WdStd};
+use wakesteer::objective::uncertainty::Uncertain;
 use wakesteer::optimise::{optimise_farm, Budget};
 use wakesteer::plant::{PlantConfig, WindSeries};
 use wakesteer::surrogate::evaluate::YawQualitySettings;
@@ -181,15 +181,7 @@ fn optimise(args: OptimiseArgs) -> Result<()> {
     let base = objective.load(&turbine)?;
     let uncertain = args
         .wd_std
-        .map(|std| {
-            Uncertainty {
-                wd_std: WdStd::Fixed(std),
-                sensor_std: 0.0,
-                spacing: args.wd_spacing,
-            }
-            .validate()?;
-            Uncertain::new(base.as_ref(), std, args.wd_spacing)
-        })
+        .map(|std| Uncertain::new(base.as_ref(), std, args.wd_spacing))
         .transpose()?;
     let model: &dyn wakesteer::FarmModel = match &uncertain {
         Some(u) => u,
