@@ -31,9 +31,11 @@ objective:
   # exactly, the deterministic objective).
   uncertainty:
     wd_std: estimate      # deg, or estimate: the circular std of the measured direction
-                          # over the filter window
-    sensor_std: 1.0       # deg: a direction error common to the window (vane, nacelle
-                          # bias), added in quadrature
+                          # over the last spread_seconds
+    spread_seconds: 300.0 # s: longer than the filter window, since a decision stands
+                          # while the wind wanders beyond the filter's minute
+    sensor_std: 0.0       # deg: a direction error common to the window (vane, nacelle
+                          # bias), added in quadrature; the vane's noise is in the spread
     spacing: 1.75         # deg between the directions averaged over; each candidate costs
                           # one evaluation of the budget per direction
 
@@ -42,8 +44,9 @@ control:
   yaw_min: -25.0
   yaw_max: 25.0
   max_step: 10.0          # deg: largest change of one turbine's offset per decision
-  hysteresis: 4.0         # deg of wind direction: a sign flip waits until the wind has moved
+  hysteresis: 0.0         # deg of wind direction: a sign flip waits until the wind has moved
                           # half this past the direction where the flip was first proposed
+                          # (0: at once; holding the old sign lost energy, docs/benchmarks.md)
   # Offsets ramp with wind speed (m/s): none at or below start, full from full to fade,
   # none from stop on (above rated there is nothing to gain).
   ramp: {start: 3.0, full: 5.0, fade: 10.0, stop: 13.0}
@@ -54,6 +57,9 @@ control:
   reoptimise_speed: 0.5       # m/s
   reoptimise_ti: 0.01
   min_dwell: 30.0             # s after an optimisation before the wind may trigger another
+  # Charge the objective for yaw travel: a degree of offset change costs energy_per_degree
+  # (Wh), spread over the horizon (s) a decision is expected to stand; null: travel is free.
+  travel_penalty: null
   # Older data than this falls back to zero offsets, with the reason in Decision.fallback.
   wind_timeout: 30.0      # s
   turbine_timeout: 30.0   # s

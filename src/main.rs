@@ -190,7 +190,7 @@ fn optimise(args: OptimiseArgs) -> Result<()> {
     let xy = layout.positions();
     let bounds = (args.yaw_min, args.yaw_max);
     let result = optimise_farm(
-        model, &xy, &available, wind, bounds, &optimiser, budget, None,
+        model, &xy, &available, wind, bounds, &optimiser, budget, None, None,
     )?;
     let run = report::OptimiseRun {
         layout: &layout,

@@ -307,16 +307,21 @@ pub fn seeds_summary(r: &SeedsReport) -> String {
         r.minutes,
         r.direction_std
     );
+    let w = [&r.configured, &r.compared]
+        .iter()
+        .map(|e| e.objective.chars().count())
+        .max()
+        .unwrap_or(0);
     let _ = writeln!(
         out,
-        "{:<58} {:>5} {:>8} {:>8} {:>8} {:>7} {:>9} {:>9}",
+        "{:<w$} {:>5} {:>8} {:>8} {:>8} {:>7} {:>9} {:>9}",
         "objective", "seed", "gain %", "travel", "losing", "starts", "decisions", "fallbacks"
     );
     let line = |out: &mut String, e: &Evaluation| {
         for s in &e.seeds {
             let _ = writeln!(
                 out,
-                "{:<58} {:>5} {:>+8.2} {:>8.1} {:>7.0}% {:>7} {:>9} {:>9}",
+                "{:<w$} {:>5} {:>+8.2} {:>8.1} {:>7.0}% {:>7} {:>9} {:>9}",
                 e.objective,
                 s.seed,
                 s.mean_gain_pct,
@@ -389,6 +394,12 @@ pub fn replay_table(r: &ReplayReport, seconds: f64) -> String {
         r.captured
             .map_or("-".to_string(), |c| format!("{:.1} %", 100.0 * c))
     );
+    if let Some(t) = r.steering_travel {
+        let _ = writeln!(
+            s,
+            "steering travel {t:.1} deg per turbine-hour (the setpoints' change of offsets)"
+        );
+    }
     let _ = writeln!(
         s,
         "replayed in {seconds:.2} s ({:.1} decisions/s{})",

@@ -1,11 +1,12 @@
 //! The control core driven directly: steering, removal of unavailable turbines, fallbacks,
-//! ramps, holds, hysteresis and determinism; then a million random input sequences.
+//! ramps, holds, hysteresis, the travel penalty and determinism; then a million random input sequences.
 
 mod common;
 
 use proptest::prelude::*;
 use wakesteer::control::{ControlConfig, Controller};
 use wakesteer::io::msgs::{Header, TurbineState, TurbineStates, WindCondition};
+use wakesteer::objective::travel::TravelPenalty;
 use wakesteer::optimise::{GeometricSettings, Optimiser};
 use wakesteer::{FarmPower, WakeModel};
 
@@ -238,26 +239,36 @@ fn steps_are_bounded_ramps_apply_and_steady_wind_holds() {
     }
 }
 
-#[test]
-fn a_released_flip_completes_in_bounded_steps() {
+/// Offsets of the first turbine, decided every second, while the wind blows `steps` seconds
+/// from 266° and as long again from 275° (a sign flip), re-optimising at every move of it.
+fn offsets_across_a_flip(config: ControlConfig, steps: usize) -> Vec<f64> {
     let m = model();
     let config = ControlConfig {
-        max_step: 5.0,
-        hysteresis: 4.0,
         reoptimise_direction: 0.1,
         min_dwell: 0.0,
         filter_seconds: 0.0,
-        ..Default::default()
+        ..config
     };
     let mut c = controller(&m, config);
-    let mut yaw = Vec::new();
-    for k in 0..16 {
-        let t = (k as i64 + 1) * S;
-        let wd = if k < 8 { 266.0 } else { 275.0 };
-        c.on_wind(t, &wind(8.0, wd)).unwrap();
-        c.on_turbines(t, &states(&[true; 3])).unwrap();
-        yaw.push(c.decide(t).decision.yaw_offset[0]);
-    }
+    (0..2 * steps)
+        .map(|k| {
+            let t = (k as i64 + 1) * S;
+            c.on_wind(t, &wind(8.0, if k < steps { 266.0 } else { 275.0 }))
+                .unwrap();
+            c.on_turbines(t, &states(&[true; 3])).unwrap();
+            c.decide(t).decision.yaw_offset[0]
+        })
+        .collect()
+}
+
+#[test]
+fn a_released_flip_completes_in_bounded_steps() {
+    let config = ControlConfig {
+        max_step: 5.0,
+        hysteresis: 4.0,
+        ..Default::default()
+    };
+    let yaw = offsets_across_a_flip(config, 8);
     let (before, after) = (yaw[7], yaw[15]);
     assert!(before.abs() > 10.0 && after.abs() > 10.0, "{yaw:?}");
     assert_eq!(
@@ -269,6 +280,41 @@ fn a_released_flip_completes_in_bounded_steps() {
         yaw.windows(2).all(|w| (w[1] - w[0]).abs() <= 5.0 + 1e-12),
         "bounded steps: {yaw:?}"
     );
+}
+
+/// Two decisions either side of the flip, in one step each, with a travel penalty of
+/// `energy` Wh per degree over 600 s (none for `None`).
+fn priced_flip(energy: Option<f64>) -> Vec<f64> {
+    let config = ControlConfig {
+        max_step: 30.0,
+        travel_penalty: energy.map(|energy_per_degree| TravelPenalty {
+            energy_per_degree,
+            horizon: 600.0,
+        }),
+        ..Default::default()
+    };
+    offsets_across_a_flip(config, 2)
+}
+
+#[test]
+fn a_travel_penalty_trades_offset_for_travel() {
+    let free = priced_flip(None);
+    assert_eq!(priced_flip(Some(0.0)), free, "a zero price changes nothing");
+    // 1 kWh per degree over 600 s is 6 kW per degree: against this row's ~0.2 MW gain, the
+    // first move shrinks; holding the wrong sign past the flip costs more than turning.
+    let priced = priced_flip(Some(1000.0));
+    let travel = |y: &[f64]| y.windows(2).map(|w| (w[1] - w[0]).abs()).sum::<f64>() + y[0].abs();
+    assert!(
+        priced[0] < 0.0 && priced[0].abs() < free[0].abs() - 2.0,
+        "{priced:?} vs {free:?}"
+    );
+    assert!(priced[3] > 0.0, "still flips: {priced:?}");
+    assert!(
+        travel(&priced) < travel(&free) - 4.0,
+        "{priced:?} vs {free:?}"
+    );
+    // At 18 kW per degree no move pays for itself.
+    assert_eq!(priced_flip(Some(3000.0)), [0.0; 4]);
 }
 
 #[test]

@@ -144,6 +144,7 @@ fn unavailable_turbines_are_removed_not_just_zeroed() {
         &opt,
         Budget::default(),
         None,
+        None,
     )
     .unwrap();
     assert_eq!(r.yaw[0], 0.0);

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 use wakesteer::control::replay::{replay, Recording, ScoreOptions};
-use wakesteer::io::msgs::Decision;
+use wakesteer::io::msgs::{Decision, YawSetpoints};
 use wakesteer::io::record::{from_cdr, to_cdr, Recorder, Rotation};
 
 /// Equal JSON, numbers within a relative 1e-9 (the golden files were written by a release
@@ -148,6 +148,30 @@ fn same_inputs_and_seed_give_identical_records_and_replay_reproduces_them() {
     assert!(report.reproduced(), "replay(A) equals A: {report:?}");
     assert_eq!(report.decisions, 23);
     assert_eq!(report.fallbacks, 1, "the NaN message");
+    // Steering travel: the setpoints' change of offsets, per turbine and hour.
+    let setpoints: Vec<(u64, YawSetpoints)> = b
+        .messages
+        .iter()
+        .filter(|m| m.topic == b.config.topics.yaw_setpoints)
+        .map(|m| (m.log_time, from_cdr(&m.data).unwrap()))
+        .collect();
+    let degrees: f64 = setpoints
+        .windows(2)
+        .flat_map(|w| {
+            let (a, b) = (&w[0].1.yaw_offset, &w[1].1.yaw_offset);
+            a.iter()
+                .zip(b)
+                .map(|(x, y)| (y - x).abs())
+                .collect::<Vec<_>>()
+        })
+        .sum();
+    let hours = (setpoints.last().unwrap().0 - setpoints[0].0) as f64 / 3.6e12;
+    let want = degrees / (setpoints[0].1.yaw_offset.len() as f64 * hours);
+    let got = report.steering_travel.unwrap();
+    assert!(
+        degrees > 100.0 && (got - want).abs() < 1e-9 * want,
+        "{got} vs {want}"
+    );
     std::fs::remove_dir_all(dir).unwrap();
 }
 

@@ -754,6 +754,7 @@ fn the_optimisers_take_it_through_the_same_trait() {
             seconds: None,
         },
         None,
+        None,
     )
     .unwrap();
     assert!(r.outcome.farm_power >= r.outcome.baseline_farm_power);
@@ -1472,6 +1473,7 @@ fn the_graph_model_loads_and_keeps_its_measured_accuracy() {
                 evaluations: Some(2000),
                 seconds: None,
             },
+            None,
             None,
         )
         .unwrap()

@@ -1,6 +1,6 @@
 //! The objective under wind-direction uncertainty: its quadrature against a brute-force
-//! average on Horns Rev 1, σ = 0 as the deterministic controller, and a closed loop with an
-//! estimated σ that replays byte for byte.
+//! average on Horns Rev 1, σ = 0 as the deterministic controller, the spread's own window,
+//! and a closed loop with an estimated σ and a travel price that replays byte for byte.
 
 mod common;
 
@@ -9,7 +9,10 @@ use std::path::Path;
 use wakesteer::control::config::NodeConfig;
 use wakesteer::control::{ControlConfig, Controller};
 use wakesteer::farm::layout::Layout;
-use wakesteer::io::msgs::{Header, TurbineState, TurbineStates, WindCondition as WindMsg};
+use wakesteer::io::msgs::{
+    Decision, Header, TurbineState, TurbineStates, WindCondition as WindMsg,
+};
+use wakesteer::objective::travel::TravelPenalty;
 use wakesteer::objective::uncertainty::{Uncertain, Uncertainty, WdStd, DEFAULT_SPACING};
 use wakesteer::objective::wrap_direction;
 use wakesteer::optimise::{optimise_farm, AnytimeSettings, Budget, Optimiser};
@@ -68,6 +71,7 @@ fn expected_power_matches_a_200_direction_average_on_horns_rev_1() {
             seconds: None,
         },
         None,
+        None,
     )
     .unwrap()
     .yaw;
@@ -98,9 +102,36 @@ fn states(ids: &[String]) -> TurbineStates {
     }
 }
 
+/// One decision at `at` s by a Horns Rev 1 controller fed 8 m/s wind from these (time [s],
+/// direction [deg]) and every turbine available a second before.
+fn decide_after(
+    (layout, model): &(Layout, WakeModel),
+    config: ControlConfig,
+    uncertainty: Option<Uncertainty>,
+    wind: &[(i64, f64)],
+    at: i64,
+) -> Decision {
+    let mut c = Controller::new(config, layout.ids(), layout.positions(), model)
+        .unwrap()
+        .with_uncertainty(uncertainty)
+        .unwrap();
+    let s = 1_000_000_000;
+    for &(t, wd) in wind {
+        let msg = WindMsg {
+            header: Header::default(),
+            speed: 8.0,
+            direction: wd,
+            turbulence_intensity: 0.06,
+        };
+        c.on_wind(t * s, &msg).unwrap();
+    }
+    c.on_turbines((at - 1) * s, &states(&layout.ids())).unwrap();
+    c.decide(at * s).decision
+}
+
 #[test]
 fn sigma_zero_is_the_deterministic_controller_and_a_small_sigma_is_close() {
-    let (layout, model) = hornsrev1();
+    let farm = hornsrev1();
     // `cost` evaluations per candidate: the same candidates whatever the node count.
     let decide = |uncertainty: Option<Uncertainty>, cost: u64| {
         let config = ControlConfig {
@@ -108,22 +139,7 @@ fn sigma_zero_is_the_deterministic_controller_and_a_small_sigma_is_close() {
             max_step: 30.0,
             ..ControlConfig::default()
         };
-        let mut c = Controller::new(config, layout.ids(), layout.positions(), &model)
-            .unwrap()
-            .with_uncertainty(uncertainty)
-            .unwrap();
-        let s = 1_000_000_000;
-        for (t, wd) in [(0, 269.0), (5, 271.0)] {
-            let msg = WindMsg {
-                header: Header::default(),
-                speed: 8.0,
-                direction: wd,
-                turbulence_intensity: 0.06,
-            };
-            c.on_wind(t * s, &msg).unwrap();
-        }
-        c.on_turbines(9 * s, &states(&layout.ids())).unwrap();
-        c.decide(10 * s).decision
+        decide_after(&farm, config, uncertainty, &[(0, 269.0), (5, 271.0)], 10)
     };
     let fixed = |std: f64| Uncertainty {
         wd_std: WdStd::Fixed(std),
@@ -165,13 +181,47 @@ fn sigma_zero_is_the_deterministic_controller_and_a_small_sigma_is_close() {
 }
 
 #[test]
-fn a_closed_loop_with_an_estimated_sigma_replays_byte_for_byte() {
+fn the_spread_has_its_own_window_and_the_filter_keeps_its_own() {
+    let farm = hornsrev1();
+    let decide = |spread_seconds: f64| {
+        let config = ControlConfig {
+            budget_evaluations: 200,
+            ..ControlConfig::default()
+        };
+        let uncertainty = Uncertainty {
+            sensor_std: 0.0,
+            spread_seconds,
+            ..Uncertainty::default()
+        };
+        let wind = [(0, 262.0), (100, 269.0), (105, 271.0)];
+        decide_after(&farm, config, Some(uncertainty), &wind, 110)
+    };
+    let (minute, ten) = (decide(60.0), decide(600.0));
+    // The 60-s filter sees 269° and 271° either way.
+    assert!((minute.wind.direction - 270.0).abs() < 1e-9);
+    assert_eq!(ten.wind.direction, minute.wind.direction);
+    assert!(
+        minute.objective.contains("wd σ 1.00°"),
+        "{}",
+        minute.objective
+    );
+    // Ten minutes take in 262° too: the circular std of 262°, 269° and 271° is 3.86°.
+    assert!(ten.objective.contains("wd σ 3.86°"), "{}", ten.objective);
+}
+
+#[test]
+fn a_closed_loop_with_an_estimated_sigma_and_a_travel_price_replays_byte_for_byte() {
     let dir = common::temp_dir("uncertain-loop");
     let mut node = NodeConfig::load(Path::new("tests/closed_loop/controller.yaml")).unwrap();
     node.objective.uncertainty = Some(Uncertainty {
         wd_std: WdStd::Estimate(wakesteer::objective::uncertainty::Estimate::Estimate),
         sensor_std: 1.0,
         spacing: 3.0,
+        ..Uncertainty::default()
+    });
+    node.control.travel_penalty = Some(TravelPenalty {
+        energy_per_degree: 100.0,
+        horizon: 600.0,
     });
     let mut plant = PlantConfig::load(Path::new("tests/closed_loop/plant.yaml")).unwrap();
     plant.duration = 120.0;

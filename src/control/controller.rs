@@ -6,7 +6,9 @@
 //! - wind is filtered over a window (circular mean of direction, means of speed and TI);
 //! - it re-optimises only when the filtered wind moves past thresholds or the set of
 //!   available turbines changes, otherwise it holds;
-//! - offsets ramp in with wind speed, are held near sign flips (hysteresis), change by a
+//! - the optimiser may be charged for yaw travel, and may average over the direction's
+//!   uncertainty;
+//! - offsets ramp in with wind speed, may be held near sign flips (hysteresis), change by a
 //!   bounded step per decision and always stay within the yaw bounds;
 //! - unavailable turbines are removed from the optimised farm and commanded 0;
 //! - stale or invalid wind data, stale turbine states, and optimiser or model failures fall
@@ -20,7 +22,8 @@ use serde::{Deserialize, Serialize};
 use crate::error::Error;
 use crate::io::msgs::{self, Header, Time};
 use crate::limits;
-use crate::objective::uncertainty::{Uncertain, Uncertainty};
+use crate::objective::travel::{Travel, TravelPenalty};
+use crate::objective::uncertainty::{Uncertain, Uncertainty, WdStd};
 use crate::objective::{
     angle_diff, available_power_batch, circular_mean_std, FarmModel, WindCondition,
 };
@@ -73,7 +76,8 @@ pub struct ControlConfig {
     /// Largest change of a turbine's offset per decision [deg].
     pub max_step: f64,
     /// Width of the wind-direction zone around a sign flip inside which the previous
-    /// offset is held [deg].
+    /// offset is held [deg]; 0, the default, flips at once (holding the old sign past the
+    /// flip lost energy in the demo's wind, docs/benchmarks.md).
     pub hysteresis: f64,
     pub ramp: SpeedRamp,
     /// Length of the wind filter window [s].
@@ -85,6 +89,8 @@ pub struct ControlConfig {
     /// Seconds after an optimisation before the wind may trigger another (a change of the
     /// available turbines always does): fewer re-optimisations, fewer drive starts.
     pub min_dwell: f64,
+    /// Charge the objective for the change of offsets it asks for (none: travel is free).
+    pub travel_penalty: Option<TravelPenalty>,
     /// Wind and turbine-state data older than this falls back to zero offsets [s].
     pub wind_timeout: f64,
     pub turbine_timeout: f64,
@@ -103,13 +109,14 @@ impl Default for ControlConfig {
             yaw_min: -25.0,
             yaw_max: 25.0,
             max_step: 10.0,
-            hysteresis: 4.0,
+            hysteresis: 0.0,
             ramp: SpeedRamp::default(),
             filter_seconds: 60.0,
             reoptimise_direction: 2.0,
             reoptimise_speed: 0.5,
             reoptimise_ti: 0.01,
             min_dwell: 30.0,
+            travel_penalty: None,
             wind_timeout: 30.0,
             turbine_timeout: 30.0,
             optimiser: Optimiser::Anytime(AnytimeSettings::default()),
@@ -142,6 +149,9 @@ impl ControlConfig {
             ("min_dwell", self.min_dwell),
         ] {
             limits::NON_NEGATIVE.check(name, v)?;
+        }
+        if let Some(p) = &self.travel_penalty {
+            p.validate()?;
         }
         limits::POSITIVE.check("wind_timeout", self.wind_timeout)?;
         limits::POSITIVE.check("turbine_timeout", self.turbine_timeout)?;
@@ -215,7 +225,7 @@ pub struct Controller<'m> {
     /// Optimise the expected power over this direction uncertainty (none: the filtered
     /// direction exactly).
     uncertainty: Option<Uncertainty>,
-    /// (receive time [ns], wind), oldest first, within the filter window.
+    /// (receive time [ns], wind), oldest first, within the filter and spread windows.
     wind: VecDeque<(i64, WindCondition)>,
     /// The newest wind message was invalid: the reason, until a valid one arrives.
     wind_invalid: Option<String>,
@@ -355,15 +365,22 @@ impl<'m> Controller<'m> {
     }
 
     /// The filtered wind at `now`: circular mean of direction and means of speed and TI over
-    /// the filter window, with the direction's circular standard deviation [deg] over it; or
-    /// why there is none.
+    /// the filter window, with the direction's circular standard deviation [deg] over the
+    /// spread window (the filter window's unless the uncertainty is estimated); or why there
+    /// is none.
     fn filtered_wind(&mut self, now: i64) -> Result<Filtered, String> {
-        let window = (self.config.filter_seconds * NS) as i64;
-        // Keep the newest message even when older than the window: staleness decides.
-        while self.wind.len() > 1 && self.wind.front().is_some_and(|(t, _)| now - t > window) {
+        let nanos = |seconds: f64| (seconds * NS) as i64;
+        let filter = nanos(self.config.filter_seconds);
+        let spread_window = match &self.uncertainty {
+            Some(u) if matches!(u.wd_std, WdStd::Estimate(_)) => nanos(u.spread_seconds),
+            _ => filter,
+        };
+        let kept = filter.max(spread_window);
+        // Keep the newest message even when older than the windows: staleness decides.
+        while self.wind.len() > 1 && self.wind.front().is_some_and(|(t, _)| now - t > kept) {
             self.wind.pop_front();
         }
-        let Some(&(last, _)) = self.wind.back() else {
+        let Some(&(last, newest)) = self.wind.back() else {
             return Err("no wind data yet".into());
         };
         let age = (now - last) as f64 / NS;
@@ -373,11 +390,27 @@ impl<'m> Controller<'m> {
         if let Some(reason) = &self.wind_invalid {
             return Err(reason.clone());
         }
-        let n = self.wind.len() as f64;
-        let ws = self.wind.iter().map(|(_, w)| w.ws).sum::<f64>() / n;
-        let ti = self.wind.iter().map(|(_, w)| w.ti).sum::<f64>() / n;
-        let (wd, spread) =
-            circular_mean_std(self.wind.iter().map(|(_, w)| w.wd)).ok_or("no wind data yet")?;
+        // The messages inside a window, or the newest alone when none is.
+        let within = |window: i64| -> Vec<WindCondition> {
+            let w: Vec<WindCondition> = self
+                .wind
+                .iter()
+                .filter(|(t, _)| now - t <= window)
+                .map(|(_, w)| *w)
+                .collect();
+            if w.is_empty() {
+                vec![newest]
+            } else {
+                w
+            }
+        };
+        let filtered = within(filter);
+        let n = filtered.len() as f64;
+        let ws = filtered.iter().map(|w| w.ws).sum::<f64>() / n;
+        let ti = filtered.iter().map(|w| w.ti).sum::<f64>() / n;
+        let (wd, _) = circular_mean_std(filtered.iter().map(|w| w.wd)).ok_or("no wind data yet")?;
+        let (_, spread) = circular_mean_std(within(spread_window).iter().map(|w| w.wd))
+            .ok_or("no wind data yet")?;
         Ok(Filtered {
             wind: WindCondition::new(ws, wd, ti),
             spread,
@@ -533,10 +566,18 @@ impl<'m> Controller<'m> {
             None => self.model,
         };
         let mut evaluations = 0;
+        let factor = c.ramp.factor(wind.ws);
         if self.needs_optimising(now, wind, available) {
-            let raw = if c.ramp.factor(wind.ws) == 0.0 {
+            let raw = if factor == 0.0 {
                 vec![0.0; n]
             } else {
+                // The optimiser's offsets are ramped by `factor` before they are commanded,
+                // so the travel it asks for is `factor` times its own.
+                let from: Vec<f64> = self.commanded.iter().map(|y| y / factor).collect();
+                let travel = c.travel_penalty.map(|p| Travel {
+                    from: &from,
+                    watts_per_degree: p.watts_per_degree() * factor,
+                });
                 let warm: Vec<f64> = self
                     .optimised
                     .as_ref()
@@ -554,6 +595,7 @@ impl<'m> Controller<'m> {
                     &c.optimiser,
                     budget,
                     Some(&warm),
+                    travel,
                 )
                 .map_err(|e| format!("optimiser failed: {e}"))?;
                 evaluations = r.outcome.evaluations;
@@ -567,7 +609,6 @@ impl<'m> Controller<'m> {
             });
         }
         let raw = self.optimised.as_ref().expect("set above").raw.clone();
-        let factor = c.ramp.factor(wind.ws);
         let mut yaw = vec![0.0; n];
         for i in (0..n).filter(|&i| available[i]) {
             let prev = self.commanded[i];
@@ -660,7 +701,7 @@ struct Steered {
     objective: String,
 }
 
-/// The filtered wind and the direction's spread over the filter window [deg].
+/// The filtered wind and the direction's spread over the spread window [deg].
 struct Filtered {
     wind: WindCondition,
     spread: f64,

@@ -207,6 +207,11 @@ pub struct Report {
     pub mean_gain_decided: Option<f64>,
     pub mean_gain_bound: Option<f64>,
     pub captured: Option<f64>,
+    /// Steering travel [deg per turbine-hour]: the change of the recorded setpoints' offsets,
+    /// what steering asks of the drives on top of following the wind (greedy: 0). The
+    /// drives' own travel is the plant's to count: the recording holds the measured
+    /// direction only, not the true one the nacelles' headings are measured against.
+    pub steering_travel: Option<f64>,
     pub per_decision: Vec<DecisionReport>,
 }
 
@@ -318,8 +323,10 @@ pub fn replay(recordings: &[Recording], score: ScoreOptions) -> Result<Report> {
         mean_gain_decided: None,
         mean_gain_bound: None,
         captured: None,
+        steering_travel: None,
         per_decision: Vec::new(),
     };
+    let mut steering = SteeringTravel::default();
     let start = recordings
         .iter()
         .flat_map(|r| r.messages.first())
@@ -378,7 +385,13 @@ pub fn replay(recordings: &[Recording], score: ScoreOptions) -> Result<Report> {
             let ours = session.setpoints(now)?;
             let reproduced = to_cdr(&ours)? == m.data;
             report.setpoints_reproduced += reproduced as u64;
-            true
+            match from_cdr::<msgs::YawSetpoints>(&m.data) {
+                Ok(recorded) => {
+                    steering.add(m.log_time, &recorded);
+                    true
+                }
+                Err(_) => false,
+            }
         } else {
             true // another topic: not the controller's business
         };
@@ -390,10 +403,43 @@ pub fn replay(recordings: &[Recording], score: ScoreOptions) -> Result<Report> {
             reason: "holds no decision and no setpoint: nothing to replay".into(),
         });
     }
+    report.steering_travel = steering.per_turbine_hour();
     if score.bound_evaluations > 0 {
         score_decisions(&mut report, &decided, config, &model, &xy, score)?;
     }
     Ok(report)
+}
+
+/// Sums the change of commanded offsets over consecutive setpoints.
+#[derive(Default)]
+struct SteeringTravel {
+    /// Log time of the first setpoints [ns]; log time and offsets of the last.
+    first: Option<u64>,
+    last: Option<(u64, Vec<f64>)>,
+    degrees: f64,
+}
+
+impl SteeringTravel {
+    fn add(&mut self, t: u64, s: &msgs::YawSetpoints) {
+        if let Some((_, before)) = &self.last {
+            if before.len() == s.yaw_offset.len() {
+                self.degrees += before
+                    .iter()
+                    .zip(&s.yaw_offset)
+                    .map(|(a, b)| (b - a).abs())
+                    .filter(|d| d.is_finite())
+                    .sum::<f64>();
+            }
+        }
+        self.first.get_or_insert(t);
+        self.last = Some((t, s.yaw_offset.clone()));
+    }
+
+    fn per_turbine_hour(&self) -> Option<f64> {
+        let (first, (last, offsets)) = (self.first?, self.last.as_ref()?);
+        let hours = last.saturating_sub(first) as f64 / 3.6e12;
+        (hours > 0.0 && !offsets.is_empty()).then(|| self.degrees / (offsets.len() as f64 * hours))
+    }
 }
 
 /// What an upper bound depends on.
@@ -451,6 +497,7 @@ fn score_decisions(
                         seconds: None,
                     },
                     Some(&d.yaw_offset),
+                    None,
                 )?;
                 let b = r.outcome.farm_power.max(decided_power);
                 last_bound = Some((key, b));

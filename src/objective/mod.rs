@@ -4,7 +4,9 @@
 //! direction's uncertainty, [`uncertainty`]) is *prepared* for one farm and one wind
 //! condition, giving a [`FarmPower`] that evaluates many yaw vectors. Optimisers, the
 //! controller and replay take a `&dyn FarmPower` and never know which model is behind it.
+//! The controller may charge a prepared farm for yaw travel ([`travel`]).
 
+pub mod travel;
 pub mod uncertainty;
 
 use serde::{Deserialize, Serialize};

@@ -26,13 +26,16 @@ use crate::limits;
 #[serde(default, deny_unknown_fields)]
 pub struct Uncertainty {
     /// σ of the direction over what a decision is held for [deg], or `estimate`: the
-    /// circular standard deviation of the measured direction over the filter window.
+    /// circular standard deviation of the measured direction over `spread_seconds`.
     pub wd_std: WdStd,
     /// The direction error common to a whole window (vane calibration, nacelle bias), which
     /// its spread cannot show [deg]; added in quadrature.
     pub sensor_std: f64,
     /// Largest angle between two quadrature directions [deg]: the node count grows with σ.
     pub spacing: f64,
+    /// With `wd_std: estimate`, the window the direction's spread is taken over [s]: longer
+    /// than the filter's, since a decision stands while the wind wanders beyond it.
+    pub spread_seconds: f64,
 }
 
 /// σ of the wind direction: fixed, or estimated on line.
@@ -52,6 +55,12 @@ pub enum Estimate {
 /// Spacing unless set [deg]: within 0.1 % of a 200-direction average on Horns Rev 1.
 pub const DEFAULT_SPACING: f64 = 1.75;
 
+/// The spread window unless set [s].
+pub const DEFAULT_SPREAD_SECONDS: f64 = 300.0;
+
+/// The longest spread window [s].
+pub const MAX_SPREAD_SECONDS: f64 = 3600.0;
+
 /// The largest σ taken [deg]: past it, steering for a direction means little.
 pub const MAX_STD: f64 = 30.0;
 
@@ -62,15 +71,17 @@ pub const REACH: f64 = 3.5;
 /// Most nodes a rule takes, whatever σ and spacing ask (σ up to 10° at the default spacing).
 pub const MAX_NODES: usize = 41;
 
-/// The controller's default: σ from the filter window's spread, with 1° for the vane. Over 8
-/// seeds of the demo's wind (direction_std 2°) it gained more than the deterministic objective
-/// and a fixed σ of 3° (docs/benchmarks.md).
+/// The controller's default: σ the spread of the measured direction over five minutes, no
+/// sensor term (the vane's noise is in that spread; a known bias is not). Over 8 seeds of the
+/// demo's wind at direction_std 2° and 4° it gained more than the deterministic objective, with
+/// less yaw travel and no 10-minute window lost to greedy (docs/benchmarks.md).
 impl Default for Uncertainty {
     fn default() -> Self {
         Uncertainty {
             wd_std: WdStd::Estimate(Estimate::Estimate),
-            sensor_std: 1.0,
+            sensor_std: 0.0,
             spacing: DEFAULT_SPACING,
+            spread_seconds: DEFAULT_SPREAD_SECONDS,
         }
     }
 }
@@ -82,10 +93,12 @@ impl Uncertainty {
             std.check("uncertainty.wd_std", s)?;
         }
         std.check("uncertainty.sensor_std", self.sensor_std)?;
+        limits::Interval::closed(1.0, MAX_SPREAD_SECONDS)
+            .check("uncertainty.spread_seconds", self.spread_seconds)?;
         check_spacing("uncertainty.spacing", self.spacing)
     }
 
-    /// σ [deg] for a decision whose filter window had a direction spread of `spread`.
+    /// σ [deg] for a decision whose spread window had a direction spread of `spread`.
     pub fn std(&self, spread: f64) -> f64 {
         let base = match self.wd_std {
             WdStd::Fixed(s) => s,
@@ -271,7 +284,11 @@ mod tests {
         .contains("sensor_std"));
         let parsed: Uncertainty = serde_norway::from_str("wd_std: 3\n").unwrap();
         assert_eq!(parsed.wd_std, WdStd::Fixed(3.0));
-        assert_eq!(parsed.sensor_std, 1.0, "the other keys keep their defaults");
+        assert_eq!(
+            (parsed.sensor_std, parsed.spread_seconds),
+            (0.0, DEFAULT_SPREAD_SECONDS),
+            "the other keys keep their defaults"
+        );
         let e = serde_norway::from_str::<Uncertainty>("wd_std: guess\n").unwrap_err();
         assert!(e.to_string().contains("estimate"), "{e}");
     }

@@ -23,6 +23,7 @@ pub use serial_refine::SerialRefineSettings;
 
 use crate::error::{Error, Result};
 use crate::limits;
+use crate::objective::travel::{Travel, TravelCharged};
 use crate::objective::{FarmModel, FarmPower, WindCondition, WindFrame};
 
 /// One yaw-optimisation problem: a prepared objective plus the geometry the optimisers need.
@@ -420,7 +421,8 @@ pub struct FarmOutcome {
 }
 
 /// Optimises the available turbines of a farm: unavailable ones are removed from the model
-/// (their wakes are gone), then commanded 0.
+/// (their wakes are gone), then commanded 0. With `travel`, the objective is charged for
+/// the change of offsets ([`TravelCharged`]), and so is the outcome's farm power.
 #[allow(clippy::too_many_arguments)]
 pub fn optimise_farm(
     model: &dyn FarmModel,
@@ -431,6 +433,7 @@ pub fn optimise_farm(
     optimiser: &Optimiser,
     budget: Budget,
     warm_start: Option<&[f64]>,
+    travel: Option<Travel<'_>>,
 ) -> Result<FarmOutcome> {
     if available.len() != xy.len() {
         return Err(Error::invalid(
@@ -444,9 +447,27 @@ pub fn optimise_farm(
     }
     let sub_xy: Vec<[f64; 2]> = kept.iter().map(|&i| xy[i]).collect();
     let sub_seed: Option<Vec<f64>> = warm_start.map(|w| kept.iter().map(|&i| w[i]).collect());
-    let objective = model.prepare(&sub_xy, wind)?;
+    let prepared = model.prepare(&sub_xy, wind)?;
+    let charged = match travel {
+        Some(t) if t.from.len() != xy.len() => {
+            return Err(Error::invalid(
+                "travel",
+                format!("{} offsets for {} turbines", t.from.len(), xy.len()),
+            ))
+        }
+        Some(t) => Some(TravelCharged {
+            inner: prepared.as_ref(),
+            from: kept.iter().map(|&i| t.from[i]).collect(),
+            watts_per_degree: t.watts_per_degree,
+        }),
+        None => None,
+    };
+    let objective: &dyn FarmPower = match &charged {
+        Some(c) => c,
+        None => prepared.as_ref(),
+    };
     let problem = Problem {
-        objective: objective.as_ref(),
+        objective,
         xy: &sub_xy,
         wd: wind.wd,
         rotor_diameter: model.rotor_diameter(),

@@ -133,7 +133,7 @@ pub fn objective_label(node: &NodeConfig) -> String {
         Some(u) => {
             let std = match u.wd_std {
                 WdStd::Fixed(s) => format!("{s}°"),
-                WdStd::Estimate(_) => "estimated".into(),
+                WdStd::Estimate(_) => format!("estimated over {} s", u.spread_seconds),
             };
             format!(
                 "{base} over wd σ {std} ⊕ sensor {}° (spacing {}°)",

@@ -317,6 +317,7 @@ pub fn evaluate(
                 &Optimiser::Ga(ga),
                 Budget::default(),
                 None,
+                None,
             )?
             .yaw;
             flow.farm_power(&yaw)

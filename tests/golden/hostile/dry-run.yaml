@@ -221,10 +221,38 @@
   files: {<<: *farm, c.yaml: "layout: row.yaml\nobjective: {uncertainty: {spacing: 100}}\n"}
   args: [dry-run, --config, c.yaml, --wind, w.csv]
   refuse: ['spacing', '100']
+- name: direction spread over no time
+  files: {<<: *farm, c.yaml: "layout: row.yaml\nobjective: {uncertainty: {spread_seconds: 0}}\n"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['uncertainty.spread_seconds', '0']
+- name: direction spread over a year
+  files: {<<: *farm, c.yaml: "layout: row.yaml\nobjective: {uncertainty: {spread_seconds: 3.2e7}}\n"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['uncertainty.spread_seconds', '32000000']
 - name: negative dwell
   files: {<<: *farm, c.yaml: "layout: row.yaml\ncontrol: {min_dwell: -10}\n"}
   args: [dry-run, --config, c.yaml, --wind, w.csv]
   refuse: ['min_dwell', '-10']
+- name: a negative travel price
+  files: {<<: *farm, c.yaml: "layout: row.yaml\ncontrol: {travel_penalty: {energy_per_degree: -5, horizon: 600}}\n"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['travel_penalty.energy_per_degree', '-5']
+- name: a travel price over no time
+  files: {<<: *farm, c.yaml: "layout: row.yaml\ncontrol: {travel_penalty: {energy_per_degree: 50, horizon: 0}}\n"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['travel_penalty.horizon', '0']
+- name: a NaN travel price
+  files: {<<: *farm, c.yaml: "layout: row.yaml\ncontrol: {travel_penalty: {energy_per_degree: .nan, horizon: 600}}\n"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['travel_penalty.energy_per_degree', 'NaN']
+- name: a travel price without its horizon
+  files: {<<: *farm, c.yaml: "layout: row.yaml\ncontrol: {travel_penalty: {energy_per_degree: 50}}\n"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['horizon']
+- name: a travel price on steady wind
+  files: {<<: *farm, c.yaml: "layout: row.yaml\ncontrol: {travel_penalty: {energy_per_degree: 50, horizon: 600}}\n"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  answer: '0 fallbacks'
 - name: estimated direction uncertainty on steady wind
   files: {<<: *farm, c.yaml: "layout: row.yaml\nobjective: {uncertainty: {wd_std: estimate, sensor_std: 1.0}}\n"}
   args: [dry-run, --config, c.yaml, --wind, w.csv]
