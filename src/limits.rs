@@ -127,6 +127,13 @@ pub const PERIOD: Interval = Interval::closed(0.01, 86_400.0);
 pub const SIM_SECONDS: Interval = Interval::open_closed(0.0, 366.0 * 86_400.0);
 /// Sim seconds per wall second.
 pub const SIM_SPEED: Interval = Interval::open_closed(0.0, 1e6);
+/// σ of the wind direction an objective averages over [deg], fixed or estimated: past 30°,
+/// steering for a direction means little.
+pub const DIRECTION_STD: Interval = Interval::closed(0.0, 30.0);
+/// Largest angle between two quadrature directions of that average [deg].
+pub const QUADRATURE_SPACING: Interval = Interval::closed(0.1, 10.0);
+/// Window the direction's spread is estimated over [s]: a second to an hour.
+pub const SPREAD_SECONDS: Interval = Interval::closed(1.0, 3600.0);
 /// Peak learning rate.
 pub const LEARNING_RATE: Interval = Interval::open_closed(0.0, 1.0);
 

@@ -58,12 +58,6 @@ pub const DEFAULT_SPACING: f64 = 1.75;
 /// The spread window unless set [s].
 pub const DEFAULT_SPREAD_SECONDS: f64 = 300.0;
 
-/// The longest spread window [s].
-pub const MAX_SPREAD_SECONDS: f64 = 3600.0;
-
-/// The largest σ taken [deg]: past it, steering for a direction means little.
-pub const MAX_STD: f64 = 30.0;
-
 /// The rule's reach, in σ either side of the nominal direction (the weight beyond, 0.05 %,
 /// is left out and the rest renormalised).
 pub const REACH: f64 = 3.5;
@@ -88,14 +82,12 @@ impl Default for Uncertainty {
 
 impl Uncertainty {
     pub fn validate(&self) -> Result<()> {
-        let std = limits::Interval::closed(0.0, MAX_STD);
         if let WdStd::Fixed(s) = self.wd_std {
-            std.check("uncertainty.wd_std", s)?;
+            limits::DIRECTION_STD.check("uncertainty.wd_std", s)?;
         }
-        std.check("uncertainty.sensor_std", self.sensor_std)?;
-        limits::Interval::closed(1.0, MAX_SPREAD_SECONDS)
-            .check("uncertainty.spread_seconds", self.spread_seconds)?;
-        check_spacing("uncertainty.spacing", self.spacing)
+        limits::DIRECTION_STD.check("uncertainty.sensor_std", self.sensor_std)?;
+        limits::SPREAD_SECONDS.check("uncertainty.spread_seconds", self.spread_seconds)?;
+        limits::QUADRATURE_SPACING.check("uncertainty.spacing", self.spacing)
     }
 
     /// σ [deg] for a decision whose spread window had a direction spread of `spread`.
@@ -104,12 +96,8 @@ impl Uncertainty {
             WdStd::Fixed(s) => s,
             WdStd::Estimate(_) => spread,
         };
-        base.hypot(self.sensor_std).min(MAX_STD)
+        base.hypot(self.sensor_std).min(limits::DIRECTION_STD.hi)
     }
-}
-
-fn check_spacing(field: &str, spacing: f64) -> Result<()> {
-    limits::Interval::closed(0.1, 10.0).check(field, spacing)
 }
 
 /// `inner`'s expected power over wd ~ N(wd, σ²).
@@ -124,8 +112,8 @@ impl<'m> Uncertain<'m> {
     /// Nodes no more than `spacing` apart [deg]; σ = 0 is `inner` itself (one node of
     /// weight 1).
     pub fn new(inner: &'m dyn FarmModel, std: f64, spacing: f64) -> Result<Self> {
-        limits::Interval::closed(0.0, MAX_STD).check("wd_std", std)?;
-        check_spacing("spacing", spacing)?;
+        limits::DIRECTION_STD.check("wd_std", std)?;
+        limits::QUADRATURE_SPACING.check("spacing", spacing)?;
         let nodes = if std > 0.0 {
             // An odd count keeps the nominal direction.
             let gaps = ((2.0 * REACH * std / spacing).ceil() as usize).max(2);
