@@ -8,7 +8,6 @@ use futures::StreamExt;
 use super::{clock_qos, context_from_env, create_node, create_topic, now_ns, qos};
 use crate::control::config::NodeConfig;
 use crate::control::session::{Session, SessionReport, Tick};
-use crate::control::Rejected;
 use crate::error::{Error, Result};
 use crate::farm::layout::Layout;
 use crate::farm::turbine::Turbine;
@@ -28,26 +27,44 @@ struct Latest {
 
 type Received<M> = ros2_client::ReadResult<(M, ros2_client::MessageInfo)>;
 
-/// Takes one received input: notes its stamp in `newest` and feeds it to the session at the
-/// time `at` gives for its stamp; a refusal or an undecodable message is logged.
-fn take<M>(
-    newest: &mut i64,
-    r: Received<M>,
-    what: &str,
-    stamp: impl Fn(&M) -> &msgs::Time,
-    at: impl Fn(&msgs::Time) -> i64,
-    feed: impl FnOnce(i64, &M) -> Result<std::result::Result<(), Rejected>>,
-) -> Result<()> {
-    match r {
-        Ok((msg, _)) => {
-            *newest = (*newest).max(stamp(&msg).as_nanos());
-            if let Err(e) = feed(at(stamp(&msg)), &msg)? {
-                tracing::warn!("{e}");
+/// One input message as received.
+enum Input {
+    Wind(Received<msgs::WindCondition>),
+    States(Received<msgs::TurbineStates>),
+}
+
+impl Latest {
+    /// Feeds one received input to the session at the time `at` gives for its stamp and notes
+    /// the stamp; a refusal or an undecodable message is logged.
+    fn take(
+        &mut self,
+        session: &mut Session<'_>,
+        input: Input,
+        at: impl Fn(&msgs::Time) -> i64,
+    ) -> Result<()> {
+        let refused = match input {
+            Input::Wind(Ok((m, _))) => {
+                self.wind = self.wind.max(m.header.stamp.as_nanos());
+                session.on_wind(at(&m.header.stamp), &m)?
             }
+            Input::States(Ok((m, _))) => {
+                self.states = self.states.max(m.header.stamp.as_nanos());
+                session.on_turbines(at(&m.header.stamp), &m)?
+            }
+            Input::Wind(Err(e)) => {
+                tracing::warn!("wind message not decoded: {e:?}");
+                return Ok(());
+            }
+            Input::States(Err(e)) => {
+                tracing::warn!("turbine states not decoded: {e:?}");
+                return Ok(());
+            }
+        };
+        if let Err(e) = refused {
+            tracing::warn!("{e}");
         }
-        Err(e) => tracing::warn!("{what} not decoded: {e:?}"),
+        Ok(())
     }
-    Ok(())
 }
 
 /// Runs the controller node until `stop` resolves. With `use_sim_time` its clock is the last
@@ -156,11 +173,11 @@ pub async fn run_with_model(
         let now = tokio::select! {
             biased;
             Some(r) = wind_stream.next() => {
-                take(&mut latest.wind, r, "wind message", |m| &m.header.stamp, |t| received(t, sim_now), |t, m| session.on_wind(t, m))?;
+                latest.take(&mut session, Input::Wind(r), |t| received(t, sim_now))?;
                 continue;
             }
             Some(r) = states_stream.next() => {
-                take(&mut latest.states, r, "turbine states", |m| &m.header.stamp, |t| received(t, sim_now), |t, m| session.on_turbines(t, m))?;
+                latest.take(&mut session, Input::States(r), |t| received(t, sim_now))?;
                 continue;
             }
             Some(r) = async { clock_stream.as_mut()?.next().await } => match r {
@@ -187,8 +204,8 @@ pub async fn run_with_model(
                     let deadline = tokio::time::Instant::now() + SIM_INPUT_WAIT;
                     while latest.wind < now || latest.states < now {
                         tokio::select! {
-                            Some(r) = wind_stream.next() => take(&mut latest.wind, r, "wind message", |m| &m.header.stamp, |t| received(t, sim_now), |t, m| session.on_wind(t, m))?,
-                            Some(r) = states_stream.next() => take(&mut latest.states, r, "turbine states", |m| &m.header.stamp, |t| received(t, sim_now), |t, m| session.on_turbines(t, m))?,
+                            Some(r) = wind_stream.next() => latest.take(&mut session, Input::Wind(r), |t| received(t, sim_now))?,
+                            Some(r) = states_stream.next() => latest.take(&mut session, Input::States(r), |t| received(t, sim_now))?,
                             _ = tokio::time::sleep_until(deadline) => break,
                         }
                     }
