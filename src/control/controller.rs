@@ -408,9 +408,12 @@ impl<'m> Controller<'m> {
         let n = filtered.len() as f64;
         let ws = filtered.iter().map(|w| w.ws).sum::<f64>() / n;
         let ti = filtered.iter().map(|w| w.ti).sum::<f64>() / n;
-        let (wd, _) = circular_mean_std(filtered.iter().map(|w| w.wd)).ok_or("no wind data yet")?;
-        let (_, spread) = circular_mean_std(within(spread_window).iter().map(|w| w.wd))
-            .ok_or("no wind data yet")?;
+        let (wd, mut spread) =
+            circular_mean_std(filtered.iter().map(|w| w.wd)).ok_or("no wind data yet")?;
+        if spread_window != filter {
+            (_, spread) = circular_mean_std(within(spread_window).iter().map(|w| w.wd))
+                .ok_or("no wind data yet")?;
+        }
         Ok(Filtered {
             wind: WindCondition::new(ws, wd, ti),
             spread,

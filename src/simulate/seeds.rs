@@ -1,6 +1,7 @@
 //! Many seeds of the plant's wind, each run offline ([`super::simulate`]) with the controller
 //! as configured and with its twin (deterministic if the configuration is robust, robust with
-//! the default uncertainty if not), against one greedy run per seed.
+//! the default uncertainty if not), each against the greedy run of its seed (`simulate`
+//! makes it again for each controller; it is the same run, and cheap beside the steered one).
 
 use serde::Serialize;
 
