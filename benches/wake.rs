@@ -19,6 +19,8 @@ use wakesteer::surrogate::{Architecture, Network, Normalisation, Surrogate, Surr
 use wakesteer::{FarmModel, FarmPower, RotorAverage, Variant, WakeModel, WindCondition};
 
 fn bench(c: &mut Criterion) {
+    // As `main` does: candle's per-product core count is not what is measured.
+    wakesteer::surrogate::pin_thread_count();
     let (layout, turbine) =
         Layout::load_with_turbine(Path::new("config/layouts/hornsrev1.yaml")).unwrap();
     let xy = layout.positions();

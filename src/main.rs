@@ -24,6 +24,7 @@ use wakesteer::surrogate::Surrogate;
 use wakesteer::{report, WindCondition};
 
 fn main() {
+    wakesteer::surrogate::pin_thread_count();
     let cli = Cli::parse();
     let default_log = cli.command.default_log();
     if let Err(e) = init_logging(cli.log.as_deref(), default_log).and_then(|()| run(cli.command)) {

@@ -448,6 +448,19 @@ const CHUNK: usize = 32;
 /// cheap and each op's fixed cost is then shared by more rows.
 const RESIDUAL_CHUNK: usize = 128;
 
+/// Pins the thread count that candle asks for on every matrix product. Unless
+/// `RAYON_NUM_THREADS` is set, candle 0.11 re-counts the physical cores on each one, by
+/// reading /proc/cpuinfo: on Horns Rev 1 that was a third of a controller decision's time.
+/// Sets it to what rayon uses anyway, so rayon's pool keeps its size and candle's takes the
+/// same (on hosts with SMT, every hardware thread rather than every core). Call it first
+/// thing in `main`, before any thread starts (the environment is process-wide).
+pub fn pin_thread_count() {
+    if std::env::var_os("RAYON_NUM_THREADS").is_none() {
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+        std::env::set_var("RAYON_NUM_THREADS", threads.to_string());
+    }
+}
+
 /// Where candle runs a model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum DeviceKind {
