@@ -17,6 +17,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::farm::layout::validate_positions;
 use crate::farm::turbine::Turbine;
+use crate::limits;
 use crate::objective::{
     check_power_batch, check_yaw_batch, FarmModel, FarmPower, WindCondition, WindFrame,
 };
@@ -252,13 +253,19 @@ impl WakeModel {
             for (a, &src) in order[..b].iter().enumerate() {
                 let dw = downwind[dst] - downwind[src];
                 let hcw = crosswind[dst] - crosswind[src];
-                // Sorted order gives dw ≥ 0, inside PyWake's dw > -1e-10 mask (§8).
-                if !bounds.negligible(dw, hcw, deflection_g0(dw, d)) {
+                // Sorted order gives dw ≥ 0, inside PyWake's dw > -1e-10 mask (§8). Most
+                // pairs are far off the wake even at the largest deflection: the cheap test
+                // first, with g0 at its bound.
+                if bounds.negligible(dw, hcw, G0_MAX) {
+                    continue;
+                }
+                let g = decays(dw, d);
+                if !bounds.negligible(dw, hcw, deflection_g0(&g)) {
                     pairs.push(Pair {
                         src: a,
                         dw,
                         hcw,
-                        deflection: deflection_integrals(dw, d),
+                        deflection: deflection_integrals(&g),
                     });
                 }
             }
@@ -377,7 +384,7 @@ impl DeficitBound {
         let narrowest = b.k * dw + 0.2 * d;
         let amplitude =
             (2.0 * madsen_a(self.ct_max * d * d / (8.0 * narrowest * narrowest))).min(1.0);
-        let (gap, widest) = b.gap_and_width(dw, hcw, deflection_g0(dw, d));
+        let (gap, widest) = b.gap_and_width(dw, hcw, deflection_g0(&decays(dw, d)));
         amplitude * (-0.5 * gap * gap / (widest * widest)).exp()
     }
 }
@@ -420,20 +427,24 @@ fn decay(x: f64, d: f64) -> f64 {
     1.0 / (r * r)
 }
 
-/// Σ_n w_n g_n: since tan(α0·g) ≤ g·tan(α0), it bounds the deflection of any yaw.
-fn deflection_g0(dw: f64, d: f64) -> f64 {
-    JIMENEZ_S
-        .iter()
-        .zip(TRAPEZOID_W)
-        .map(|(s, w)| w * decay(dw * s, d))
-        .sum()
+/// Above any [`deflection_g0`]: decay ≤ 1 and the weights sum to the last fraction, 1 (the
+/// margin covers the sum's rounding).
+const G0_MAX: f64 = 1.0 + 1e-9;
+
+/// g_n, the decay at each of PyWake's sample fractions of a pair's downwind distance `dw`.
+fn decays(dw: f64, d: f64) -> [f64; 20] {
+    JIMENEZ_S.map(|s| decay(dw * s, d))
 }
 
-/// c_k · Σ_n w_n g_n^(2k+1), k = 0..7, for the pair's downwind distance.
-fn deflection_integrals(dw: f64, d: f64) -> [f64; 8] {
+/// Σ_n w_n g_n: since tan(α0·g) ≤ g·tan(α0), it bounds the deflection of any yaw.
+fn deflection_g0(g: &[f64; 20]) -> f64 {
+    g.iter().zip(TRAPEZOID_W).map(|(g, w)| w * g).sum()
+}
+
+/// c_k · Σ_n w_n g_n^(2k+1), k = 0..7, from a pair's [`decays`].
+fn deflection_integrals(decays: &[f64; 20]) -> [f64; 8] {
     let mut sums = [0.0; 8];
-    for (s, wn) in JIMENEZ_S.iter().zip(TRAPEZOID_W) {
-        let g = decay(dw * s, d);
+    for (&g, wn) in decays.iter().zip(TRAPEZOID_W) {
         let g2 = g * g;
         let mut gp = g;
         for sum in &mut sums {
@@ -522,6 +533,14 @@ pub struct Scratch {
     padded: Vec<f64>,
 }
 
+/// Where a group's results go: rows×N per-turbine values and one farm power a row.
+struct Outputs<'a> {
+    ws_eff: &'a mut [f64],
+    ct: &'a mut [f64],
+    power: &'a mut [f64],
+    farm: &'a mut [f64],
+}
+
 /// Per-thread buffers for one group of LANES configurations.
 #[derive(Default)]
 struct Workspace {
@@ -539,14 +558,13 @@ impl Workspace {
             buf.resize(yaw.len(), 0.0);
         }
         self.farm.resize(rows, 0.0);
-        flow.evaluate_group(
-            yaw,
-            &mut self.scratch,
-            &mut self.ws_eff,
-            &mut self.ct,
-            &mut self.power,
-            &mut self.farm,
-        );
+        let out = Outputs {
+            ws_eff: &mut self.ws_eff,
+            ct: &mut self.ct,
+            power: &mut self.power,
+            farm: &mut self.farm,
+        };
+        flow.evaluate_group(yaw, &[flow.ws; LANES][..rows], &mut self.scratch, out);
     }
 }
 
@@ -569,6 +587,7 @@ impl FarmFlow<'_> {
     fn sweep<const L: usize, const GQ: bool, const SERIES: bool>(
         &self,
         yaw: &[f64],
+        ws: [f64; L],
         sources: &mut Vec<Sources<L>>,
         ws_eff: &mut [f64],
         ct: &mut [f64],
@@ -589,7 +608,8 @@ impl FarmFlow<'_> {
                     // so that the exponentials vectorise across lanes.
                     let (mut amplitude, mut h, mut e) = ([0.0; L], [0.0; L], [0.0; L]);
                     for l in 0..L {
-                        (amplitude[l], h[l], e[l]) = self.deficit_terms::<SERIES, L>(pair, src, l);
+                        (amplitude[l], h[l], e[l]) =
+                            self.deficit_terms::<SERIES, L>(pair, src, l, ws[l]);
                     }
                     let mut shape = [0.0; L];
                     for &(nx, ny, w) in &GQ4X4 {
@@ -605,7 +625,8 @@ impl FarmFlow<'_> {
                     }
                 } else {
                     for l in 0..L {
-                        let (amplitude, h, e) = self.deficit_terms::<SERIES, L>(pair, src, l);
+                        let (amplitude, h, e) =
+                            self.deficit_terms::<SERIES, L>(pair, src, l, ws[l]);
                         let du = amplitude * exp_nonpositive(e * h * h);
                         sum_sq[l] += du * du; // §6 squared sum
                     }
@@ -613,7 +634,7 @@ impl FarmFlow<'_> {
             }
             let mut as_source = Sources::<L>::default();
             for l in 0..L {
-                let u = self.ws - sum_sq[l].sqrt();
+                let u = ws[l] - sum_sq[l].sqrt();
                 let gamma = yaw[l * n + t] * PI / 180.0;
                 let (sin_g, cos_g) = gamma.sin_cos();
                 let co = cos_g.abs(); // = cos(asin|sin γ|), §3.2
@@ -633,21 +654,22 @@ impl FarmFlow<'_> {
         farm
     }
 
-    /// For lane `l`: the deficit amplitude [m/s], the deflected cross-wind distance [m] and
-    /// the Gaussian's exponent factor -1/(2σ²), so that the deficit at cross-wind offset h
-    /// is amplitude·exp(factor·h²).
+    /// For lane `l` in free stream `ws`: the deficit amplitude [m/s], the deflected
+    /// cross-wind distance [m] and the Gaussian's exponent factor -1/(2σ²), so that the
+    /// deficit at cross-wind offset h is amplitude·exp(factor·h²).
     #[inline(always)]
     fn deficit_terms<const SERIES: bool, const L: usize>(
         &self,
         pair: &Pair,
         src: &Sources<L>,
         l: usize,
+        ws: f64,
     ) -> (f64, f64, f64) {
         let d = self.model.turbine.diameter;
         // §4: Gaussian deficit with Madsen's ct→a, capped at U∞ (ct = 0 gives 0).
         let sigma = self.k * pair.dw + src.eps_d[l];
         let inv_s2 = 1.0 / (sigma * sigma);
-        let amplitude = self.ws * (2.0 * madsen_a(src.ct[l] * (d * d / 8.0) * inv_s2)).min(1.0);
+        let amplitude = ws * (2.0 * madsen_a(src.ct[l] * (d * d / 8.0) * inv_s2)).min(1.0);
         // §5: positive yaw moves the wake to -hcw, i.e. the rotor sits at hcw + δ.
         let shift = if SERIES {
             deflection_series(pair, src.signed_alpha0[l], src.alpha0_sq[l])
@@ -667,28 +689,47 @@ impl FarmFlow<'_> {
         ct: &mut [f64],
         power: &mut [f64],
     ) -> f64 {
-        let s = &mut scratch.single;
-        let farm = match (self.model.rotor_average, self.series_valid) {
-            (RotorAverage::Centre, true) => self.sweep::<1, false, true>(yaw, s, ws_eff, ct, power),
-            (RotorAverage::Centre, false) => {
-                self.sweep::<1, false, false>(yaw, s, ws_eff, ct, power)
-            }
-            (RotorAverage::Gq4x4, true) => self.sweep::<1, true, true>(yaw, s, ws_eff, ct, power),
-            (RotorAverage::Gq4x4, false) => self.sweep::<1, true, false>(yaw, s, ws_eff, ct, power),
-        };
-        farm[0]
+        self.evaluate_one(yaw, self.ws, scratch, ws_eff, ct, power)
     }
 
-    /// Evaluates up to LANES configurations (`yaw` is rows×N) into rows×N outputs.
-    fn evaluate_group(
+    /// [`Self::evaluate_into`] in free stream `ws`.
+    fn evaluate_one(
         &self,
         yaw: &[f64],
+        ws: f64,
         scratch: &mut Scratch,
         ws_eff: &mut [f64],
         ct: &mut [f64],
         power: &mut [f64],
-        farm: &mut [f64],
-    ) {
+    ) -> f64 {
+        let ws = [ws];
+        let s = &mut scratch.single;
+        let farm = match (self.model.rotor_average, self.series_valid) {
+            (RotorAverage::Centre, true) => {
+                self.sweep::<1, false, true>(yaw, ws, s, ws_eff, ct, power)
+            }
+            (RotorAverage::Centre, false) => {
+                self.sweep::<1, false, false>(yaw, ws, s, ws_eff, ct, power)
+            }
+            (RotorAverage::Gq4x4, true) => {
+                self.sweep::<1, true, true>(yaw, ws, s, ws_eff, ct, power)
+            }
+            (RotorAverage::Gq4x4, false) => {
+                self.sweep::<1, true, false>(yaw, ws, s, ws_eff, ct, power)
+            }
+        };
+        farm[0]
+    }
+
+    /// Evaluates up to LANES configurations (`yaw` is rows×N, row r in free stream `ws[r]`)
+    /// into rows×N outputs.
+    fn evaluate_group(&self, yaw: &[f64], ws: &[f64], scratch: &mut Scratch, out: Outputs<'_>) {
+        let Outputs {
+            ws_eff,
+            ct,
+            power,
+            farm,
+        } = out;
         let n = self.n_turbines();
         let rows = yaw.len() / n;
         if !self.series_valid || rows == 1 {
@@ -696,8 +737,9 @@ impl FarmFlow<'_> {
             // range (rare): one at a time.
             for (r, f) in farm.iter_mut().enumerate() {
                 let span = r * n..(r + 1) * n;
-                *f = self.evaluate_into(
+                *f = self.evaluate_one(
                     &yaw[span.clone()],
+                    ws[r],
                     scratch,
                     &mut ws_eff[span.clone()],
                     &mut ct[span.clone()],
@@ -706,8 +748,17 @@ impl FarmFlow<'_> {
             }
             return;
         }
+        let mut lanes = [ws[rows - 1]; LANES];
+        lanes[..rows].copy_from_slice(ws);
         if rows == LANES {
-            farm.copy_from_slice(&self.sweep_lanes(yaw, &mut scratch.lanes, ws_eff, ct, power));
+            farm.copy_from_slice(&self.sweep_lanes(
+                yaw,
+                lanes,
+                &mut scratch.lanes,
+                ws_eff,
+                ct,
+                power,
+            ));
             return;
         }
         // A partial group: pad with copies of its last row.
@@ -721,7 +772,7 @@ impl FarmFlow<'_> {
         for r in rows..LANES {
             y.copy_within((rows - 1) * n..rows * n, r * n);
         }
-        let f = self.sweep_lanes(y, &mut scratch.lanes, w, c, p);
+        let f = self.sweep_lanes(y, lanes, &mut scratch.lanes, w, c, p);
         ws_eff.copy_from_slice(&w[..yaw.len()]);
         ct.copy_from_slice(&c[..yaw.len()]);
         power.copy_from_slice(&p[..yaw.len()]);
@@ -733,6 +784,7 @@ impl FarmFlow<'_> {
     fn sweep_lanes(
         &self,
         yaw: &[f64],
+        ws: [f64; LANES],
         sources: &mut Vec<Sources<LANES>>,
         ws_eff: &mut [f64],
         ct: &mut [f64],
@@ -747,9 +799,9 @@ impl FarmFlow<'_> {
                 // SAFETY: the CPU has the features the function is compiled for.
                 return unsafe {
                     if gq {
-                        simd::avx512::<true>(self, yaw, sources, ws_eff, ct, power)
+                        simd::avx512::<true>(self, yaw, ws, sources, ws_eff, ct, power)
                     } else {
-                        simd::avx512::<false>(self, yaw, sources, ws_eff, ct, power)
+                        simd::avx512::<false>(self, yaw, ws, sources, ws_eff, ct, power)
                     }
                 };
             }
@@ -757,17 +809,17 @@ impl FarmFlow<'_> {
                 // SAFETY: as above.
                 return unsafe {
                     if gq {
-                        simd::avx2::<true>(self, yaw, sources, ws_eff, ct, power)
+                        simd::avx2::<true>(self, yaw, ws, sources, ws_eff, ct, power)
                     } else {
-                        simd::avx2::<false>(self, yaw, sources, ws_eff, ct, power)
+                        simd::avx2::<false>(self, yaw, ws, sources, ws_eff, ct, power)
                     }
                 };
             }
         }
         if gq {
-            self.sweep::<LANES, true, true>(yaw, sources, ws_eff, ct, power)
+            self.sweep::<LANES, true, true>(yaw, ws, sources, ws_eff, ct, power)
         } else {
-            self.sweep::<LANES, false, true>(yaw, sources, ws_eff, ct, power)
+            self.sweep::<LANES, false, true>(yaw, ws, sources, ws_eff, ct, power)
         }
     }
 
@@ -775,6 +827,25 @@ impl FarmFlow<'_> {
     pub fn evaluate_batch(&self, yaw: &[f64]) -> Result<FlowBatch> {
         let n = self.n_turbines();
         let b = check_yaw_batch(yaw, n, yaw.len() / n.max(1))?;
+        self.evaluate_rows(yaw, &vec![self.ws; b])
+    }
+
+    /// Evaluates configuration r of `yaw` (B×N) in free stream `speeds[r]` instead of the
+    /// prepared speed: a preparation depends on direction and TI only, so the speeds of one
+    /// direction (an AEP's, a yaw table's) share it.
+    pub fn evaluate_speeds(&self, speeds: &[f64], yaw: &[f64]) -> Result<FlowBatch> {
+        let n = self.n_turbines();
+        check_yaw_batch(yaw, n, speeds.len())?;
+        for &ws in speeds {
+            limits::WIND_SPEED.check("ws", ws)?;
+        }
+        self.evaluate_rows(yaw, speeds)
+    }
+
+    /// The batch path of both: groups of LANES rows in parallel.
+    fn evaluate_rows(&self, yaw: &[f64], speeds: &[f64]) -> Result<FlowBatch> {
+        let n = self.n_turbines();
+        let b = speeds.len();
         let mut out = FlowBatch {
             n_turbines: n,
             ws_eff: vec![0.0; b * n],
@@ -784,12 +855,19 @@ impl FarmFlow<'_> {
         };
         let group = LANES * n;
         yaw.par_chunks(group)
+            .zip(speeds.par_chunks(LANES))
             .zip(out.ws_eff.par_chunks_mut(group))
             .zip(out.ct.par_chunks_mut(group))
             .zip(out.power.par_chunks_mut(group))
             .zip(out.farm_power.par_chunks_mut(LANES))
-            .for_each_init(Scratch::default, |scratch, ((((y, w), c), p), f)| {
-                self.evaluate_group(y, scratch, w, c, p, f);
+            .for_each_init(Scratch::default, |scratch, (((((y, s), w), c), p), f)| {
+                let out = Outputs {
+                    ws_eff: w,
+                    ct: c,
+                    power: p,
+                    farm: f,
+                };
+                self.evaluate_group(y, s, scratch, out);
             });
         Ok(out)
     }
@@ -810,24 +888,26 @@ mod simd {
     pub(super) unsafe fn avx512<const GQ: bool>(
         flow: &FarmFlow<'_>,
         yaw: &[f64],
+        ws: [f64; LANES],
         sources: &mut Vec<Sources<LANES>>,
         ws_eff: &mut [f64],
         ct: &mut [f64],
         power: &mut [f64],
     ) -> [f64; LANES] {
-        flow.sweep::<LANES, GQ, true>(yaw, sources, ws_eff, ct, power)
+        flow.sweep::<LANES, GQ, true>(yaw, ws, sources, ws_eff, ct, power)
     }
 
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn avx2<const GQ: bool>(
         flow: &FarmFlow<'_>,
         yaw: &[f64],
+        ws: [f64; LANES],
         sources: &mut Vec<Sources<LANES>>,
         ws_eff: &mut [f64],
         ct: &mut [f64],
         power: &mut [f64],
     ) -> [f64; LANES] {
-        flow.sweep::<LANES, GQ, true>(yaw, sources, ws_eff, ct, power)
+        flow.sweep::<LANES, GQ, true>(yaw, ws, sources, ws_eff, ct, power)
     }
 }
 
@@ -929,7 +1009,7 @@ mod tests {
             src: 0,
             dw,
             hcw: 0.0,
-            deflection: deflection_integrals(dw, 80.0),
+            deflection: deflection_integrals(&decays(dw, 80.0)),
         }
     }
 

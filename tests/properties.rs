@@ -71,6 +71,24 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(96))]
 
     #[test]
+    fn one_preparation_at_other_speeds_is_a_preparation_at_each((xy, yaw, wind) in farm(),
+            speeds in prop::collection::vec(0.5..30.0f64, 1..20)) {
+        // Bit for bit: the speeds are lanes of the same sweep, whatever their number.
+        for model in models() {
+            let prepared = model.prepare(&xy, wind).unwrap();
+            let rows: Vec<f64> = speeds.iter().flat_map(|_| yaw.iter().copied()).collect();
+            let batch = prepared.evaluate_speeds(&speeds, &rows).unwrap();
+            for (r, &ws) in speeds.iter().enumerate() {
+                let alone = flow(&model, &xy, &yaw, WindCondition { ws, ..wind });
+                let n = xy.len();
+                prop_assert_eq!(&batch.power[r * n..(r + 1) * n], &alone.power[..]);
+                prop_assert_eq!(&batch.ws_eff[r * n..(r + 1) * n], &alone.ws_eff[..]);
+                prop_assert_eq!(batch.farm_power[r], alone.farm_power[0]);
+            }
+        }
+    }
+
+    #[test]
     fn permuting_turbines_permutes_powers((xy, yaw, wind) in farm(), seed in any::<u64>()) {
         let n = xy.len();
         let mut perm: Vec<usize> = (0..n).collect();
