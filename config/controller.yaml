@@ -69,6 +69,7 @@ control:
     passes: [9, 4, 4]
     min_gain: 1.0e-6
     min_window: 0.5
+    warm_window: null     # first window half-width from the last decision [deg]; null: ±range
   # Farm-power evaluations per optimisation (reproducible; under direction uncertainty a
   # candidate costs one per direction); budget_seconds adds a wall-clock cap (then decisions
   # depend on machine speed).

@@ -62,6 +62,10 @@ pub enum Command {
     FarmPower(FarmPowerArgs),
     /// Optimise yaw for one wind condition and print the result.
     Optimise(OptimiseArgs),
+    /// Annual energy production over a site's wind rose, per sector and in total.
+    Aep(AepArgs),
+    /// The best offsets for each direction × speed bin, for steering from a table.
+    YawTable(YawTableArgs),
     /// Generate a random farm layout in one of PLayGen's styles, or a regular grid.
     Layout(LayoutArgs),
     /// Generate a training dataset (or one shard of it).
@@ -463,6 +467,96 @@ pub struct FarmPowerArgs {
     /// Surrogate model directory (with `--backend surrogate`).
     #[arg(long)]
     pub model: Option<PathBuf>,
+}
+
+#[derive(Args)]
+#[command(allow_negative_numbers = true)]
+pub struct AepArgs {
+    /// Layout file (YAML or CSV).
+    #[arg(long, default_value = "config/layouts/hornsrev1.yaml")]
+    pub layout: PathBuf,
+    /// Site file: the wind rose (docs/aep.md).
+    #[arg(long, default_value = "config/sites/hornsrev1.yaml")]
+    pub site: PathBuf,
+    /// Directions every this many degrees from 0, each standing for a bin as wide.
+    #[arg(long, default_value_t = 1.0)]
+    pub wd_step: f64,
+    /// Free-stream speeds `A..B` [m/s], every 1 m/s.
+    #[arg(long, default_value = "3..25", value_parser = parse_speeds)]
+    pub ws: Speeds,
+    /// Ambient turbulence intensity of every case, instead of the site's.
+    #[arg(long)]
+    pub ti: Option<f64>,
+    #[arg(long, value_enum, default_value = "niayifar")]
+    pub variant: Variant,
+    #[arg(long, value_enum, default_value = "gq4x4")]
+    pub rotor_average: RotorAverage,
+    /// Also the AEP steered by this yaw table (`wakesteer yaw-table`), and the uplift.
+    #[arg(long)]
+    pub yaw_table: Option<PathBuf>,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args)]
+#[command(allow_negative_numbers = true)]
+pub struct YawTableArgs {
+    /// Layout file (YAML or CSV).
+    #[arg(long, default_value = "config/layouts/hornsrev1.yaml")]
+    pub layout: PathBuf,
+    /// Free-stream speeds `A..B` [m/s], every 1 m/s.
+    #[arg(long, default_value = "4..12", value_parser = parse_speeds)]
+    pub ws: Speeds,
+    /// Directions every this many degrees from 0.
+    #[arg(long, default_value_t = 1.0)]
+    pub wd_step: f64,
+    /// Ambient turbulence intensity of every bin [-].
+    #[arg(long)]
+    pub ti: f64,
+    /// A robust table: maximise each bin's expected power over wd ~ N(bin, σ²) [deg].
+    #[arg(long)]
+    pub wd_std: Option<f64>,
+    /// Farm-power evaluations per bin.
+    #[arg(long, default_value_t = 2000)]
+    pub evaluations: u64,
+    /// Yaw bounds [deg].
+    #[arg(long, default_value_t = -30.0)]
+    pub yaw_min: f64,
+    #[arg(long, default_value_t = 30.0)]
+    pub yaw_max: f64,
+    #[arg(long, value_enum, default_value = "niayifar")]
+    pub variant: Variant,
+    #[arg(long, value_enum, default_value = "gq4x4")]
+    pub rotor_average: RotorAverage,
+    /// The table as JSON; its CSV goes beside it (the same name, `.csv`).
+    #[arg(short, long)]
+    pub output: PathBuf,
+}
+
+/// The speeds `--ws` names, in order [m/s].
+#[derive(Debug, Clone)]
+pub struct Speeds(pub Vec<f64>);
+
+/// `A..B` (inclusive, every 1 m/s from A) or `A`.
+fn parse_speeds(text: &str) -> Result<Speeds, String> {
+    let number = |t: &str| match t.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(format!("{t:?} is not a wind speed")),
+    };
+    let (a, b) = match text.split_once("..") {
+        Some((a, b)) => (number(a)?, number(b)?),
+        None => (number(text)?, number(text)?),
+    };
+    if a > b {
+        return Err(format!("{text:?}: the range runs backwards"));
+    }
+    if b - a >= 1_000.0 {
+        return Err(format!("{text:?}: more than 1000 speeds"));
+    }
+    // Whole steps from A, and B itself when the span is whole: no drift from adding 1s.
+    let steps = (b - a + 1e-9).floor() as usize;
+    Ok(Speeds((0..=steps).map(|i| a + i as f64).collect()))
 }
 
 #[derive(Clone, Copy, ValueEnum)]

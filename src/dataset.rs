@@ -538,11 +538,7 @@ impl Manifest {
 
     pub fn load(dir: &Path) -> Result<Self> {
         let path = dir.join("manifest.json");
-        let text = crate::error::read_file(&path)?;
-        let m: Manifest = serde_json::from_str(&text).map_err(|e| Error::Parse {
-            path: path.clone(),
-            reason: crate::error::quote_line(&e.to_string(), &text, Some(e.line())),
-        })?;
+        let m: Manifest = crate::error::read_json(&path)?;
         if m.format != FORMAT || m.format_version != FORMAT_VERSION {
             return Err(Error::Parse {
                 path,

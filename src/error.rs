@@ -94,6 +94,15 @@ pub fn read_yaml<T: serde::de::DeserializeOwned>(path: &std::path::Path) -> Resu
     })
 }
 
+/// Reads a JSON file into `T`; a syntax or schema error names the file and quotes its line.
+pub fn read_json<T: serde::de::DeserializeOwned>(path: &std::path::Path) -> Result<T> {
+    let text = read_file(path)?;
+    serde_json::from_str(&text).map_err(|e| Error::Parse {
+        path: path.to_owned(),
+        reason: quote_line(&e.to_string(), &text, Some(e.line())),
+    })
+}
+
 /// A parser's message with the line it points at (1-based) quoted after it.
 pub fn quote_line(message: &str, text: &str, line: Option<usize>) -> String {
     match line.and_then(|l| Some((l, text.lines().nth(l.checked_sub(1)?)?))) {

@@ -3,6 +3,7 @@
 //! The physics and models ([`turbine`], [`layout`], [`wake`]) know nothing of ROS; the
 //! [`objective`] trait is the seam every optimiser and controller works through.
 
+pub mod aep;
 pub mod control;
 pub mod dataset;
 pub mod error;
@@ -16,7 +17,9 @@ pub mod plot;
 pub mod report;
 pub mod ros;
 pub mod simulate;
+pub mod site;
 pub mod surrogate;
+pub mod table;
 pub mod wake;
 
 pub use error::{Error, Result};

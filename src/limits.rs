@@ -111,6 +111,8 @@ pub const WIND_DIRECTION: Interval = Interval::closed_open(0.0, 360.0);
 pub const TURBULENCE: Interval = Interval::open(0.0, 1.0);
 /// A yaw offset or yaw bound [deg]: at ±90° the rotor is edge-on to the wind.
 pub const YAW: Interval = Interval::open(-90.0, 90.0);
+/// A half-width of yaw [deg]: what the yaw range allows.
+pub const YAW_RANGE: Interval = Interval::open_closed(0.0, 90.0);
 /// Thrust coefficient [-]: momentum theory's limit; the Gaussian wake's β clamps at 0.899.
 pub const THRUST: Interval = Interval::closed(0.0, 1.0);
 /// A probability (GA crossover and mutation).

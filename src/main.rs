@@ -10,6 +10,7 @@ use anyhow::{bail, Context, Result};
 use clap::Parser;
 
 use args::*;
+use wakesteer::aep::{self, FlowCases};
 use wakesteer::control::config::{NodeConfig, ObjectiveConfig, ObjectiveKind};
 use wakesteer::dataset;
 use wakesteer::farm::layout::Layout;
@@ -19,8 +20,11 @@ use wakesteer::io::cases::{CaseFile, CaseModel};
 use wakesteer::objective::uncertainty::Uncertain;
 use wakesteer::optimise::{optimise_farm, Budget};
 use wakesteer::plant::{PlantConfig, WindSeries};
+use wakesteer::site::Site;
 use wakesteer::surrogate::evaluate::YawQualitySettings;
 use wakesteer::surrogate::Surrogate;
+use wakesteer::table::{self, TableSpec, YawTable};
+use wakesteer::wake::WakeModel;
 use wakesteer::{report, WindCondition};
 
 fn main() {
@@ -57,6 +61,8 @@ fn run(command: Command) -> Result<()> {
     match command {
         Command::FarmPower(args) => farm_power(args),
         Command::Optimise(args) => optimise(args),
+        Command::Aep(args) => aep(args),
+        Command::YawTable(args) => yaw_table(args),
         Command::Layout(args) => layout(args),
         Command::Datagen(args) => datagen(args),
         Command::DryRun(args) => dry_run(args),
@@ -149,6 +155,77 @@ fn farm_power(args: FarmPowerArgs) -> Result<()> {
     };
     let outputs = file.evaluate(&model)?;
     write_output(&args.output, &file.to_json(&outputs, model.engine()))
+}
+
+fn aep(args: AepArgs) -> Result<()> {
+    let (layout, turbine) = Layout::load_with_turbine(&args.layout)?;
+    let site = Site::load(&args.site)?;
+    let cases = FlowCases {
+        wd_step: args.wd_step,
+        speeds: args.ws.0,
+        ti: args.ti,
+    };
+    let table = match &args.yaw_table {
+        Some(path) => {
+            let table = YawTable::load(path)?;
+            table
+                .check_farm(&layout.ids())
+                .with_context(|| format!("{} against {}", path.display(), args.layout.display()))?;
+            Some(table)
+        }
+        None => None,
+    };
+    let model = WakeModel::new(turbine, args.variant, args.rotor_average);
+    let started = std::time::Instant::now();
+    let result = aep::aep(&model, &layout.positions(), &site, &cases, table.as_ref())?;
+    let seconds = started.elapsed().as_secs_f64();
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&result)?);
+    } else {
+        print!("{}", report::aep_table(&site, &result, seconds));
+    }
+    Ok(())
+}
+
+fn yaw_table(args: YawTableArgs) -> Result<()> {
+    table::check_output(&args.output)?;
+    let (layout, turbine) = Layout::load_with_turbine(&args.layout)?;
+    let spec = TableSpec {
+        wd_step: args.wd_step,
+        speeds: args.ws.0,
+        ti: args.ti,
+        bounds: (args.yaw_min, args.yaw_max),
+        wd_std: args.wd_std,
+        evaluations: args.evaluations,
+        variant: args.variant,
+        rotor_average: args.rotor_average,
+    };
+    spec.validate()?;
+    let progress = table::progress_path(&args.output);
+    let bins = spec.directions().len() * spec.speeds.len();
+    let bar = indicatif::ProgressBar::new(bins as u64).with_style(
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] {pos}/{len} bins ({per_sec}, eta {eta})",
+        )?
+        .progress_chars("=> "),
+    );
+    let started = std::time::Instant::now();
+    let made = table::make(
+        &turbine,
+        &layout.ids(),
+        &layout.positions(),
+        &spec,
+        &progress,
+        &|k| bar.set_position(k as u64),
+    )?;
+    bar.finish_and_clear();
+    made.save(&args.output)?;
+    std::fs::remove_file(&progress).with_context(|| format!("removing {}", progress.display()))?;
+    print!(
+        "{}",
+        report::table_made(&made, &args.output, started.elapsed().as_secs_f64())
+    );
+    Ok(())
 }
 
 fn optimise(args: OptimiseArgs) -> Result<()> {

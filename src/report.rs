@@ -4,6 +4,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use crate::aep::{Aep, Energy};
 use crate::control::dry_run::{predicted_gain, DryRunReport};
 use crate::control::replay::Report as ReplayReport;
 use crate::dataset::{Manifest, RunReport, Spec};
@@ -16,6 +17,8 @@ use crate::objective::{FarmModel, WindCondition};
 use crate::optimise::{FarmOutcome, Optimiser};
 use crate::simulate::seeds::{Evaluation, SeedsReport};
 use crate::simulate::Summary;
+use crate::site::Site;
+use crate::table::YawTable;
 use crate::wake::{RotorAverage, Variant, WakeModel};
 
 /// `farm-power` with no cases: Horns Rev 1 at 8 m/s from the west, each variant and rotor
@@ -411,4 +414,68 @@ pub fn replay_table(r: &ReplayReport, seconds: f64) -> String {
         }
     );
     s
+}
+
+/// `aep`: each site sector's energy and the total.
+pub fn aep_table(site: &Site, a: &Aep, seconds: f64) -> String {
+    let steered = a.total.aep_steered_gwh.is_some();
+    let mut s = format!(
+        "{} ({} sectors): {} flow cases in {seconds:.2} s\n{:>9} {:>10} {:>13} {:>10}",
+        site.name,
+        site.sector_count(),
+        a.flow_cases,
+        "sector",
+        "AEP GWh",
+        "no wakes GWh",
+        "wake loss"
+    );
+    if steered {
+        let _ = write!(s, " {:>12} {:>9}", "steered GWh", "uplift");
+    }
+    s.push('\n');
+    let row = |s: &mut String, label: String, e: &Energy| {
+        let _ = write!(
+            s,
+            "{label:>9} {:>10.3} {:>13.3} {:>8.2} %",
+            e.aep_gwh,
+            e.aep_no_wake_gwh,
+            e.wake_loss_pct()
+        );
+        if let (Some(gwh), Some(pct)) = (e.aep_steered_gwh, e.uplift_pct) {
+            let _ = write!(s, " {gwh:>12.3} {pct:>+7.2} %");
+        }
+        s.push('\n');
+    };
+    for sector in &a.sectors {
+        row(&mut s, format!("{:.0}°", sector.direction), &sector.energy);
+    }
+    row(&mut s, "total".into(), &a.total);
+    s
+}
+
+/// `yaw-table`: what was made and where it went.
+pub fn table_made(t: &YawTable, output: &Path, seconds: f64) -> String {
+    let gains: Vec<f64> = t.bins.iter().map(|b| 100.0 * b.gain).collect();
+    let mean = gains.iter().sum::<f64>() / gains.len() as f64;
+    let best = t
+        .bins
+        .iter()
+        .max_by(|a, b| a.gain.total_cmp(&b.gain))
+        .expect("a validated spec has bins");
+    format!(
+        "{} bins ({} directions × {} speeds, TI {}{}) in {seconds:.1} s; predicted gain over \
+         zero yaw: mean {mean:+.2} %, largest {:+.2} % at {}° {} m/s\nwrote {} and {}\n",
+        t.bins.len(),
+        t.spec.directions().len(),
+        t.spec.speeds.len(),
+        t.spec.ti,
+        t.spec
+            .wd_std
+            .map_or(String::new(), |s| format!(", robust over wd σ {s}°")),
+        100.0 * best.gain,
+        best.wd,
+        best.ws,
+        output.display(),
+        output.with_extension("csv").display()
+    )
 }

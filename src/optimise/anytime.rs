@@ -23,6 +23,9 @@ pub struct AnytimeSettings {
     pub min_gain: f64,
     /// The window half-width [deg] below which the search stops.
     pub min_window: f64,
+    /// The first window's half-width [deg] when warm-started; the bounds' half-range when
+    /// absent. A yaw table's bins start from their neighbour's optimum, a degree away.
+    pub warm_window: Option<f64>,
 }
 
 impl Default for AnytimeSettings {
@@ -31,6 +34,7 @@ impl Default for AnytimeSettings {
             passes: vec![9, 4, 4],
             min_gain: 1e-6,
             min_window: 0.5,
+            warm_window: None,
         }
     }
 }
@@ -48,6 +52,9 @@ impl AnytimeSettings {
             ));
         }
         limits::NON_NEGATIVE.check("min_gain", self.min_gain)?;
+        if let Some(w) = self.warm_window {
+            limits::YAW_RANGE.check("warm_window", w)?;
+        }
         // The window halves until below this: at 0 it never would be.
         limits::POSITIVE.check("min_window", self.min_window)
     }
@@ -66,7 +73,10 @@ pub(super) fn run(
     }
     search.evaluate(&seeds, 0)?;
     let (lo, hi) = search.bounds();
-    let mut window = (hi - lo) / 2.0;
+    let mut window = match (warm_start, s.warm_window) {
+        (Some(_), Some(w)) => w.min((hi - lo) / 2.0),
+        _ => (hi - lo) / 2.0,
+    };
     while !search.exhausted() && window >= s.min_window {
         let (start, before) = {
             let (y, p) = search.best();

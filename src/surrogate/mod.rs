@@ -36,7 +36,7 @@ use candle_core::{DType, Device, Tensor};
 use candle_nn::{VarBuilder, VarMap};
 use serde::{Deserialize, Serialize};
 
-use crate::error::{read_bytes, read_file, write_file, Error, Result};
+use crate::error::{read_bytes, read_json, write_file, Error, Result};
 use crate::farm::turbine::Turbine;
 use crate::objective::{
     check_power_batch, check_yaw_batch, FarmModel, FarmPower, WindCondition, WindFrame,
@@ -240,11 +240,7 @@ impl SurrogateConfig {
 
     pub fn load(dir: &Path) -> Result<Self> {
         let path = dir.join("config.json");
-        let config: SurrogateConfig =
-            serde_json::from_str(&read_file(&path)?).map_err(|e| Error::Parse {
-                path: path.clone(),
-                reason: e.to_string(),
-            })?;
+        let config: SurrogateConfig = read_json(&path)?;
         config.validate().map_err(|e| e.within(path.display()))?;
         Ok(config)
     }

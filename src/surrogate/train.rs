@@ -24,7 +24,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{candle_err, residual, Architecture, FarmGraph, Network, SurrogateConfig};
 use crate::dataset::{load_split, Sample};
-use crate::error::{read_file, write_file, Error, Result};
+use crate::error::{read_json, write_file, Error, Result};
 use crate::farm::playgen::Style;
 use crate::limits;
 use crate::wake::WakeModel;
@@ -640,10 +640,7 @@ fn adds_prior_power(config: &SurrogateConfig) -> bool {
 
 fn read_metrics(dir: &Path) -> Result<Metrics> {
     let path = dir.join("metrics.json");
-    serde_json::from_str(&read_file(&path)?).map_err(|e| Error::Parse {
-        path: path.clone(),
-        reason: e.to_string(),
-    })
+    read_json(&path)
 }
 
 /// A run that diverged: it stops before saving, so the last good checkpoint (if any) stays.

@@ -1,0 +1,205 @@
+//! Annual energy production over a site's wind climate, summed as PyWake's `aep()` sums it:
+//! over directions, speeds and turbines, power × the bin's probability ([`Site::probabilities`])
+//! × 8,760 hours. Each direction is one preparation of the wake model (it depends on
+//! direction and TI, not speed) and one batch over its speeds (two with a yaw table);
+//! directions run in parallel.
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::limits;
+use crate::objective::WindCondition;
+use crate::site::Site;
+use crate::table::YawTable;
+use crate::wake::WakeModel;
+
+/// PyWake's hours a year (`hours_pr_year = 24 * 365`).
+pub const HOURS_PER_YEAR: f64 = 24.0 * 365.0;
+
+/// Which flow cases an AEP sums over.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlowCases {
+    /// Directions 0, step, 2·step, … below 360 [deg]; each stands for a bin as wide.
+    pub wd_step: f64,
+    /// Free-stream speeds [m/s], increasing.
+    pub speeds: Vec<f64>,
+    /// The ambient TI of every case instead of the site's.
+    pub ti: Option<f64>,
+}
+
+impl Default for FlowCases {
+    /// PyWake's site defaults: every degree, 3 to 25 m/s at 1 m/s.
+    fn default() -> Self {
+        FlowCases {
+            wd_step: 1.0,
+            speeds: (3..=25).map(f64::from).collect(),
+            ti: None,
+        }
+    }
+}
+
+impl FlowCases {
+    pub fn validate(&self) -> Result<()> {
+        limits::Interval::open_closed(0.0, 360.0).check("wd_step", self.wd_step)?;
+        let steps = 360.0 / self.wd_step;
+        if (steps - steps.round()).abs() > 1e-9 {
+            return Err(Error::invalid(
+                "wd_step",
+                format!(
+                    "{} does not divide 360°: the bins would not close the circle",
+                    self.wd_step
+                ),
+            ));
+        }
+        limits::check_count("ws", self.speeds.len() as u64, 1, 1_000)?;
+        for (i, &ws) in self.speeds.iter().enumerate() {
+            limits::WIND_SPEED.check(format!("ws[{i}]"), ws)?;
+        }
+        if let Some(i) = self.speeds.windows(2).position(|w| w[1] <= w[0]) {
+            return Err(Error::invalid(
+                format!("ws[{}]", i + 1),
+                "speeds must increase",
+            ));
+        }
+        if let Some(ti) = self.ti {
+            limits::TURBULENCE.check("ti", ti)?;
+        }
+        Ok(())
+    }
+
+    /// The directions [deg].
+    pub fn directions(&self) -> Vec<f64> {
+        directions(self.wd_step)
+    }
+}
+
+/// 0, `step`, 2·`step`, … below 360 [deg], for a step that divides 360.
+pub fn directions(step: f64) -> Vec<f64> {
+    (0..(360.0 / step).round() as usize)
+        .map(|i| i as f64 * step)
+        .collect()
+}
+
+/// Energy of the farm in a year [GWh]: in its wakes unyawed, as if it had no wakes, and,
+/// with a yaw table, steered by it.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct Energy {
+    pub aep_gwh: f64,
+    pub aep_no_wake_gwh: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub aep_steered_gwh: Option<f64>,
+    /// What steering adds to the unyawed energy [%].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub uplift_pct: Option<f64>,
+}
+
+impl Energy {
+    /// The share of the wake-free energy the wakes take [%].
+    pub fn wake_loss_pct(&self) -> f64 {
+        100.0 * (1.0 - self.aep_gwh / self.aep_no_wake_gwh)
+    }
+
+    fn add(&mut self, other: Energy) {
+        self.aep_gwh += other.aep_gwh;
+        self.aep_no_wake_gwh += other.aep_no_wake_gwh;
+        if let Some(e) = other.aep_steered_gwh {
+            *self.aep_steered_gwh.get_or_insert(0.0) += e;
+        }
+    }
+
+    /// Sets the uplift once the sums are complete.
+    fn finish(mut self) -> Self {
+        self.uplift_pct = self
+            .aep_steered_gwh
+            .map(|e| 100.0 * (e / self.aep_gwh - 1.0));
+        self
+    }
+}
+
+/// One site sector's share: the directions nearest its centre.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SectorEnergy {
+    /// The sector's centre [deg].
+    pub direction: f64,
+    #[serde(flatten)]
+    pub energy: Energy,
+}
+
+/// An AEP: the total and each site sector's.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Aep {
+    #[serde(flatten)]
+    pub total: Energy,
+    pub wake_loss_pct: f64,
+    /// Directions × speeds summed.
+    pub flow_cases: usize,
+    pub sectors: Vec<SectorEnergy>,
+}
+
+/// The AEP of turbines at `xy` under `model` on `site` over `cases`: unyawed, and steered
+/// by `table` if one is given (its offsets interpolated to each case, [`YawTable::offsets`];
+/// its turbines must be the layout's: [`YawTable::check_farm`]).
+pub fn aep(
+    model: &WakeModel,
+    xy: &[[f64; 2]],
+    site: &Site,
+    cases: &FlowCases,
+    table: Option<&YawTable>,
+) -> Result<Aep> {
+    cases.validate()?;
+    site.validate()?;
+    let directions = cases.directions();
+    let speeds = &cases.speeds;
+    let n = xy.len();
+    let zero_yaw = vec![0.0; n * speeds.len()];
+    let free: Vec<f64> = speeds
+        .iter()
+        .map(|&ws| n as f64 * model.turbine.operating_point(ws, 1.0).power)
+        .collect();
+    let per_direction: Vec<Energy> = directions
+        .par_iter()
+        .map(|&wd| {
+            let ti = cases.ti.unwrap_or_else(|| site.ti(wd));
+            let flow = model.prepare(xy, WindCondition::new(speeds[0], wd, ti))?;
+            let farm = flow.evaluate_speeds(speeds, &zero_yaw)?.farm_power;
+            let p = site.probabilities(wd, cases.wd_step, speeds);
+            let gwh = |power: &[f64]| -> f64 {
+                power.iter().zip(&p).map(|(w, p)| w * p).sum::<f64>() * HOURS_PER_YEAR * 1e-9
+            };
+            let steered = match table {
+                Some(t) => {
+                    let yaw: Vec<f64> = speeds.iter().flat_map(|&ws| t.offsets(wd, ws)).collect();
+                    Some(gwh(&flow.evaluate_speeds(speeds, &yaw)?.farm_power))
+                }
+                None => None,
+            };
+            Ok(Energy {
+                aep_gwh: gwh(&farm),
+                aep_no_wake_gwh: gwh(&free),
+                aep_steered_gwh: steered,
+                uplift_pct: None,
+            })
+        })
+        .collect::<Result<_>>()?;
+    let mut sectors: Vec<SectorEnergy> = (0..site.sector_count())
+        .map(|i| SectorEnergy {
+            direction: site.sector_centre(i),
+            energy: Energy::default(),
+        })
+        .collect();
+    let mut total = Energy::default();
+    for (&wd, e) in directions.iter().zip(per_direction) {
+        sectors[site.sector_of(wd)].energy.add(e);
+        total.add(e);
+    }
+    for sector in &mut sectors {
+        sector.energy = sector.energy.finish();
+    }
+    Ok(Aep {
+        total: total.finish(),
+        wake_loss_pct: total.wake_loss_pct(),
+        flow_cases: directions.len() * speeds.len(),
+        sectors,
+    })
+}

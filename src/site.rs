@@ -1,0 +1,250 @@
+//! Wind climates: how often each wind blows at a site. A site is sectors centred at 0, w,
+//! 2w, … (w = 360° / their count), each with a frequency and a Weibull distribution of
+//! speed, and the ambient TI, as PyWake's `UniformWeibullSite` describes one (with its
+//! default nearest-sector lookup). [`Site::probabilities`] gives the probability of each
+//! direction × speed bin exactly as PyWake computes it, so that an AEP sums the same terms.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{read_yaml, Error, Result};
+use crate::limits;
+
+/// A site file (YAML), e.g. config/sites/hornsrev1.yaml.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Site {
+    pub name: String,
+    /// The ambient turbulence intensity: one for every flow case, or one per sector
+    /// (interpolated between sectors, see [`Site::ti`]).
+    pub ti: SiteTi,
+    pub sectors: Sectors,
+}
+
+/// Ambient TI [-], constant or per sector.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum SiteTi {
+    Constant(f64),
+    PerSector(Vec<f64>),
+}
+
+/// The sectors' columns, one value per sector, the first sector centred on north (0°).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sectors {
+    /// How often the wind comes from each sector, relative: divided by their sum.
+    pub frequency: Vec<f64>,
+    /// Weibull scale A [m/s].
+    pub weibull_a: Vec<f64>,
+    /// Weibull shape k [-].
+    pub weibull_k: Vec<f64>,
+}
+
+/// Weibull A above this is no wind climate on Earth [m/s].
+const WEIBULL_A: limits::Interval = limits::Interval::open_closed(0.0, 70.0);
+/// Weibull k: ~1.2 (gusty inland) to ~4 (trade winds); 20 is a spike.
+const WEIBULL_K: limits::Interval = limits::Interval::open_closed(0.0, 20.0);
+
+impl Site {
+    pub fn load(path: &Path) -> Result<Self> {
+        let site: Site = read_yaml(path)?;
+        site.validate().map_err(|e| e.within(path.display()))?;
+        Ok(site)
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        let s = &self.sectors;
+        let count = s.frequency.len();
+        limits::check_count("sectors.frequency", count as u64, 1, 360)?;
+        for (name, column) in [("weibull_a", &s.weibull_a), ("weibull_k", &s.weibull_k)] {
+            if column.len() != count {
+                return Err(Error::invalid(
+                    format!("sectors.{name}"),
+                    format!("{} values for {count} sectors", column.len()),
+                ));
+            }
+        }
+        for i in 0..count {
+            limits::NON_NEGATIVE.check(format!("sectors.frequency[{i}]"), s.frequency[i])?;
+            WEIBULL_A.check(format!("sectors.weibull_a[{i}]"), s.weibull_a[i])?;
+            WEIBULL_K.check(format!("sectors.weibull_k[{i}]"), s.weibull_k[i])?;
+        }
+        if s.frequency.iter().sum::<f64>() <= 0.0 {
+            return Err(Error::invalid(
+                "sectors.frequency",
+                "all zero: the wind never blows",
+            ));
+        }
+        match &self.ti {
+            SiteTi::Constant(ti) => limits::TURBULENCE.check("ti", *ti),
+            SiteTi::PerSector(ti) if ti.len() != count => Err(Error::invalid(
+                "ti",
+                format!("{} values for {count} sectors", ti.len()),
+            )),
+            SiteTi::PerSector(ti) => ti
+                .iter()
+                .enumerate()
+                .try_for_each(|(i, t)| limits::TURBULENCE.check(format!("ti[{i}]"), *t)),
+        }
+    }
+
+    pub fn sector_count(&self) -> usize {
+        self.sectors.frequency.len()
+    }
+
+    /// A sector's width [deg].
+    pub fn sector_width(&self) -> f64 {
+        360.0 / self.sector_count() as f64
+    }
+
+    /// The centre of sector `i` [deg].
+    pub fn sector_centre(&self, i: usize) -> f64 {
+        i as f64 * self.sector_width()
+    }
+
+    /// The sector whose centre is nearest `wd` (halfway rounds up, as PyWake's grid
+    /// interpolator does: 15° of twelve sectors is the 30° sector).
+    pub fn sector_of(&self, wd: f64) -> usize {
+        ((wd / self.sector_width() + 0.5).floor() as usize) % self.sector_count()
+    }
+
+    /// The ambient TI of wind from `wd`: per-sector values are interpolated linearly
+    /// between sector centres (PyWake reads TI linearly even where it reads the sectors'
+    /// frequency and Weibull nearest).
+    pub fn ti(&self, wd: f64) -> f64 {
+        match &self.ti {
+            SiteTi::Constant(ti) => *ti,
+            SiteTi::PerSector(ti) => {
+                let x = wd / self.sector_width();
+                let (i, f) = (x.floor(), x - x.floor());
+                let i = i as usize % ti.len();
+                ti[i] * (1.0 - f) + ti[(i + 1) % ti.len()] * f
+            }
+        }
+    }
+
+    /// The probability of each bin of `speeds` (see [`speed_bins`]) with the wind in the
+    /// `wd_bin`-degree bin around `wd`: the sector's frequency per degree times the bin's
+    /// width, times the sector's Weibull probability of the speed bin.
+    pub fn probabilities(&self, wd: f64, wd_bin: f64, speeds: &[f64]) -> Vec<f64> {
+        let s = &self.sectors;
+        let i = self.sector_of(wd);
+        // PyWake's operations, in its order: frequency / sector width * bin size.
+        let p_wd = s.frequency[i] / s.frequency.iter().sum::<f64>() / self.sector_width() * wd_bin;
+        let (a, k) = (s.weibull_a[i], s.weibull_k[i]);
+        speed_bins(speeds)
+            .into_iter()
+            .map(|(lower, upper)| p_wd * (weibull_cdf(upper, a, k) - weibull_cdf(lower, a, k)))
+            .collect()
+    }
+}
+
+/// The speed bins PyWake integrates over: each speed's bin reaches halfway to its
+/// neighbours, the ends as far out as the nearest neighbour is (clipped at 0); a lone speed's
+/// bin is 1 m/s wide. Returns (lower, upper) per speed.
+pub fn speed_bins(speeds: &[f64]) -> Vec<(f64, f64)> {
+    match speeds {
+        [] => vec![],
+        [ws] => vec![(ws - 0.5, ws + 0.5)],
+        _ => {
+            let half: Vec<f64> = speeds.windows(2).map(|w| (w[1] - w[0]) / 2.0).collect();
+            let last = speeds.len() - 1;
+            let mut edges = Vec::with_capacity(speeds.len() + 1);
+            edges.push(speeds[0] - half[0]);
+            edges.extend((0..last).map(|j| speeds[j] + half[j]));
+            edges.push(speeds[last] + half[last - 1]);
+            edges.iter_mut().for_each(|e| *e = e.max(0.0));
+            edges.windows(2).map(|e| (e[0], e[1])).collect()
+        }
+    }
+}
+
+/// The Weibull cumulative distribution, as PyWake writes it.
+fn weibull_cdf(ws: f64, a: f64, k: f64) -> f64 {
+    1.0 - (-(1.0 / a * ws).powf(k)).exp()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn site(count: usize) -> Site {
+        Site {
+            name: "test".into(),
+            ti: SiteTi::Constant(0.1),
+            sectors: Sectors {
+                frequency: (1..=count).map(|i| i as f64).collect(),
+                weibull_a: vec![9.0; count],
+                weibull_k: vec![2.0; count],
+            },
+        }
+    }
+
+    #[test]
+    fn directions_go_to_the_nearest_sector_and_halfway_rounds_up() {
+        let s = site(12);
+        assert_eq!(s.sector_of(0.0), 0);
+        assert_eq!(s.sector_of(14.9), 0);
+        assert_eq!(s.sector_of(15.0), 1);
+        assert_eq!(s.sector_of(344.9), 11);
+        assert_eq!(s.sector_of(345.0), 0);
+        assert_eq!(s.sector_of(359.0), 0);
+        assert_eq!(site(1).sector_of(200.0), 0);
+    }
+
+    #[test]
+    fn per_sector_ti_is_linear_between_centres_and_wraps() {
+        let mut s = site(4);
+        s.ti = SiteTi::PerSector(vec![0.1, 0.2, 0.3, 0.4]);
+        assert_eq!(s.ti(90.0), 0.2);
+        assert!((s.ti(45.0) - 0.15).abs() < 1e-15);
+        assert!((s.ti(315.0) - 0.25).abs() < 1e-15);
+    }
+
+    #[test]
+    fn speed_bins_meet_halfway_and_the_probabilities_sum_to_one() {
+        assert_eq!(
+            speed_bins(&[3.0, 4.0, 6.0]),
+            vec![(2.5, 3.5), (3.5, 5.0), (5.0, 7.0)]
+        );
+        assert_eq!(speed_bins(&[0.25, 1.0]), vec![(0.0, 0.625), (0.625, 1.375)]);
+        assert_eq!(speed_bins(&[8.0]), vec![(7.5, 8.5)]);
+        // Every degree, speeds to far beyond the Weibull tail: the whole year.
+        let s = site(12);
+        let speeds: Vec<f64> = (0..=60).map(f64::from).collect();
+        let total: f64 = (0..360)
+            .flat_map(|wd| s.probabilities(wd as f64, 1.0, &speeds))
+            .sum();
+        assert!((total - 1.0).abs() < 1e-12, "{total}");
+    }
+
+    #[test]
+    fn bad_sites_are_refused_by_name() {
+        let mut s = site(12);
+        s.sectors.weibull_k.pop();
+        assert!(s
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("sectors.weibull_k"));
+        let mut s = site(12);
+        s.sectors.frequency = vec![0.0; 12];
+        assert!(s
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("never blows"));
+        let mut s = site(12);
+        s.sectors.weibull_a[3] = f64::NAN;
+        assert!(s
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("weibull_a[3]"));
+        let mut s = site(12);
+        s.ti = SiteTi::PerSector(vec![0.1; 11]);
+        assert!(s.validate().unwrap_err().to_string().contains("11 values"));
+    }
+}

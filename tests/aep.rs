@@ -1,0 +1,214 @@
+//! Yaw tables and the AEP they steer: a table resumes to the same bins, reads back by
+//! interpolation, refuses what does not fit, and never loses energy against greedy on its
+//! own bins. (The unsteered AEP is checked against PyWake live: tests/python/test_aep_oracle.py.)
+
+mod common;
+
+use std::path::Path;
+
+use wakesteer::aep::{aep, FlowCases};
+use wakesteer::farm::turbine::Turbine;
+use wakesteer::site::{Sectors, Site, SiteTi};
+use wakesteer::table::{self, TableSpec, YawTable};
+use wakesteer::{RotorAverage, Variant, WakeModel};
+
+/// Four turbines 5 D apart in a west-east row, and a fifth off it.
+fn farm() -> (Vec<String>, Vec<[f64; 2]>) {
+    let xy = vec![
+        [0.0, 0.0],
+        [400.0, 0.0],
+        [800.0, 0.0],
+        [1200.0, 0.0],
+        [400.0, 600.0],
+    ];
+    ((1..=5).map(|i| format!("T{i}")).collect(), xy)
+}
+
+fn model() -> WakeModel {
+    WakeModel::new(Turbine::v80(), Variant::Niayifar, RotorAverage::Centre)
+}
+
+fn spec() -> TableSpec {
+    TableSpec {
+        wd_step: 30.0,
+        speeds: vec![7.0, 9.0],
+        ti: 0.06,
+        bounds: (-25.0, 25.0),
+        wd_std: None,
+        evaluations: 200,
+        variant: Variant::Niayifar,
+        rotor_average: RotorAverage::Centre,
+    }
+}
+
+fn make(spec: &TableSpec, progress: &Path) -> YawTable {
+    let (ids, xy) = farm();
+    table::make(&Turbine::v80(), &ids, &xy, spec, progress, &|_| {}).unwrap()
+}
+
+#[test]
+fn an_interrupted_table_resumes_to_the_same_bins() {
+    let dir = common::temp_dir("table-resume");
+    let whole = make(&spec(), &dir.join("whole.progress"));
+    assert_eq!(whole.bins.len(), 12 * 2);
+    whole.validate().unwrap();
+    // Steering pays along the row (wind from 270°), and never loses: zero yaw is tried.
+    let west = whole
+        .bins
+        .iter()
+        .find(|b| b.wd == 270.0 && b.ws == 7.0)
+        .unwrap();
+    assert!(west.gain > 0.01, "{west:?}");
+    assert!(whole.bins.iter().all(|b| b.gain >= 0.0));
+
+    // The progress file after the first five bins of the 7 m/s chain and two of 9 m/s, its
+    // last line cut short by the interruption.
+    let full = std::fs::read_to_string(dir.join("whole.progress")).unwrap();
+    let header = full.lines().next().unwrap();
+    let line = |wd: f64, ws: f64| {
+        let b = whole
+            .bins
+            .iter()
+            .find(|b| b.wd == wd && b.ws == ws)
+            .unwrap();
+        serde_json::to_string(b).unwrap()
+    };
+    let mut cut = format!("{header}\n");
+    for wd in [0.0, 30.0, 60.0, 90.0, 120.0] {
+        cut += &format!("{}\n", line(wd, 7.0));
+    }
+    cut += &format!("{}\n{}\n", line(0.0, 9.0), line(30.0, 9.0));
+    cut += &line(60.0, 9.0)[..20];
+    let resumed_at = dir.join("resumed.progress");
+    std::fs::write(&resumed_at, cut).unwrap();
+    let counted = std::sync::Mutex::new(Vec::new());
+    let (ids, xy) = farm();
+    let resumed = table::make(&Turbine::v80(), &ids, &xy, &spec(), &resumed_at, &|k| {
+        counted.lock().unwrap().push(k)
+    })
+    .unwrap();
+    assert_eq!(resumed, whole);
+    // It counted from the seven bins already made.
+    assert_eq!(counted.lock().unwrap()[0], 7);
+}
+
+#[test]
+fn a_progress_file_of_another_spec_is_refused() {
+    let dir = common::temp_dir("table-other");
+    let progress = dir.join("t.progress");
+    make(&spec(), &progress);
+    let other = TableSpec { ti: 0.08, ..spec() };
+    let (ids, xy) = farm();
+    let err = table::make(&Turbine::v80(), &ids, &xy, &other, &progress, &|_| {}).unwrap_err();
+    assert!(err.to_string().contains("another farm or spec"), "{err}");
+}
+
+#[test]
+fn offsets_interpolate_between_bins_and_wrap_at_north() {
+    let dir = common::temp_dir("table-offsets");
+    let t = make(&spec(), &dir.join("t.progress"));
+    let at = |wd: f64, ws: f64| t.bins.iter().find(|b| b.wd == wd && b.ws == ws).unwrap();
+    assert_eq!(t.offsets(270.0, 9.0), at(270.0, 9.0).yaw);
+    let between = t.offsets(285.0, 8.0);
+    let corners = [
+        at(270.0, 7.0),
+        at(270.0, 9.0),
+        at(300.0, 7.0),
+        at(300.0, 9.0),
+    ];
+    for (i, y) in between.iter().enumerate() {
+        let mean = corners.iter().map(|b| b.yaw[i]).sum::<f64>() / 4.0;
+        assert!((y - mean).abs() < 1e-12, "turbine {i}: {y} vs {mean}");
+    }
+    let wrapped = t.offsets(345.0, 7.0);
+    for (i, y) in wrapped.iter().enumerate() {
+        let mean = (at(330.0, 7.0).yaw[i] + at(0.0, 7.0).yaw[i]) / 2.0;
+        assert!((y - mean).abs() < 1e-12);
+    }
+    // No steering outside the speeds it was made for.
+    assert!(t.offsets(270.0, 6.9).iter().all(|&y| y == 0.0));
+    assert!(t.offsets(270.0, 9.1).iter().all(|&y| y == 0.0));
+}
+
+#[test]
+fn a_table_that_does_not_fit_is_refused_with_the_reason() {
+    let dir = common::temp_dir("table-refused");
+    let t = make(&spec(), &dir.join("t.progress"));
+    let (ids, _) = farm();
+    t.check_farm(&ids).unwrap();
+    let mut other = ids.clone();
+    other.swap(1, 2);
+    let err = t.check_farm(&other).unwrap_err().to_string();
+    assert!(err.contains("turbine 1 is \"T2\""), "{err}");
+    assert!(t
+        .check_farm(&ids[..4])
+        .unwrap_err()
+        .to_string()
+        .contains("5 turbines, the farm 4"));
+
+    let mut out = t.clone();
+    out.bins[3].yaw[0] = 40.0;
+    assert!(out
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("bins[3].yaw[0]"));
+    let mut missing = t.clone();
+    missing.bins.pop();
+    assert!(missing
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("23 bins for 12 directions"));
+    let mut swapped = t.clone();
+    swapped.bins.swap(0, 1);
+    assert!(swapped
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("bins[0]"));
+    assert!(table::check_output(&dir.join("t.csv")).is_err());
+
+    // Saved and loaded back, it is the same table.
+    let path = dir.join("t.json");
+    t.save(&path).unwrap();
+    assert_eq!(YawTable::load(&path).unwrap(), t);
+    let csv = std::fs::read_to_string(path.with_extension("csv")).unwrap();
+    assert!(csv.starts_with("wd,ws,gain_pct,T1,T2,T3,T4,T5\n"));
+    assert_eq!(csv.lines().count(), 1 + 24);
+}
+
+#[test]
+fn the_table_never_loses_energy_against_greedy_on_its_own_bins() {
+    let dir = common::temp_dir("table-aep");
+    let t = make(&spec(), &dir.join("t.progress"));
+    let site = Site {
+        name: "west".into(),
+        ti: SiteTi::Constant(0.06),
+        sectors: Sectors {
+            frequency: vec![1.0, 1.0, 1.0, 4.0],
+            weibull_a: vec![8.0; 4],
+            weibull_k: vec![2.0; 4],
+        },
+    };
+    let cases = FlowCases {
+        wd_step: 30.0,
+        speeds: vec![7.0, 9.0],
+        ti: None,
+    };
+    let (_, xy) = farm();
+    let steered = aep(&model(), &xy, &site, &cases, Some(&t)).unwrap();
+    let plain = aep(&model(), &xy, &site, &cases, None).unwrap();
+    assert_eq!(steered.total.aep_gwh, plain.total.aep_gwh);
+    assert!(plain.total.aep_steered_gwh.is_none());
+    for s in &steered.sectors {
+        let e = s.energy;
+        assert!(
+            e.aep_steered_gwh.unwrap() >= e.aep_gwh,
+            "sector {}",
+            s.direction
+        );
+    }
+    // The row's sector (west) gains.
+    assert!(steered.sectors[3].energy.uplift_pct.unwrap() > 0.5);
+}

@@ -1,0 +1,130 @@
+# aep, its site file and its yaw table; yaw-table and its progress file.
+- name: a site with a NaN Weibull scale
+  files: {s.yaml: "name: s\nti: 0.1\nsectors: {frequency: [1, 1], weibull_a: [.nan, 9], weibull_k: [2, 2]}\n"}
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, s.yaml, --wd-step, 90]
+  refuse: ['sectors.weibull_a[0]', 'NaN']
+- name: a site where the wind never blows
+  files: {s.yaml: "name: s\nti: 0.1\nsectors: {frequency: [0, 0], weibull_a: [9, 9], weibull_k: [2, 2]}\n"}
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, s.yaml, --wd-step, 90]
+  refuse: ['sectors.frequency', 'never blows']
+- name: a site with a negative frequency
+  files: {s.yaml: "name: s\nti: 0.1\nsectors: {frequency: [-1, 3], weibull_a: [9, 9], weibull_k: [2, 2]}\n"}
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, s.yaml, --wd-step, 90]
+  refuse: ['sectors.frequency[0]', '-1']
+- name: a site with more scales than sectors
+  files: {s.yaml: "name: s\nti: 0.1\nsectors: {frequency: [1, 1], weibull_a: [9, 9, 9], weibull_k: [2, 2]}\n"}
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, s.yaml, --wd-step, 90]
+  refuse: ['sectors.weibull_a', '3 values for 2 sectors']
+- name: a site with no sectors
+  files: {s.yaml: "name: s\nti: 0.1\nsectors: {frequency: [], weibull_a: [], weibull_k: []}\n"}
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, s.yaml, --wd-step, 90]
+  refuse: ['sectors.frequency', '0 is outside']
+- name: a site with 1000 sectors
+  files: {s.yaml: "name: s\nti: 0.1\nsectors: {frequency: [1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1], weibull_a: [9], weibull_k: [2]}\n"}
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, s.yaml]
+  refuse: ['sectors.frequency', '1000 is outside']
+- name: a site TI of 1.5
+  files: {s.yaml: "name: s\nti: 1.5\nsectors: {frequency: [1, 1], weibull_a: [9, 9], weibull_k: [2, 2]}\n"}
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, s.yaml, --wd-step, 90]
+  refuse: ['ti', '1.5']
+- name: a site with a TI per sector of the wrong length
+  files: {s.yaml: "name: s\nti: [0.1, 0.1, 0.1]\nsectors: {frequency: [1, 1], weibull_a: [9, 9], weibull_k: [2, 2]}\n"}
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, s.yaml, --wd-step, 90]
+  refuse: ['ti', '3 values for 2 sectors']
+- name: a site with a Weibull shape of 0
+  files: {s.yaml: "name: s\nti: 0.1\nsectors: {frequency: [1, 1], weibull_a: [9, 9], weibull_k: [0, 2]}\n"}
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, s.yaml, --wd-step, 90]
+  refuse: ['sectors.weibull_k[0]', '(0, 20]']
+- name: a site with an unknown key
+  files: {s.yaml: "name: s\nti: 0.1\nshear: 0.14\nsectors: {frequency: [1], weibull_a: [9], weibull_k: [2]}\n"}
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, s.yaml, --wd-step, 90]
+  refuse: ['s.yaml', 'unknown field `shear`']
+- name: no site file
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, nowhere.yaml]
+  refuse: ['nowhere.yaml', 'No such file']
+- name: direction step 0
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, '{root}/config/sites/hornsrev1.yaml', --wd-step, 0]
+  refuse: ['wd_step', '0']
+- name: direction step not dividing 360
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, '{root}/config/sites/hornsrev1.yaml', --wd-step, 7]
+  refuse: ['wd_step', 'does not divide 360']
+- name: direction step NaN
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, '{root}/config/sites/hornsrev1.yaml', --wd-step, nan]
+  refuse: ['wd_step', 'NaN']
+- name: speeds backwards
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, '{root}/config/sites/hornsrev1.yaml', --ws, '12..4']
+  refuse: ['ws', 'runs backwards']
+- name: speeds from zero
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, '{root}/config/sites/hornsrev1.yaml', --ws, '0..3']
+  refuse: ['ws[0]', '(0, 70]']
+- name: a billion speeds
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, '{root}/config/sites/hornsrev1.yaml', --ws, '1..1e9']
+  refuse: ['ws', 'more than 1000 speeds']
+- name: speeds not numbers
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, '{root}/config/sites/hornsrev1.yaml', --ws, 'a..b']
+  refuse: ['ws', 'not a wind speed']
+- name: TI override of 0
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, '{root}/config/sites/hornsrev1.yaml', --ti, 0]
+  refuse: ['ti', '(0, 1)']
+- name: a yaw table of another farm
+  files:
+    row.yaml: "turbine: {root}/config/turbines/v80.yaml\nturbines:\n  - {id: A, x: 0, y: 0}\n  - {id: B, x: 560, y: 0}\n"
+    t.json: '{"turbine_ids": ["A", "C"], "spec": {"wd_step": 180.0, "speeds": [8.0], "ti": 0.06, "bounds": [-30.0, 30.0], "wd_std": null, "evaluations": 10, "variant": "niayifar", "rotor_average": "gq4x4"}, "bins": [{"wd": 0.0, "ws": 8.0, "gain": 0.0, "yaw": [0.0, 0.0]}, {"wd": 180.0, "ws": 8.0, "gain": 0.0, "yaw": [0.0, 0.0]}]}'
+  args: [aep, --layout, row.yaml, --site, '{root}/config/sites/hornsrev1.yaml', --yaw-table, t.json]
+  refuse: ['t.json', 'turbine 1 is "C", the farm''s is "B"']
+- name: a yaw table with an offset beyond its bounds
+  files:
+    row.yaml: "turbine: {root}/config/turbines/v80.yaml\nturbines:\n  - {id: A, x: 0, y: 0}\n  - {id: B, x: 560, y: 0}\n"
+    t.json: '{"turbine_ids": ["A", "B"], "spec": {"wd_step": 180.0, "speeds": [8.0], "ti": 0.06, "bounds": [-30.0, 30.0], "wd_std": null, "evaluations": 10, "variant": "niayifar", "rotor_average": "gq4x4"}, "bins": [{"wd": 0.0, "ws": 8.0, "gain": 0.0, "yaw": [45.0, 0.0]}, {"wd": 180.0, "ws": 8.0, "gain": 0.0, "yaw": [0.0, 0.0]}]}'
+  args: [aep, --layout, row.yaml, --site, '{root}/config/sites/hornsrev1.yaml', --yaw-table, t.json]
+  refuse: ['t.json', 'bins[0].yaw[0]', '45']
+- name: a yaw table missing a bin
+  files:
+    row.yaml: "turbine: {root}/config/turbines/v80.yaml\nturbines:\n  - {id: A, x: 0, y: 0}\n  - {id: B, x: 560, y: 0}\n"
+    t.json: '{"turbine_ids": ["A", "B"], "spec": {"wd_step": 180.0, "speeds": [8.0], "ti": 0.06, "bounds": [-30.0, 30.0], "wd_std": null, "evaluations": 10, "variant": "niayifar", "rotor_average": "gq4x4"}, "bins": [{"wd": 0.0, "ws": 8.0, "gain": 0.0, "yaw": [0.0, 0.0]}]}'
+  args: [aep, --layout, row.yaml, --site, '{root}/config/sites/hornsrev1.yaml', --yaw-table, t.json]
+  refuse: ['t.json', '1 bins for 2 directions']
+- name: a yaw table that is not JSON
+  files:
+    t.json: 'wd,ws,gain_pct,A,B'
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, '{root}/config/sites/hornsrev1.yaml', --yaw-table, t.json]
+  refuse: ['t.json', 'expected value']
+- name: a two-turbine row on a one-sector site
+  files:
+    row.yaml: "turbine: {root}/config/turbines/v80.yaml\nturbines:\n  - {id: A, x: 0, y: 0}\n  - {id: B, x: 560, y: 0}\n"
+    s.yaml: "name: one\nti: 0.06\nsectors: {frequency: [1], weibull_a: [9], weibull_k: [2]}\n"
+  args: [aep, --layout, row.yaml, --site, s.yaml, --wd-step, 90, --json]
+  answer: '"aep_no_wake_gwh"'
+- name: a yaw table written as CSV
+  args: [yaw-table, --layout, '{root}/config/layouts/hornsrev1.yaml', --ti, 0.06, -o, t.csv]
+  refuse: ['t.csv', 'written as .json']
+- name: a yaw table into no folder
+  args: [yaw-table, --layout, '{root}/config/layouts/hornsrev1.yaml', --ti, 0.06, -o, nowhere/t.json]
+  refuse: ['nowhere', 'no folder']
+- name: a yaw table at TI 2
+  args: [yaw-table, --layout, '{root}/config/layouts/hornsrev1.yaml', --ti, 2, -o, t.json]
+  refuse: ['ti', '(0, 1)']
+- name: a yaw table of no evaluations
+  args: [yaw-table, --layout, '{root}/config/layouts/hornsrev1.yaml', --ti, 0.06, --evaluations, 0, -o, t.json]
+  refuse: ['evaluations', '0 is outside']
+- name: a yaw table bounded beyond 90 degrees
+  args: [yaw-table, --layout, '{root}/config/layouts/hornsrev1.yaml', --ti, 0.06, --yaw-min, -120, -o, t.json]
+  refuse: ['yaw_min', '-120']
+- name: a robust yaw table of 40 degrees' spread
+  args: [yaw-table, --layout, '{root}/config/layouts/hornsrev1.yaml', --ti, 0.06, --wd-std, 40, -o, t.json]
+  refuse: ['wd_std', '40']
+- name: a yaw table over another spec's progress
+  files:
+    .t.json.progress: '{"turbine_ids": ["A"], "spec": {"wd_step": 180.0, "speeds": [8.0], "ti": 0.06, "bounds": [-30.0, 30.0], "wd_std": null, "evaluations": 10, "variant": "niayifar", "rotor_average": "gq4x4"}}'
+  args: [yaw-table, --layout, '{root}/config/layouts/hornsrev1.yaml', --ti, 0.06, -o, t.json]
+  refuse: ['.t.json.progress', 'another farm or spec']
+- name: a yaw table over a damaged progress file
+  files:
+    .t.json.progress: 'not json'
+  args: [yaw-table, --layout, '{root}/config/layouts/hornsrev1.yaml', --ti, 0.06, -o, t.json]
+  refuse: ['.t.json.progress', 'not a yaw-table progress file']
+- name: a small yaw table
+  files:
+    row.yaml: "turbine: {root}/config/turbines/v80.yaml\nturbines:\n  - {id: A, x: 0, y: 0}\n  - {id: B, x: 560, y: 0}\n"
+  args: [yaw-table, --layout, row.yaml, --ws, '8..9', --wd-step, 90, --ti, 0.06, --evaluations, 40, -o, t.json]
+  answer: '8 bins (4 directions × 2 speeds'
