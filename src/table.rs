@@ -5,7 +5,8 @@
 //! appended to a progress file as they come, so that an interrupted run resumes where it
 //! stopped and ends with the same table.
 
-use std::io::{BufRead, Write};
+use std::collections::HashMap;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
@@ -132,14 +133,19 @@ pub fn make(
         turbine_ids: ids.to_vec(),
         spec: spec.clone(),
     };
-    let finished = read_progress(progress, &header)?;
+    let Progress {
+        bins: finished,
+        kept,
+    } = read_progress(progress, &header)?;
     let file = std::fs::OpenOptions::new()
         .create(true)
         .append(true)
         .open(progress)
         .map_err(Error::io(progress))?;
+    // A cut-off line would run into the next one appended.
+    file.set_len(kept).map_err(Error::io(progress))?;
     let log = Mutex::new(std::io::BufWriter::new(file));
-    if finished.is_empty() {
+    if kept == 0 {
         let line = serde_json::to_string(&header).expect("serialisable");
         append(&log, &line, progress)?;
     }
@@ -237,24 +243,31 @@ fn append(log: &Mutex<std::io::BufWriter<std::fs::File>>, line: &str, path: &Pat
         .map_err(Error::io(path))
 }
 
-/// The bins a progress file holds for `header`; none when there is no file. A file for
-/// another farm or spec is refused rather than overwritten: it is someone's hours of work.
-/// A last line cut short by an interruption is dropped (that bin is made again).
-fn read_progress(
-    path: &Path,
-    header: &ProgressHeader,
-) -> Result<std::collections::HashMap<(u64, u64), Bin>> {
-    let mut bins = std::collections::HashMap::new();
+/// What a progress file holds for `header`: its bins, and how many of its bytes are whole
+/// lines worth keeping (0 when there is no file, or not even its header survived). A file
+/// for another farm or spec is refused rather than overwritten: it is someone's hours of
+/// work. A line cut short by an interruption, and anything after it, is dropped (those bins
+/// are made again).
+fn read_progress(path: &Path, header: &ProgressHeader) -> Result<Progress> {
+    let mut bins = HashMap::new();
     if !path.exists() {
-        return Ok(bins);
+        return Ok(Progress { bins, kept: 0 });
     }
-    let file = std::fs::File::open(path).map_err(Error::io(path))?;
-    let mut lines = std::io::BufReader::new(file).lines();
-    let first = match lines.next() {
-        Some(line) => line.map_err(Error::io(path))?,
-        None => return Ok(bins),
+    let text = std::fs::read_to_string(path).map_err(Error::io(path))?;
+    // Only lines ended by a newline are whole.
+    let mut lines = text.split_inclusive('\n').filter(|l| l.ends_with('\n'));
+    let Some(first) = lines.next() else {
+        // Nothing whole: the start of this header, cut off, or somebody else's file.
+        let ours = serde_json::to_string(header).expect("serialisable");
+        if !ours.starts_with(&text) {
+            return Err(Error::Parse {
+                path: path.to_owned(),
+                reason: "not a yaw-table progress file for this table: remove it".into(),
+            });
+        }
+        return Ok(Progress { bins, kept: 0 });
     };
-    let theirs: ProgressHeader = serde_json::from_str(&first).map_err(|e| Error::Parse {
+    let theirs: ProgressHeader = serde_json::from_str(first).map_err(|e| Error::Parse {
         path: path.to_owned(),
         reason: format!("not a yaw-table progress file: {e}"),
     })?;
@@ -264,16 +277,26 @@ fn read_progress(
             reason: "holds bins of another farm or spec: remove it to start afresh".into(),
         });
     }
+    let mut kept = first.len();
     for line in lines {
-        let line = line.map_err(Error::io(path))?;
-        match serde_json::from_str::<Bin>(&line) {
+        match serde_json::from_str::<Bin>(line) {
             Ok(bin) if bin.yaw.len() == header.turbine_ids.len() => {
                 bins.insert(key(bin.wd, bin.ws), bin);
+                kept += line.len();
             }
             _ => break,
         }
     }
-    Ok(bins)
+    Ok(Progress {
+        bins,
+        kept: kept as u64,
+    })
+}
+
+/// The bins read back, by [`key`], and the bytes of whole lines they came from.
+struct Progress {
+    bins: HashMap<(u64, u64), Bin>,
+    kept: u64,
 }
 
 impl YawTable {

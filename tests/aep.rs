@@ -88,8 +88,31 @@ fn an_interrupted_table_resumes_to_the_same_bins() {
     })
     .unwrap();
     assert_eq!(resumed, whole);
-    // It counted from the seven bins already made.
+    // It counted from the seven bins already made, and cut the broken line off before
+    // appending: the file now holds every bin, so a third run makes none.
     assert_eq!(counted.lock().unwrap()[0], 7);
+    let again = std::sync::Mutex::new(Vec::new());
+    let third = table::make(&Turbine::v80(), &ids, &xy, &spec(), &resumed_at, &|k| {
+        again.lock().unwrap().push(k)
+    })
+    .unwrap();
+    assert_eq!(third, whole);
+    assert_eq!(*again.lock().unwrap(), vec![24]);
+
+    // Stopped after its header alone: the header is not written twice.
+    let header_only = dir.join("header.progress");
+    std::fs::write(&header_only, format!("{header}\n")).unwrap();
+    assert_eq!(make(&spec(), &header_only), whole);
+    assert_eq!(make(&spec(), &header_only), whole);
+    let lines = std::fs::read_to_string(&header_only)
+        .unwrap()
+        .lines()
+        .count();
+    assert_eq!(lines, 1 + 24, "one header and each bin once");
+    // Stopped while writing its header: made afresh.
+    let cut_header = dir.join("cut-header.progress");
+    std::fs::write(&cut_header, &header[..30]).unwrap();
+    assert_eq!(make(&spec(), &cut_header), whole);
 }
 
 #[test]

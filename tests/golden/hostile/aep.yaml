@@ -115,7 +115,7 @@
   refuse: ['wd_std', '40']
 - name: a yaw table over another spec's progress
   files:
-    .t.json.progress: '{"turbine_ids": ["A"], "spec": {"wd_step": 180.0, "speeds": [8.0], "ti": 0.06, "bounds": [-30.0, 30.0], "wd_std": null, "evaluations": 10, "variant": "niayifar", "rotor_average": "gq4x4"}}'
+    .t.json.progress: "{\"turbine_ids\": [\"A\"], \"spec\": {\"wd_step\": 180.0, \"speeds\": [8.0], \"ti\": 0.06, \"bounds\": [-30.0, 30.0], \"wd_std\": null, \"evaluations\": 10, \"variant\": \"niayifar\", \"rotor_average\": \"gq4x4\"}}\n"
   args: [yaw-table, --layout, '{root}/config/layouts/hornsrev1.yaml', --ti, 0.06, -o, t.json]
   refuse: ['.t.json.progress', 'another farm or spec']
 - name: a yaw table over a damaged progress file
