@@ -497,6 +497,9 @@ pub struct AepArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Draw each sector's AEP as a rose to this PNG (steered in red, with a table).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -532,6 +535,9 @@ pub struct YawTableArgs {
     /// The table as JSON; its CSV goes beside it (the same name, `.csv`).
     #[arg(short, long)]
     pub output: PathBuf,
+    /// Draw each bin's predicted gain over direction × speed to this PNG.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
 }
 
 /// The speeds `--ws` names, in order [m/s].

@@ -158,6 +158,7 @@ fn farm_power(args: FarmPowerArgs) -> Result<()> {
 }
 
 fn aep(args: AepArgs) -> Result<()> {
+    check_outputs([&args.plot])?;
     let (layout, turbine) = Layout::load_with_turbine(&args.layout)?;
     let site = Site::load(&args.site)?;
     let cases = FlowCases {
@@ -184,11 +185,41 @@ fn aep(args: AepArgs) -> Result<()> {
     } else {
         print!("{}", report::aep_table(&site, &result, seconds));
     }
+    if let Some(path) = &args.plot {
+        let sectors: Vec<(f64, f64)> = result
+            .sectors
+            .iter()
+            .map(|s| (s.direction, s.energy.aep_gwh))
+            .collect();
+        let steered: Option<Vec<f64>> = result
+            .sectors
+            .iter()
+            .map(|s| s.energy.aep_steered_gwh)
+            .collect();
+        let title = match result.total.aep_steered_gwh {
+            Some(steered) => format!(
+                "{}: AEP per sector, {:.1} GWh; red: steered by the table, {steered:.1} GWh",
+                site.name, result.total.aep_gwh
+            ),
+            None => format!(
+                "{}: AEP per sector, {:.1} GWh",
+                site.name, result.total.aep_gwh
+            ),
+        };
+        wakesteer::plot::RoseFigure {
+            title: &title,
+            sectors: &sectors,
+            outline: steered.as_deref(),
+            unit: "GWh",
+        }
+        .save(path)?;
+    }
     Ok(())
 }
 
 fn yaw_table(args: YawTableArgs) -> Result<()> {
     table::check_output(&args.output)?;
+    check_outputs([&args.plot])?;
     let (layout, turbine) = Layout::load_with_turbine(&args.layout)?;
     let spec = TableSpec {
         wd_step: args.wd_step,
@@ -225,6 +256,17 @@ fn yaw_table(args: YawTableArgs) -> Result<()> {
         "{}",
         report::table_made(&made, &args.output, started.elapsed().as_secs_f64())
     );
+    if let Some(path) = &args.plot {
+        let gains: Vec<f64> = made.bins.iter().map(|b| 100.0 * b.gain).collect();
+        wakesteer::plot::BinMapFigure {
+            title: "predicted gain over zero yaw",
+            directions: &made.spec.directions(),
+            speeds: &made.spec.speeds,
+            values: &gains,
+            unit: "%",
+        }
+        .save(path)?;
+    }
     Ok(())
 }
 

@@ -235,3 +235,60 @@ fn the_table_never_loses_energy_against_greedy_on_its_own_bins() {
     // The row's sector (west) gains.
     assert!(steered.sectors[3].energy.uplift_pct.unwrap() > 0.5);
 }
+
+#[test]
+fn the_commands_draw_their_figures() {
+    let dir = common::temp_dir("table-figures");
+    let row = dir.join("row.yaml");
+    std::fs::write(
+        &row,
+        format!(
+            "turbine: {}/config/turbines/v80.yaml\nturbines:\n  - {{id: A, x: 0, y: 0}}\n  - {{id: B, x: 560, y: 0}}\n",
+            env!("CARGO_MANIFEST_DIR")
+        ),
+    )
+    .unwrap();
+    let (table, map, rose) = (
+        dir.join("t.json"),
+        dir.join("map.png"),
+        dir.join("rose.png"),
+    );
+    let layout = ["--layout", row.to_str().unwrap()];
+    let mut args = vec![
+        "yaw-table",
+        "--ws",
+        "8..9",
+        "--wd-step",
+        "90",
+        "--ti",
+        "0.06",
+    ];
+    args.extend(layout);
+    args.extend([
+        "--evaluations",
+        "40",
+        "-o",
+        table.to_str().unwrap(),
+        "--plot",
+        map.to_str().unwrap(),
+    ]);
+    common::wakesteer_ok(&args);
+    let site = format!("{}/config/sites/hornsrev1.yaml", env!("CARGO_MANIFEST_DIR"));
+    let mut args = vec![
+        "aep",
+        "--site",
+        &site,
+        "--wd-step",
+        "90",
+        "--yaw-table",
+        table.to_str().unwrap(),
+    ];
+    args.extend(layout);
+    args.extend(["--plot", rose.to_str().unwrap()]);
+    let out = String::from_utf8(common::wakesteer_ok(&args)).unwrap();
+    assert!(out.contains("steered GWh"), "{out}");
+    for png in [map, rose] {
+        let bytes = std::fs::read(&png).unwrap();
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{}", png.display());
+    }
+}

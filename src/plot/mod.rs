@@ -1,5 +1,6 @@
-//! PNG figures: farms with yawed rotors, convergence curves. Rendered with plotters' bitmap
-//! backend and an embedded DejaVu Sans (no system font or library needed).
+//! PNG figures: farms with yawed rotors, convergence curves, energy roses and bin maps,
+//! rendered with plotters' bitmap backend and an embedded DejaVu Sans (no system font or
+//! library needed).
 
 use std::path::Path;
 use std::sync::Once;
@@ -371,6 +372,158 @@ impl AttentionFigure<'_> {
         }
         chart.draw_series(pts.iter().map(|p| Circle::new(*p, 4, BLUE.filled())))?;
         draw_wind_arrow(&mut chart, self.wd, half)?;
+        Ok(())
+    }
+}
+
+/// A rose of one value per direction sector (energy, say): a wedge per sector from north,
+/// clockwise, its radius the value; `outline`, where given, a second value per sector drawn
+/// as a red edge on each wedge (the same with steering).
+pub struct RoseFigure<'a> {
+    pub title: &'a str,
+    /// Each sector's centre [deg, from north] and value.
+    pub sectors: &'a [(f64, f64)],
+    pub outline: Option<&'a [f64]>,
+    /// What the radius measures, with its unit.
+    pub unit: &'a str,
+}
+
+impl RoseFigure<'_> {
+    pub fn save(&self, path: &Path) -> Result<()> {
+        crate::error::check_output(path)?;
+        ensure_font();
+        let root = BitMapBackend::new(path, (900, 900)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
+        self.draw(&root).map_err(|e| plot_err(path, e))?;
+        root.present().map_err(|e| plot_err(path, e))?;
+        Ok(())
+    }
+
+    fn draw<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        let largest = self
+            .sectors
+            .iter()
+            .map(|s| s.1)
+            .chain(self.outline.into_iter().flatten().copied())
+            .fold(0.0f64, f64::max)
+            .max(f64::MIN_POSITIVE);
+        let half = 1.15 * largest;
+        let mut chart = ChartBuilder::on(area)
+            .caption(self.title, ("sans-serif", 20))
+            .margin(15)
+            .build_cartesian_2d(-half..half, -half..half)?;
+        let width = 360.0 / self.sectors.len() as f64;
+        // From north, clockwise: east is +x.
+        let at = |deg: f64, r: f64| (r * deg.to_radians().sin(), r * deg.to_radians().cos());
+        let wedge = |centre: f64, r: f64| -> Vec<(f64, f64)> {
+            let mut points = vec![(0.0, 0.0)];
+            points.extend((0..=16).map(|k| at(centre - width / 2.0 + width * k as f64 / 16.0, r)));
+            points
+        };
+        for ring in 1..=4 {
+            let r = largest * ring as f64 / 4.0;
+            let circle: Vec<(f64, f64)> = (0..=72).map(|k| at(5.0 * k as f64, r)).collect();
+            chart.draw_series(LineSeries::new(circle, BLACK.mix(0.2)))?;
+            chart.draw_series(std::iter::once(Text::new(
+                format!("{r:.0} {}", self.unit),
+                at(0.0, r),
+                ("sans-serif", 13),
+            )))?;
+        }
+        for &(centre, value) in self.sectors {
+            chart.draw_series(std::iter::once(Polygon::new(
+                wedge(centre, value),
+                RGBColor(70, 130, 180).mix(0.6).filled(),
+            )))?;
+            chart.draw_series(std::iter::once(Text::new(
+                format!("{centre:.0}°"),
+                at(centre, 1.07 * largest),
+                ("sans-serif", 14),
+            )))?;
+        }
+        if let Some(outline) = self.outline {
+            for (&(centre, _), &value) in self.sectors.iter().zip(outline) {
+                let mut edge = wedge(centre, value);
+                edge.push((0.0, 0.0));
+                chart.draw_series(LineSeries::new(edge, RED.stroke_width(2)))?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A map over direction × speed bins, one cell a bin, its colour the value (white at 0 to
+/// dark blue at the largest; negative values red).
+pub struct BinMapFigure<'a> {
+    pub title: &'a str,
+    /// Bin centres: directions [deg] evenly spaced, speeds [m/s].
+    pub directions: &'a [f64],
+    pub speeds: &'a [f64],
+    /// One value per bin, direction-major (all speeds of the first direction first).
+    pub values: &'a [f64],
+    /// What the colour measures, with its unit.
+    pub unit: &'a str,
+}
+
+impl BinMapFigure<'_> {
+    pub fn save(&self, path: &Path) -> Result<()> {
+        crate::error::check_output(path)?;
+        ensure_font();
+        let root = BitMapBackend::new(path, (1400, 600)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
+        self.draw(&root).map_err(|e| plot_err(path, e))?;
+        root.present().map_err(|e| plot_err(path, e))?;
+        Ok(())
+    }
+
+    fn draw<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        let largest = self.values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let step = 360.0 / self.directions.len() as f64;
+        let (lo, hi) = (self.speeds[0], self.speeds[self.speeds.len() - 1]);
+        let half_speed = match self.speeds {
+            [_, second, ..] => (second - lo) / 2.0,
+            _ => 0.5,
+        };
+        let mut chart = ChartBuilder::on(area)
+            .caption(
+                format!("{} (darkest: {largest:.2} {})", self.title, self.unit),
+                ("sans-serif", 20),
+            )
+            .margin(15)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0.0..360.0, lo - half_speed..hi + half_speed)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("wind direction [deg]")
+            .y_desc("wind speed [m/s]")
+            .label_style(("sans-serif", 14))
+            .draw()?;
+        let speeds = self.speeds.len();
+        chart.draw_series(self.values.iter().enumerate().map(|(k, &v)| {
+            let (wd, ws) = (self.directions[k / speeds], self.speeds[k % speeds]);
+            let shade =
+                |x: f64| (255.0 * (1.0 - (x / largest.max(f64::MIN_POSITIVE)).min(1.0))) as u8;
+            let colour = if v >= 0.0 {
+                RGBColor(shade(v), shade(v), 255 - (255 - shade(v)) / 3)
+            } else {
+                RGBColor(255, shade(-v), shade(-v))
+            };
+            Rectangle::new(
+                [
+                    (wd - step / 2.0, ws - half_speed),
+                    (wd + step / 2.0, ws + half_speed),
+                ],
+                colour.filled(),
+            )
+        }))?;
         Ok(())
     }
 }

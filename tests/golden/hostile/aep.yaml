@@ -95,6 +95,12 @@
     s.yaml: "name: one\nti: 0.06\nsectors: {frequency: [1], weibull_a: [9], weibull_k: [2]}\n"
   args: [aep, --layout, row.yaml, --site, s.yaml, --wd-step, 90, --json]
   answer: '"aep_no_wake_gwh"'
+- name: a rose drawn into no folder
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, '{root}/config/sites/hornsrev1.yaml', --plot, nowhere/rose.png]
+  refuse: ['nowhere/rose.png', 'no folder']
+- name: a table's map drawn into no folder
+  args: [yaw-table, --layout, '{root}/config/layouts/hornsrev1.yaml', --ti, 0.06, -o, t.json, --plot, nowhere/map.png]
+  refuse: ['nowhere/map.png', 'no folder']
 - name: a yaw table written as CSV
   args: [yaw-table, --layout, '{root}/config/layouts/hornsrev1.yaml', --ti, 0.06, -o, t.csv]
   refuse: ['t.csv', 'written as .json']
