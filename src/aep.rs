@@ -76,9 +76,14 @@ impl FlowCases {
 
 /// 0, `step`, 2·`step`, … below 360 [deg], for a step that divides 360.
 pub fn directions(step: f64) -> Vec<f64> {
-    (0..(360.0 / step).round() as usize)
+    (0..direction_count(step))
         .map(|i| i as f64 * step)
         .collect()
+}
+
+/// How many of [`directions`] there are.
+pub fn direction_count(step: f64) -> usize {
+    (360.0 / step).round() as usize
 }
 
 /// Energy of the farm in a year [GWh]: in its wakes unyawed, as if it had no wakes, and,
@@ -135,6 +140,34 @@ pub struct Aep {
     /// Directions × speeds summed.
     pub flow_cases: usize,
     pub sectors: Vec<SectorEnergy>,
+}
+
+impl Aep {
+    /// Each sector's AEP as a rose, to the PNG at `path`; steered in red, with a table.
+    pub fn plot(&self, site_name: &str, path: &std::path::Path) -> Result<()> {
+        let sectors: Vec<(f64, f64)> = self
+            .sectors
+            .iter()
+            .map(|s| (s.direction, s.energy.aep_gwh))
+            .collect();
+        let steered: Option<Vec<f64>> = self
+            .sectors
+            .iter()
+            .map(|s| s.energy.aep_steered_gwh)
+            .collect();
+        let unyawed = format!("{site_name}: AEP per sector, {:.1} GWh", self.total.aep_gwh);
+        let title = match self.total.aep_steered_gwh {
+            Some(e) => format!("{unyawed}; red: steered by the table, {e:.1} GWh"),
+            None => unyawed,
+        };
+        crate::plot::RoseFigure {
+            title: &title,
+            sectors: &sectors,
+            outline: steered.as_deref(),
+            unit: "GWh",
+        }
+        .save(path)
+    }
 }
 
 /// The AEP of turbines at `xy` under `model` on `site` over `cases`: unyawed, and steered

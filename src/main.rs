@@ -186,33 +186,7 @@ fn aep(args: AepArgs) -> Result<()> {
         print!("{}", report::aep_table(&site, &result, seconds));
     }
     if let Some(path) = &args.plot {
-        let sectors: Vec<(f64, f64)> = result
-            .sectors
-            .iter()
-            .map(|s| (s.direction, s.energy.aep_gwh))
-            .collect();
-        let steered: Option<Vec<f64>> = result
-            .sectors
-            .iter()
-            .map(|s| s.energy.aep_steered_gwh)
-            .collect();
-        let title = match result.total.aep_steered_gwh {
-            Some(steered) => format!(
-                "{}: AEP per sector, {:.1} GWh; red: steered by the table, {steered:.1} GWh",
-                site.name, result.total.aep_gwh
-            ),
-            None => format!(
-                "{}: AEP per sector, {:.1} GWh",
-                site.name, result.total.aep_gwh
-            ),
-        };
-        wakesteer::plot::RoseFigure {
-            title: &title,
-            sectors: &sectors,
-            outline: steered.as_deref(),
-            unit: "GWh",
-        }
-        .save(path)?;
+        result.plot(&site.name, path)?;
     }
     Ok(())
 }
@@ -233,8 +207,7 @@ fn yaw_table(args: YawTableArgs) -> Result<()> {
     };
     spec.validate()?;
     let progress = table::progress_path(&args.output);
-    let bins = spec.directions().len() * spec.speeds.len();
-    let bar = indicatif::ProgressBar::new(bins as u64).with_style(
+    let bar = indicatif::ProgressBar::new(spec.bin_count() as u64).with_style(
         indicatif::ProgressStyle::with_template(
             "{elapsed_precise} [{bar:40}] {pos}/{len} bins ({per_sec}, eta {eta})",
         )?
@@ -257,15 +230,7 @@ fn yaw_table(args: YawTableArgs) -> Result<()> {
         report::table_made(&made, &args.output, started.elapsed().as_secs_f64())
     );
     if let Some(path) = &args.plot {
-        let gains: Vec<f64> = made.bins.iter().map(|b| 100.0 * b.gain).collect();
-        wakesteer::plot::BinMapFigure {
-            title: "predicted gain over zero yaw",
-            directions: &made.spec.directions(),
-            speeds: &made.spec.speeds,
-            values: &gains,
-            unit: "%",
-        }
-        .save(path)?;
+        made.plot(path)?;
     }
     Ok(())
 }

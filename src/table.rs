@@ -87,6 +87,11 @@ impl TableSpec {
     pub fn directions(&self) -> Vec<f64> {
         crate::aep::directions(self.wd_step)
     }
+
+    /// The number of bins: directions × speeds.
+    pub fn bin_count(&self) -> usize {
+        crate::aep::direction_count(self.wd_step) * self.speeds.len()
+    }
 }
 
 /// Refuses, before any work, a table output that cannot be written: it must be a `.json`
@@ -370,6 +375,19 @@ impl YawTable {
         Ok(())
     }
 
+    /// Each bin's predicted gain over direction × speed, to the PNG at `path`.
+    pub fn plot(&self, path: &Path) -> Result<()> {
+        let gains: Vec<f64> = self.bins.iter().map(|b| 100.0 * b.gain).collect();
+        crate::plot::BinMapFigure {
+            title: "predicted gain over zero yaw",
+            directions: &self.spec.directions(),
+            speeds: &self.spec.speeds,
+            values: &gains,
+            unit: "%",
+        }
+        .save(path)
+    }
+
     /// The offsets of bin (direction `d`, speed `s`).
     pub fn bin(&self, d: usize, s: usize) -> &Bin {
         &self.bins[d * self.spec.speeds.len() + s]
@@ -386,7 +404,7 @@ impl YawTable {
             Some(0) | None => return vec![0.0; n],
             Some(j) => (j - 1, j, (ws - speeds[j - 1]) / (speeds[j] - speeds[j - 1])),
         };
-        let count = self.spec.directions().len();
+        let count = crate::aep::direction_count(self.spec.wd_step);
         let x = wd.rem_euclid(360.0) / self.spec.wd_step;
         let d0 = x.floor() as usize % count;
         let (d1, fd) = ((d0 + 1) % count, x - x.floor());

@@ -87,6 +87,22 @@ fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
     }
 }
 
+/// The PNG at `path` (checked first), `size` pixels on white, with what `draw` puts there.
+fn save_png<E: std::fmt::Display>(
+    path: &Path,
+    size: (u32, u32),
+    draw: impl FnOnce(
+        &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    ) -> std::result::Result<(), E>,
+) -> Result<()> {
+    crate::error::check_output(path)?;
+    ensure_font();
+    let root = BitMapBackend::new(path, size).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
+    draw(&root).map_err(|e| plot_err(path, e))?;
+    root.present().map_err(|e| plot_err(path, e))
+}
+
 /// A farm seen from above with each rotor drawn as a bar across its axis, coloured by yaw,
 /// and the wind direction; beside it the best farm power per step of the optimiser.
 pub struct FarmFigure<'a> {
@@ -103,23 +119,15 @@ pub struct FarmFigure<'a> {
 
 impl FarmFigure<'_> {
     pub fn save(&self, path: &Path) -> Result<()> {
-        crate::error::check_output(path)?;
-        ensure_font();
         let width = if self.history.is_empty() { 900 } else { 1500 };
-        let root = BitMapBackend::new(path, (width, 800)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
-        let (farm_area, curve_area) = if self.history.is_empty() {
-            (root.clone(), None)
-        } else {
-            let (a, b) = root.split_horizontally(900);
-            (a, Some(b))
-        };
-        self.draw_farm(&farm_area).map_err(|e| plot_err(path, e))?;
-        if let Some(area) = curve_area {
-            self.draw_history(&area).map_err(|e| plot_err(path, e))?;
-        }
-        root.present().map_err(|e| plot_err(path, e))?;
-        Ok(())
+        save_png(path, (width, 800), |root| {
+            if self.history.is_empty() {
+                return self.draw_farm(root);
+            }
+            let (farm_area, curve_area) = root.split_horizontally(900);
+            self.draw_farm(&farm_area)?;
+            self.draw_history(&curve_area)
+        })
     }
 
     fn draw_farm<DB: DrawingBackend>(
@@ -229,14 +237,15 @@ pub struct TimeSeriesFigure {
 
 impl TimeSeriesFigure {
     pub fn save(&self, path: &Path) -> Result<()> {
-        crate::error::check_output(path)?;
-        ensure_font();
         let height = 80 + 360 * self.panels.len().max(1) as u32;
-        let root = BitMapBackend::new(path, (1400, height)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
-        let root = root
-            .titled(&self.title, ("sans-serif", 26))
-            .map_err(|e| plot_err(path, e))?;
+        save_png(path, (1400, height), |root| self.draw(root))
+    }
+
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        let root = root.titled(&self.title, ("sans-serif", 26))?;
         let areas = root.split_evenly((self.panels.len().max(1), 1));
         let points = || {
             self.panels
@@ -248,10 +257,8 @@ impl TimeSeriesFigure {
         let x1 = points().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max);
         let (x0, x1) = if x0 < x1 { (x0, x1) } else { (0.0, 1.0) };
         for (panel, area) in self.panels.iter().zip(&areas) {
-            self.draw_panel(panel, area, x0..x1)
-                .map_err(|e| plot_err(path, e))?;
+            self.draw_panel(panel, area, x0..x1)?;
         }
-        root.present().map_err(|e| plot_err(path, e))?;
         Ok(())
     }
 
@@ -337,13 +344,7 @@ pub struct AttentionFigure<'a> {
 
 impl AttentionFigure<'_> {
     pub fn save(&self, path: &Path) -> Result<()> {
-        crate::error::check_output(path)?;
-        ensure_font();
-        let root = BitMapBackend::new(path, (1000, 900)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
-        self.draw(&root).map_err(|e| plot_err(path, e))?;
-        root.present().map_err(|e| plot_err(path, e))?;
-        Ok(())
+        save_png(path, (1000, 900), |root| self.draw(root))
     }
 
     fn draw<DB: DrawingBackend>(
@@ -390,13 +391,7 @@ pub struct RoseFigure<'a> {
 
 impl RoseFigure<'_> {
     pub fn save(&self, path: &Path) -> Result<()> {
-        crate::error::check_output(path)?;
-        ensure_font();
-        let root = BitMapBackend::new(path, (900, 900)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
-        self.draw(&root).map_err(|e| plot_err(path, e))?;
-        root.present().map_err(|e| plot_err(path, e))?;
-        Ok(())
+        save_png(path, (900, 900), |root| self.draw(root))
     }
 
     fn draw<DB: DrawingBackend>(
@@ -470,13 +465,7 @@ pub struct BinMapFigure<'a> {
 
 impl BinMapFigure<'_> {
     pub fn save(&self, path: &Path) -> Result<()> {
-        crate::error::check_output(path)?;
-        ensure_font();
-        let root = BitMapBackend::new(path, (1400, 600)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
-        self.draw(&root).map_err(|e| plot_err(path, e))?;
-        root.present().map_err(|e| plot_err(path, e))?;
-        Ok(())
+        save_png(path, (1400, 600), |root| self.draw(root))
     }
 
     fn draw<DB: DrawingBackend>(
