@@ -63,7 +63,12 @@ control:
   # Older data than this falls back to zero offsets, with the reason in Decision.fallback.
   wind_timeout: 30.0      # s
   turbine_timeout: 30.0   # s
-  # The optimiser: anytime (default), serial-refine, ga or geometric, with its settings.
+  # The optimiser: anytime (default), serial-refine, ga or geometric, with its settings;
+  # or {kind: table, path: FILE}: offsets looked up in a yaw table (`wakesteer yaw-table`,
+  # made for this layout within yaw_min..yaw_max; FILE relative to this file), bilinear in
+  # direction and speed, zero outside its speeds. A table needs objective.uncertainty null
+  # (a robust table has its σ built in) and no travel_penalty; the ramp, hysteresis and step
+  # limits apply as to a search.
   optimiser:
     kind: anytime
     passes: [9, 4, 4]

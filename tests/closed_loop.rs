@@ -111,7 +111,7 @@ fn a_node_whose_model_returns_nan_falls_back_on_every_decision() {
     let mut plant = PlantConfig::load(Path::new("tests/closed_loop/plant.yaml")).unwrap();
     plant.duration = 90.0;
     plant.speed = 20.0;
-    let (layout, turbine, _) = node.load_farm().unwrap();
+    let (farm, _) = node.load_farm().unwrap();
     // A domain of its own (not the other test's), on loopback only.
     std::env::set_var("ROS_DOMAIN_ID", (1 + std::process::id() % 100).to_string());
     std::env::set_var("ROS_LOCALHOST_ONLY", "1");
@@ -122,12 +122,10 @@ fn a_node_whose_model_returns_nan_falls_back_on_every_decision() {
     let topic = node.topics.decision.clone();
     let report = runtime.block_on(async {
         let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
-        let layout: &'static _ = Box::leak(Box::new(layout));
-        let turbine: &'static _ = Box::leak(Box::new(turbine));
+        let farm: &'static _ = Box::leak(Box::new(farm));
         let controller = tokio::spawn(wakesteer::ros::run_with_model(
             node,
-            layout,
-            turbine,
+            farm,
             &common::NanModel,
             async {
                 let _ = stop_rx.await;

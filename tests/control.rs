@@ -4,10 +4,11 @@
 mod common;
 
 use proptest::prelude::*;
-use wakesteer::control::{ControlConfig, Controller};
+use wakesteer::control::{ControlConfig, Controller, Steering, TableFile};
 use wakesteer::io::msgs::{Header, TurbineState, TurbineStates, WindCondition};
 use wakesteer::objective::travel::TravelPenalty;
 use wakesteer::optimise::{GeometricSettings, Optimiser};
+use wakesteer::table::{Bin, TableSpec, YawTable};
 use wakesteer::{FarmPower, WakeModel};
 
 const S: i64 = 1_000_000_000;
@@ -127,6 +128,110 @@ fn unavailable_turbines_are_commanded_zero_and_absent_from_the_farm() {
         "A's wake is gone"
     );
     assert!(d.yaw_offset[1] != 0.0, "B now leads and steers");
+}
+
+/// A table for the row: four directions (every 90°) × 6 and 8 m/s, within ±20°, each bin's
+/// offsets different so that interpolation shows.
+fn row_table() -> YawTable {
+    let spec = TableSpec {
+        wd_step: 90.0,
+        speeds: vec![6.0, 8.0],
+        ti: 0.06,
+        bounds: (-20.0, 20.0),
+        wd_std: None,
+        evaluations: 1,
+        variant: wakesteer::Variant::Niayifar,
+        rotor_average: wakesteer::RotorAverage::Gq4x4,
+    };
+    let bins = (0..4)
+        .flat_map(|d| {
+            [6.0, 8.0].map(|ws| Bin {
+                wd: 90.0 * d as f64,
+                ws,
+                gain: 0.0,
+                yaw: vec![d as f64 + ws, -2.0 * d as f64, 19.5 - ws],
+            })
+        })
+        .collect();
+    YawTable {
+        turbine_ids: row().0,
+        spec,
+        bins,
+    }
+}
+
+fn table_config() -> ControlConfig {
+    ControlConfig {
+        optimiser: Steering::Table(TableFile::new("unused.json")),
+        max_step: 30.0,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn a_table_steers_by_bilinear_lookup_with_unavailable_turbines_at_zero() {
+    let m = model();
+    let (ids, xy) = row();
+    let table = row_table();
+    let mut c = Controller::new(table_config(), ids, xy, &m)
+        .unwrap()
+        .with_table(table.clone())
+        .unwrap();
+    // 315° lies between the last direction bin (270°) and 0°, 7 m/s between the speeds.
+    c.on_wind(0, &wind(7.0, 315.0)).unwrap();
+    c.on_turbines(0, &states(&[true, false, true])).unwrap();
+    let d = c.decide(S).decision;
+    assert_eq!(d.fallback, "");
+    assert_eq!(d.optimiser, "table");
+    let want = table.offsets(315.0, 7.0);
+    assert_eq!(want, [0.5 * (3.0 + 7.0) + 0.5 * 7.0, -3.0, 12.5]);
+    assert_eq!(d.yaw_offset, [want[0], 0.0, want[2]]);
+    assert_eq!(
+        d.evaluations, 2,
+        "the prediction's two evaluations, no search"
+    );
+    // Past the table's speeds (the filter's window now holds 7 and 11 m/s: 9 m/s) nothing
+    // steers, whatever the ramp allows.
+    c.on_wind(39 * S, &wind(11.0, 315.0)).unwrap();
+    c.on_turbines(39 * S, &states(&[true, true, true])).unwrap();
+    let d = c.decide(40 * S).decision;
+    assert_eq!((d.fallback.as_str(), d.wind.speed), ("", 9.0));
+    assert_eq!(d.yaw_offset, [0.0; 3]);
+}
+
+#[test]
+fn a_table_for_another_farm_or_wider_bounds_is_refused_with_the_reason() {
+    let m = model();
+    let (ids, xy) = row();
+    let refused = |config: ControlConfig, table: YawTable| {
+        Controller::new(config, ids.clone(), xy.clone(), &m)
+            .unwrap()
+            .with_table(table)
+            .err()
+            .expect("refused")
+            .to_string()
+    };
+    let mut other = row_table();
+    other.turbine_ids[1] = "Q".into();
+    let e = refused(table_config(), other);
+    assert!(e.contains("turbine 1 is \"Q\""), "{e}");
+    let narrow = ControlConfig {
+        yaw_min: -15.0,
+        ..table_config()
+    };
+    let e = refused(narrow, row_table());
+    assert!(e.contains("[-20, 20]") && e.contains("[-15, 25]"), "{e}");
+    let mut short = row_table();
+    short.bins.pop();
+    let e = refused(table_config(), short);
+    assert!(e.contains("7 bins for 4 directions × 2 speeds"), "{e}");
+    let e = refused(ControlConfig::default(), row_table());
+    assert!(e.contains("the optimiser is anytime"), "{e}");
+    // Without its table, a table controller falls back rather than steer blind.
+    let mut c = Controller::new(table_config(), ids.clone(), xy.clone(), &m).unwrap();
+    c.on_wind(0, &wind(7.0, 270.0)).unwrap();
+    c.on_turbines(0, &states(&[true; 3])).unwrap();
+    falls_back(&mut c, S, "no yaw table loaded");
 }
 
 /// Decides at `now`: a fallback whose reason says `why`, every offset 0.
@@ -383,7 +488,7 @@ proptest! {
     fn random_inputs_never_panic_or_leave_the_bounds(seq in prop::collection::vec(input(), 1..12)) {
         let m = MODEL.with(|m| m.clone());
         let config = ControlConfig {
-            optimiser: Optimiser::Geometric(GeometricSettings::default()),
+            optimiser: Optimiser::Geometric(GeometricSettings::default()).into(),
             budget_evaluations: 8,
             yaw_min: -20.0,
             yaw_max: 15.0,

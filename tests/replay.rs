@@ -176,6 +176,99 @@ fn same_inputs_and_seed_give_identical_records_and_replay_reproduces_them() {
 }
 
 #[test]
+fn table_decisions_repeat_byte_for_byte_and_replay_from_the_recording_alone() {
+    let dir = temp_dir("table");
+    let root = env!("CARGO_MANIFEST_DIR");
+    std::fs::write(
+        dir.join("row.yaml"),
+        format!(
+            "turbine: {root}/config/turbines/v80.yaml\nturbines:\n  - {{id: A, x: 0, y: 0}}\n  - {{id: B, x: 560, y: 0}}\n  - {{id: C, x: 1120, y: 0}}\n"
+        ),
+    )
+    .unwrap();
+    let at = |name: &str| dir.join(name).to_str().unwrap().to_owned();
+    common::wakesteer_ok([
+        "yaw-table",
+        "--layout",
+        &at("row.yaml"),
+        "--ti",
+        "0.06",
+        "--ws",
+        "6..10",
+        "--wd-step",
+        "5",
+        "--evaluations",
+        "100",
+        "--yaw-min",
+        "-25",
+        "--yaw-max",
+        "25",
+        "-o",
+        &at("table.json"),
+    ]);
+    std::fs::write(
+        dir.join("c.yaml"),
+        "layout: row.yaml\nobjective: {uncertainty: null}\ncontrol: {optimiser: {kind: table, path: table.json}}\n",
+    )
+    .unwrap();
+    wind_csv(&dir.join("wind.csv"));
+    let record = |out: &str| {
+        common::wakesteer_ok([
+            "dry-run",
+            "--config",
+            &at("c.yaml"),
+            "--wind",
+            &at("wind.csv"),
+            "-o",
+            &at(out),
+        ]);
+        Recording::read(&dir.join(out).join("dry_run_000.mcap")).unwrap()
+    };
+    let (a, b) = (record("a"), record("b"));
+    assert!(
+        decision_records(&a) == decision_records(&b),
+        "record A equals record B"
+    );
+    let table = wakesteer::table::YawTable::load(&dir.join("table.json")).unwrap();
+    assert_eq!(
+        a.farm.table.as_ref(),
+        Some(&table),
+        "the recording carries the table"
+    );
+    let decisions: Vec<Decision> = a
+        .messages
+        .iter()
+        .filter(|m| m.topic == a.config.topics.decision)
+        .map(|m| from_cdr(&m.data).unwrap())
+        .collect();
+    let steered = decisions
+        .iter()
+        .filter(|d| d.optimiser == "table" && d.yaw_offset[0] != 0.0)
+        .count();
+    assert!(steered > 10, "{steered} steered decisions");
+
+    // The table file may change or go: the replay needs only the recording.
+    std::fs::remove_file(dir.join("table.json")).unwrap();
+    let report = replay(
+        &[a],
+        ScoreOptions {
+            bound_evaluations: 500,
+        },
+    )
+    .unwrap();
+    assert!(report.reproduced(), "replay(A) equals A: {report:?}");
+    // Scored like any decision: by the wake model at the recorded wind, beside the anytime
+    // optimiser's bound there (a table steering the filtered wind from bins 5° apart
+    // captures less of it than a search at the filtered wind: 75 % against 81 % here).
+    let (decided, bound) = (
+        report.mean_gain_decided.unwrap(),
+        report.mean_gain_bound.unwrap(),
+    );
+    assert!(decided > 0.05 && bound > decided, "{decided} of {bound}");
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
 fn a_truncated_recording_replays_as_far_as_it_goes() {
     let bytes = std::fs::read("recordings/hornsrev1_veer_outage.mcap").unwrap();
     let dir = temp_dir("truncated");

@@ -43,7 +43,7 @@ fn config(dir: &Path) -> NodeConfig {
     // apart from counting ticks; geometric yaw keeps the test fast.
     config.control_period = 2.5;
     config.setpoint_period = 1.0;
-    config.control.optimiser = Optimiser::Geometric(GeometricSettings::default());
+    config.control.optimiser = Optimiser::Geometric(GeometricSettings::default()).into();
     config.recording.dir = dir.to_owned();
     config
 }
@@ -72,9 +72,9 @@ fn the_dry_run_decides_where_a_session_on_a_scripted_clock_does() {
     })
     .unwrap();
 
-    let (layout, _, model) = config.load_farm().unwrap();
-    let ids = layout.ids();
-    let mut session = Session::new(&config, &layout, model.as_ref(), None).unwrap();
+    let (farm, model) = config.load_farm().unwrap();
+    let ids = farm.layout.ids();
+    let mut session = Session::new(&config, &farm, model.as_ref(), None).unwrap();
     let header = |t: i64| Header {
         stamp: Time::from_nanos(t),
         frame_id: String::new(),

@@ -5,12 +5,28 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::control::ControlConfig;
+use crate::control::{ControlConfig, Steering};
 use crate::error::{read_yaml, Error, Result};
+use crate::farm::layout::Layout;
+use crate::farm::turbine::Turbine;
 use crate::io::record::{Qos, Rotation, Topic};
 use crate::limits;
 use crate::objective::uncertainty::Uncertainty;
+use crate::table::YawTable;
 use crate::wake::{RotorAverage, Variant};
+
+/// The session metadata key of the yaw table a session looks offsets up in (JSON).
+pub const YAW_TABLE_METADATA: &str = "yaw_table";
+
+/// What a configuration names about the farm, all of it recorded with every session so that
+/// a replay needs no file: the layout, its turbine, and the yaw table of
+/// `optimiser: {kind: table}`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Farm {
+    pub layout: Layout,
+    pub turbine: Turbine,
+    pub table: Option<YawTable>,
+}
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -208,6 +224,9 @@ impl NodeConfig {
         if let Some(model) = &mut config.objective.model {
             *model = dir.join(&*model);
         }
+        if let Steering::Table(t) = &mut config.control.optimiser {
+            t.path = dir.join(&t.path);
+        }
         config.validate().map_err(|e| e.within(path.display()))?;
         Ok(config)
     }
@@ -228,6 +247,15 @@ impl NodeConfig {
         self.control.validate().map_err(|e| e.within("control"))?;
         if let Some(u) = &self.objective.uncertainty {
             u.validate().map_err(|e| e.within("objective"))?;
+            // The objective then only predicts a decision's power, and averaging it over
+            // directions would cost milliseconds a lookup does not.
+            if matches!(self.control.optimiser, Steering::Table(_)) {
+                return Err(Error::invalid(
+                    "objective.uncertainty",
+                    "a yaw table's offsets were chosen when it was made (`yaw-table --wd-std` \
+                     for a robust one): set it null to steer from a table",
+                ));
+            }
         }
         limits::check_count(
             "recording.rotate_megabytes",
@@ -238,17 +266,28 @@ impl NodeConfig {
         limits::POSITIVE.check("recording.rotate_minutes", self.recording.rotate_minutes)
     }
 
-    /// The farm layout, its turbine and the objective model the configuration names.
-    pub fn load_farm(
-        &self,
-    ) -> Result<(
-        crate::farm::layout::Layout,
-        crate::farm::turbine::Turbine,
-        Box<dyn crate::objective::FarmModel>,
-    )> {
-        let (layout, turbine) = crate::farm::layout::Layout::load_with_turbine(&self.layout)?;
+    /// The farm and the objective model the configuration names.
+    pub fn load_farm(&self) -> Result<(Farm, Box<dyn crate::objective::FarmModel>)> {
+        let (layout, turbine) = Layout::load_with_turbine(&self.layout)?;
+        let table = match &self.control.optimiser {
+            Steering::Table(t) => {
+                let table = YawTable::load(&t.path).map_err(|e| e.within("control.optimiser"))?;
+                self.control
+                    .check_table(&layout.ids(), &table)
+                    .map_err(|e| e.within(t.path.display()))?;
+                Some(table)
+            }
+            Steering::Search(_) => None,
+        };
         let model = self.objective.load(&turbine)?;
-        Ok((layout, turbine, model))
+        Ok((
+            Farm {
+                layout,
+                turbine,
+                table,
+            },
+            model,
+        ))
     }
 
     /// The recorded topics with their QoS (docs/ros.md's defaults).
@@ -288,11 +327,10 @@ impl NodeConfig {
     /// What a recording stores about its session, so that a replay needs nothing else.
     pub fn session_metadata(
         &self,
-        layout: &crate::farm::layout::Layout,
-        turbine: &crate::farm::turbine::Turbine,
+        farm: &Farm,
         source: &str,
     ) -> std::collections::BTreeMap<String, String> {
-        std::collections::BTreeMap::from([
+        let mut metadata = std::collections::BTreeMap::from([
             (
                 "format_version".to_string(),
                 crate::io::record::RECORDING_FORMAT_VERSION.to_string(),
@@ -301,10 +339,10 @@ impl NodeConfig {
                 "config".to_string(),
                 serde_norway::to_string(self).expect("configs serialise"),
             ),
-            ("layout".to_string(), layout.to_yaml()),
+            ("layout".to_string(), farm.layout.to_yaml()),
             (
                 "turbine".to_string(),
-                serde_norway::to_string(turbine).expect("turbines serialise"),
+                serde_norway::to_string(&farm.turbine).expect("turbines serialise"),
             ),
             ("seed".to_string(), self.seed.to_string()),
             ("source".to_string(), source.to_string()),
@@ -312,7 +350,14 @@ impl NodeConfig {
                 "wakesteer".to_string(),
                 env!("CARGO_PKG_VERSION").to_string(),
             ),
-        ])
+        ]);
+        if let Some(table) = &farm.table {
+            metadata.insert(
+                YAW_TABLE_METADATA.to_string(),
+                serde_json::to_string(table).expect("tables serialise"),
+            );
+        }
+        metadata
     }
 
     pub fn rotation(&self) -> Rotation {

@@ -8,6 +8,8 @@
 //!   available turbines changes, otherwise it holds;
 //! - the optimiser may be charged for yaw travel, and may average over the direction's
 //!   uncertainty;
+//! - offsets come from a search of the objective on line, or from a yaw table looked up at
+//!   the filtered wind ([`Steering`]);
 //! - offsets ramp in with wind speed, may be held near sign flips (hysteresis), change by a
 //!   bounded step per decision and always stay within the yaw bounds;
 //! - unavailable turbines are removed from the optimised farm and commanded 0;
@@ -28,6 +30,7 @@ use crate::objective::{
     angle_diff, available_power_batch, circular_mean_std, FarmModel, WindCondition,
 };
 use crate::optimise::{optimise_farm, AnytimeSettings, Budget, Optimiser};
+use crate::table::YawTable;
 
 /// Wind-speed ramp of the offsets: none at or below `start`, full from `full` to `fade`,
 /// none again from `stop` (above rated there is nothing to gain). Linear in between.
@@ -66,6 +69,92 @@ impl SpeedRamp {
     }
 }
 
+/// How the controller finds offsets: by searching the objective at each optimisation, or
+/// by looking them up in a yaw table made beforehand (`wakesteer yaw-table`), the way most
+/// field deployments steer.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Steering {
+    /// `kind: ga | serial-refine | geometric | anytime` with the optimiser's settings.
+    Search(Optimiser),
+    /// `kind: table, path: FILE`.
+    Table(TableFile),
+}
+
+/// A yaw table named by a configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TableFile {
+    kind: TableKind,
+    /// The table's JSON file, relative to the configuration.
+    pub path: std::path::PathBuf,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum TableKind {
+    Table,
+}
+
+impl TableFile {
+    pub fn new(path: impl Into<std::path::PathBuf>) -> Self {
+        TableFile {
+            kind: TableKind::Table,
+            path: path.into(),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Steering {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error as _;
+        let value = serde_norway::Value::deserialize(d)?;
+        let kind = value
+            .get("kind")
+            .and_then(|k| k.as_str())
+            .map(str::to_owned);
+        if kind.as_deref() == Some("table") {
+            serde_norway::from_value(value)
+                .map(Steering::Table)
+                .map_err(D::Error::custom)
+        } else {
+            serde_norway::from_value(value)
+                .map(Steering::Search)
+                .map_err(|e| match kind.as_deref() {
+                    Some(k) if !Steering::KINDS.contains(&k) => D::Error::custom(format!(
+                        "unknown optimiser kind `{k}`, expected one of {}",
+                        Steering::KINDS.join(", ")
+                    )),
+                    _ => D::Error::custom(e),
+                })
+        }
+    }
+}
+
+impl From<Optimiser> for Steering {
+    fn from(optimiser: Optimiser) -> Self {
+        Steering::Search(optimiser)
+    }
+}
+
+impl Steering {
+    const KINDS: [&'static str; 5] = ["ga", "serial-refine", "geometric", "anytime", "table"];
+
+    pub fn name(&self) -> &'static str {
+        match self {
+            Steering::Search(o) => o.name(),
+            Steering::Table(_) => "table",
+        }
+    }
+
+    pub fn validate(&self) -> crate::Result<()> {
+        match self {
+            Steering::Search(o) => o.validate(),
+            Steering::Table(_) => Ok(()),
+        }
+    }
+}
+
 /// The control core's settings; `config/controller.yaml` documents each key.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -94,7 +183,8 @@ pub struct ControlConfig {
     /// Wind and turbine-state data older than this falls back to zero offsets [s].
     pub wind_timeout: f64,
     pub turbine_timeout: f64,
-    pub optimiser: Optimiser,
+    /// How offsets are found (the `optimiser` key).
+    pub optimiser: Steering,
     /// Evaluation budget per optimisation. Evaluations, not seconds, so that decisions are
     /// reproducible; `budget_seconds` adds a wall-clock cap for slow objectives. Under
     /// direction uncertainty a candidate costs one evaluation per direction, so the budget
@@ -119,7 +209,7 @@ impl Default for ControlConfig {
             travel_penalty: None,
             wind_timeout: 30.0,
             turbine_timeout: 30.0,
-            optimiser: Optimiser::Anytime(AnytimeSettings::default()),
+            optimiser: Steering::Search(Optimiser::Anytime(AnytimeSettings::default())),
             budget_evaluations: 8_000,
             budget_seconds: None,
         }
@@ -176,11 +266,38 @@ impl ControlConfig {
         self.optimiser
             .validate()
             .map_err(|e| e.within("optimiser"))?;
+        if matches!(self.optimiser, Steering::Table(_)) && self.travel_penalty.is_some() {
+            return Err(Error::invalid(
+                "travel_penalty",
+                "charges a search for travel; a yaw table's offsets are fixed (set it null)",
+            ));
+        }
         crate::optimise::Budget {
             evaluations: Some(self.budget_evaluations),
             seconds: self.budget_seconds,
         }
         .validate()
+    }
+}
+
+impl ControlConfig {
+    /// Refuses a yaw table unless it is whole and was made for turbines `ids`, in this
+    /// order, within these bounds, saying which does not hold.
+    pub fn check_table(&self, ids: &[String], table: &YawTable) -> crate::Result<()> {
+        table.validate()?;
+        table.check_farm(ids)?;
+        let (lo, hi) = table.spec.bounds;
+        if lo < self.yaw_min || hi > self.yaw_max {
+            return Err(Error::invalid(
+                "yaw table",
+                format!(
+                    "made within [{lo}, {hi}]°, outside the controller's bounds [{}, {}]° \
+                     (make it with `yaw-table --yaw-min/--yaw-max` inside them)",
+                    self.yaw_min, self.yaw_max
+                ),
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -222,6 +339,8 @@ pub struct Controller<'m> {
     index: HashMap<String, usize>,
     xy: Vec<[f64; 2]>,
     model: &'m dyn FarmModel,
+    /// The offsets to look up, for `optimiser: {kind: table}`.
+    table: Option<YawTable>,
     /// Optimise the expected power over this direction uncertainty (none: the filtered
     /// direction exactly).
     uncertainty: Option<Uncertainty>,
@@ -273,6 +392,7 @@ impl<'m> Controller<'m> {
             index,
             xy,
             model,
+            table: None,
             uncertainty: None,
             wind: VecDeque::new(),
             wind_invalid: None,
@@ -293,6 +413,24 @@ impl<'m> Controller<'m> {
             u.validate()?;
         }
         self.uncertainty = uncertainty;
+        Ok(self)
+    }
+
+    /// Looks offsets up in `table` (which `optimiser: {kind: table}` needs) instead of
+    /// searching. Refused unless it was made for these turbines, in this order, within the
+    /// controller's yaw bounds.
+    pub fn with_table(mut self, table: YawTable) -> crate::Result<Self> {
+        if !matches!(self.config.optimiser, Steering::Table(_)) {
+            return Err(Error::invalid(
+                "yaw table",
+                format!(
+                    "given, but the optimiser is {}",
+                    self.config.optimiser.name()
+                ),
+            ));
+        }
+        self.config.check_table(&self.ids, &table)?;
+        self.table = Some(table);
         Ok(self)
     }
 
@@ -571,38 +709,46 @@ impl<'m> Controller<'m> {
         let mut evaluations = 0;
         let factor = c.ramp.factor(wind.ws);
         if self.needs_optimising(now, wind, available) {
-            let raw = if factor == 0.0 {
-                vec![0.0; n]
-            } else {
-                // The optimiser's offsets are ramped by `factor` before they are commanded,
-                // so the travel it asks for is `factor` times its own.
-                let from: Vec<f64> = self.commanded.iter().map(|y| y / factor).collect();
-                let travel = c.travel_penalty.map(|p| Travel {
-                    from: &from,
-                    watts_per_degree: p.watts_per_degree() * factor,
-                });
-                let warm: Vec<f64> = self
-                    .optimised
-                    .as_ref()
-                    .map_or(vec![0.0; n], |o| o.raw.clone());
-                let budget = Budget {
-                    evaluations: Some(c.budget_evaluations),
-                    seconds: c.budget_seconds,
-                };
-                let r = optimise_farm(
-                    model,
-                    &self.xy,
-                    available,
-                    *wind,
-                    (c.yaw_min, c.yaw_max),
-                    &c.optimiser,
-                    budget,
-                    Some(&warm),
-                    travel,
-                )
-                .map_err(|e| format!("optimiser failed: {e}"))?;
-                evaluations = r.outcome.evaluations;
-                r.yaw
+            let raw = match &c.optimiser {
+                _ if factor == 0.0 => vec![0.0; n],
+                Steering::Table(_) => {
+                    let table = self.table.as_ref().ok_or("no yaw table loaded")?;
+                    let offsets = table.offsets(wind.wd, wind.ws);
+                    (0..n)
+                        .map(|i| if available[i] { offsets[i] } else { 0.0 })
+                        .collect()
+                }
+                Steering::Search(optimiser) => {
+                    // The optimiser's offsets are ramped by `factor` before they are commanded,
+                    // so the travel it asks for is `factor` times its own.
+                    let from: Vec<f64> = self.commanded.iter().map(|y| y / factor).collect();
+                    let travel = c.travel_penalty.map(|p| Travel {
+                        from: &from,
+                        watts_per_degree: p.watts_per_degree() * factor,
+                    });
+                    let warm: Vec<f64> = self
+                        .optimised
+                        .as_ref()
+                        .map_or(vec![0.0; n], |o| o.raw.clone());
+                    let budget = Budget {
+                        evaluations: Some(c.budget_evaluations),
+                        seconds: c.budget_seconds,
+                    };
+                    let r = optimise_farm(
+                        model,
+                        &self.xy,
+                        available,
+                        *wind,
+                        (c.yaw_min, c.yaw_max),
+                        optimiser,
+                        budget,
+                        Some(&warm),
+                        travel,
+                    )
+                    .map_err(|e| format!("optimiser failed: {e}"))?;
+                    evaluations = r.outcome.evaluations;
+                    r.yaw
+                }
             };
             self.optimised = Some(Optimised {
                 at: now,

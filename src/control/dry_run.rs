@@ -53,8 +53,8 @@ pub fn dry_run(
     let (Some(first), Some(last)) = (wind.first(), wind.last()) else {
         return Err(Error::invalid("wind", "the series has no rows"));
     };
-    let (layout, turbine, model) = config.load_farm()?;
-    let ids = layout.ids();
+    let (farm, model) = config.load_farm()?;
+    let ids = farm.layout.ids();
     if let Some(id) = unavailable.iter().find(|id| !ids.contains(id)) {
         return Err(Error::invalid(
             "unavailable",
@@ -65,10 +65,10 @@ pub fn dry_run(
         dir,
         "dry_run",
         config.recorded_topics(),
-        config.session_metadata(&layout, &turbine, "dry-run"),
+        config.session_metadata(&farm, "dry-run"),
         config.rotation(),
     )?;
-    let mut session = Session::new(config, &layout, model.as_ref(), Some(recorder))?;
+    let mut session = Session::new(config, &farm, model.as_ref(), Some(recorder))?;
     let states = |now: i64| msgs::TurbineStates {
         header: header(now),
         turbines: ids

@@ -10,5 +10,6 @@ pub mod replay;
 pub mod session;
 
 pub use controller::{
-    ControlConfig, Controller, Counters, Hysteresis, Output, Rejected, SpeedRamp,
+    ControlConfig, Controller, Counters, Hysteresis, Output, Rejected, SpeedRamp, Steering,
+    TableFile,
 };

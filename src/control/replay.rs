@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::control::config::NodeConfig;
+use crate::control::config::{Farm, NodeConfig, YAW_TABLE_METADATA};
 use crate::control::session::Session;
 use crate::error::{Error, Result};
 use crate::farm::layout::Layout;
@@ -21,6 +21,7 @@ use crate::io::record::{from_cdr, to_cdr, RECORDING_FORMAT_VERSION, SESSION_META
 use crate::objective::{available_power_batch, WindCondition};
 use crate::optimise::{optimise_farm, Budget, Optimiser};
 use crate::plot::{Mark, Panel, RGBColor, Series, TimeSeriesFigure};
+use crate::table::YawTable;
 use crate::wake::WakeModel;
 
 /// One recorded message, in file order.
@@ -37,8 +38,8 @@ pub struct Recording {
     pub path: PathBuf,
     pub session: BTreeMap<String, String>,
     pub config: NodeConfig,
-    pub layout: Layout,
-    pub turbine: Turbine,
+    /// The farm the session controlled, from the recording alone.
+    pub farm: Farm,
     pub messages: Vec<Recorded>,
     /// Why reading stopped before the end of the file, if it did (a killed writer, a cut file).
     pub truncated: Option<String>,
@@ -104,6 +105,17 @@ impl Recording {
         turbine
             .validate()
             .map_err(|e| bad(format!("recorded turbine: {e}")))?;
+        let table = session
+            .get(YAW_TABLE_METADATA)
+            .map(|json| {
+                let table: YawTable = serde_json::from_str(json)
+                    .map_err(|e| bad(format!("recorded yaw table: {e}")))?;
+                table
+                    .validate()
+                    .map_err(|e| bad(format!("recorded yaw table: {e}")))?;
+                Ok(table)
+            })
+            .transpose()?;
 
         let mut messages = Vec::new();
         let mut truncated = None;
@@ -133,8 +145,11 @@ impl Recording {
             path: path.to_owned(),
             session,
             config,
-            layout,
-            turbine,
+            farm: Farm {
+                layout,
+                turbine,
+                table,
+            },
             messages,
             truncated,
         })
@@ -269,7 +284,7 @@ pub fn replay(recordings: &[Recording], score: ScoreOptions) -> Result<Report> {
     }
     if let Some(other) = recordings[1..]
         .iter()
-        .find(|r| r.config != *config || r.layout != first.layout)
+        .find(|r| r.config != *config || r.farm != first.farm)
     {
         return Err(Error::invalid(
             "recordings",
@@ -282,15 +297,15 @@ pub fn replay(recordings: &[Recording], score: ScoreOptions) -> Result<Report> {
     }
     // The controller's own objective; decisions are scored by the wake simulator with the
     // recorded variant and rotor average whatever the objective was.
-    let objective = config.objective.load(&first.turbine)?;
+    let objective = config.objective.load(&first.farm.turbine)?;
     let model = WakeModel::new(
-        first.turbine.clone(),
+        first.farm.turbine.clone(),
         config.objective.variant,
         config.objective.rotor_average,
     );
-    let xy = first.layout.positions();
+    let xy = first.farm.layout.positions();
     // The recorded clock drives the session: it decides and publishes where the recording did.
-    let mut session = Session::new(config, &first.layout, objective.as_ref(), None)
+    let mut session = Session::new(config, &first.farm, objective.as_ref(), None)
         .map_err(|e| e.within("recorded config"))?;
     let topics = &config.topics;
     let mut report = Report {

@@ -6,10 +6,9 @@
 
 use std::path::PathBuf;
 
-use crate::control::config::{NodeConfig, Topics};
-use crate::control::{Controller, Counters, Output, Rejected};
-use crate::error::Result;
-use crate::farm::layout::Layout;
+use crate::control::config::{Farm, NodeConfig, Topics};
+use crate::control::{Controller, Counters, Output, Rejected, Steering};
+use crate::error::{Error, Result};
 use crate::io::msgs;
 use crate::io::record::Recorder;
 use crate::objective::FarmModel;
@@ -109,17 +108,27 @@ impl<'m> Session<'m> {
     /// optimising `model`, recording to `recorder` if given.
     pub fn new(
         config: &NodeConfig,
-        layout: &Layout,
+        farm: &Farm,
         model: &'m dyn FarmModel,
         recorder: Option<Recorder>,
     ) -> Result<Self> {
-        let controller = Controller::new(
+        let mut controller = Controller::new(
             config.control.clone(),
-            layout.ids(),
-            layout.positions(),
+            farm.layout.ids(),
+            farm.layout.positions(),
             model,
         )?
         .with_uncertainty(config.objective.uncertainty)?;
+        match (&config.control.optimiser, &farm.table) {
+            (_, Some(table)) => controller = controller.with_table(table.clone())?,
+            (Steering::Table(t), None) => {
+                return Err(Error::invalid(
+                    "control.optimiser",
+                    format!("the yaw table {} is not loaded", t.path.display()),
+                ))
+            }
+            (Steering::Search(_), None) => {}
+        }
         Ok(Session {
             controller,
             schedule: Schedule::new(config.control_period, config.setpoint_period),

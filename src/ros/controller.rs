@@ -6,11 +6,9 @@ use std::time::Duration;
 use futures::StreamExt;
 
 use super::{clock_qos, context_from_env, create_node, create_topic, now_ns, qos};
-use crate::control::config::NodeConfig;
+use crate::control::config::{Farm, NodeConfig};
 use crate::control::session::{Session, SessionReport, Tick};
 use crate::error::{Error, Result};
-use crate::farm::layout::Layout;
-use crate::farm::turbine::Turbine;
 use crate::io::msgs;
 use crate::io::record::Recorder;
 use crate::objective::FarmModel;
@@ -71,15 +69,14 @@ impl Latest {
 /// `/clock` message, the schedule advances only as sim time does, and a decision is made
 /// once the wind and turbine states of its instant are in (or a second has passed).
 pub async fn run(config: NodeConfig, stop: impl Future<Output = ()>) -> Result<SessionReport> {
-    let (layout, turbine, model) = config.load_farm()?;
-    run_with_model(config, &layout, &turbine, model.as_ref(), stop).await
+    let (farm, model) = config.load_farm()?;
+    run_with_model(config, &farm, model.as_ref(), stop).await
 }
 
 /// [`run`] with the objective model given instead of the one the configuration names.
 pub async fn run_with_model(
     config: NodeConfig,
-    layout: &Layout,
-    turbine: &Turbine,
+    farm: &Farm,
     model: &dyn FarmModel,
     stop: impl Future<Output = ()>,
 ) -> Result<SessionReport> {
@@ -92,11 +89,11 @@ pub async fn run_with_model(
             &config.recording.dir,
             &format!("wakesteer_{}", now_ns() / 1_000_000_000),
             config.recorded_topics(),
-            config.session_metadata(layout, turbine, "node"),
+            config.session_metadata(farm, "node"),
             config.rotation(),
         )?)
     };
-    let mut session = Session::new(&config, layout, model, recorder)?;
+    let mut session = Session::new(&config, farm, model, recorder)?;
 
     let mut node = create_node(&context, "wakesteer_controller")?;
     let t = &config.topics;
@@ -164,7 +161,7 @@ pub async fn run_with_model(
     tokio::pin!(stop);
     tracing::info!(
         "wakesteer_controller up: {} turbines, deciding every {} s of {} time",
-        layout.len(),
+        farm.layout.len(),
         config.control_period,
         if sim { "sim" } else { "wall" }
     );

@@ -50,9 +50,9 @@ pub fn simulate(
     plant: &PlantConfig,
     record: Option<&Path>,
 ) -> Result<ClosedLoop> {
-    let (layout, turbine, model) = node.load_farm()?;
+    let (farm, model) = node.load_farm()?;
     let (plant_layout, plant_model) = plant.load_farm()?;
-    if plant_layout.ids() != layout.ids() {
+    if plant_layout.ids() != farm.layout.ids() {
         return Err(Error::invalid(
             "layout",
             "the controller's and the plant's layouts name different turbines",
@@ -64,12 +64,12 @@ pub fn simulate(
                 dir,
                 "simulate",
                 node.recorded_topics(),
-                node.session_metadata(&layout, &turbine, "simulate"),
+                node.session_metadata(&farm, "simulate"),
                 node.rotation(),
             )
         })
         .transpose()?;
-    let mut session = Session::new(node, &layout, model.as_ref(), recorder)?;
+    let mut session = Session::new(node, &farm, model.as_ref(), recorder)?;
     let mut p = Plant::new(plant, &plant_layout, plant_model.clone())?;
     let started = Instant::now();
     while !p.finished() {

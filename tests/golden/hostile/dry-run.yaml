@@ -257,3 +257,47 @@
   files: {<<: *farm, c.yaml: "layout: row.yaml\nobjective: {uncertainty: {wd_std: estimate, sensor_std: 1.0}}\n"}
   args: [dry-run, --config, c.yaml, --wind, w.csv]
   answer: '0 fallbacks'
+- name: a yaw table for the row, from the west
+  files: {<<: *farm, c.yaml: "layout: row.yaml\nobjective: {uncertainty: null}\ncontrol: {optimiser: {kind: table, path: t.json}}\n", t.json: "{\"turbine_ids\":[\"A\",\"B\",\"C\"],\"spec\":{\"wd_step\":180.0,\"speeds\":[8.0],\"ti\":0.06,\"bounds\":[-25,25],\"wd_std\":null,\"evaluations\":100,\"variant\":\"niayifar\",\"rotor_average\":\"gq4x4\"},\"bins\":[{\"wd\":0.0,\"ws\":8.0,\"gain\":0.0,\"yaw\":[0.0,0.0,0.0]},{\"wd\":180.0,\"ws\":8.0,\"gain\":0.01,\"yaw\":[5.0,5.0,0.0]}]}"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  answer: '0 fallbacks'
+- name: a yaw table for other turbines
+  files: {<<: *farm, c.yaml: "layout: row.yaml\nobjective: {uncertainty: null}\ncontrol: {optimiser: {kind: table, path: t.json}}\n", t.json: "{\"turbine_ids\":[\"A\",\"B\",\"D\"],\"spec\":{\"wd_step\":180.0,\"speeds\":[8.0],\"ti\":0.06,\"bounds\":[-25,25],\"wd_std\":null,\"evaluations\":100,\"variant\":\"niayifar\",\"rotor_average\":\"gq4x4\"},\"bins\":[{\"wd\":0.0,\"ws\":8.0,\"gain\":0.0,\"yaw\":[0.0,0.0,0.0]},{\"wd\":180.0,\"ws\":8.0,\"gain\":0.01,\"yaw\":[5.0,5.0,0.0]}]}"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['t.json', 'turbine 2 is "D"']
+- name: a yaw table made within wider bounds
+  files: {<<: *farm, c.yaml: "layout: row.yaml\nobjective: {uncertainty: null}\ncontrol: {optimiser: {kind: table, path: t.json}}\n", t.json: "{\"turbine_ids\":[\"A\",\"B\",\"C\"],\"spec\":{\"wd_step\":180.0,\"speeds\":[8.0],\"ti\":0.06,\"bounds\":[-30,30],\"wd_std\":null,\"evaluations\":100,\"variant\":\"niayifar\",\"rotor_average\":\"gq4x4\"},\"bins\":[{\"wd\":0.0,\"ws\":8.0,\"gain\":0.0,\"yaw\":[0.0,0.0,0.0]},{\"wd\":180.0,\"ws\":8.0,\"gain\":0.01,\"yaw\":[5.0,5.0,0.0]}]}"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['[-30, 30]', '[-25, 25]']
+- name: a yaw table missing a bin
+  files: {<<: *farm, c.yaml: "layout: row.yaml\nobjective: {uncertainty: null}\ncontrol: {optimiser: {kind: table, path: t.json}}\n", t.json: "{\"turbine_ids\":[\"A\",\"B\",\"C\"],\"spec\":{\"wd_step\":180.0,\"speeds\":[8.0],\"ti\":0.06,\"bounds\":[-25,25],\"wd_std\":null,\"evaluations\":100,\"variant\":\"niayifar\",\"rotor_average\":\"gq4x4\"},\"bins\":[{\"wd\":0.0,\"ws\":8.0,\"gain\":0.0,\"yaw\":[0.0,0.0,0.0]}]}"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['t.json', '1 bins for 2 directions']
+- name: a yaw table with an offset past its bounds
+  files: {<<: *farm, c.yaml: "layout: row.yaml\nobjective: {uncertainty: null}\ncontrol: {optimiser: {kind: table, path: t.json}}\n", t.json: "{\"turbine_ids\":[\"A\",\"B\",\"C\"],\"spec\":{\"wd_step\":180.0,\"speeds\":[8.0],\"ti\":0.06,\"bounds\":[-25,25],\"wd_std\":null,\"evaluations\":100,\"variant\":\"niayifar\",\"rotor_average\":\"gq4x4\"},\"bins\":[{\"wd\":0.0,\"ws\":8.0,\"gain\":0.0,\"yaw\":[0.0,0.0,0.0]},{\"wd\":180.0,\"ws\":8.0,\"gain\":0.01,\"yaw\":[40.0,40.0,0.0]}]}"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['bins[1].yaw[0]', '40']
+- name: a yaw table that is not JSON
+  files: {<<: *farm, c.yaml: "layout: row.yaml\nobjective: {uncertainty: null}\ncontrol: {optimiser: {kind: table, path: t.json}}\n", t.json: "wd,ws\n0,8\n"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['t.json']
+- name: a yaw table that is not there
+  files: {<<: *farm, c.yaml: "layout: row.yaml\nobjective: {uncertainty: null}\ncontrol: {optimiser: {kind: table, path: t.json}}\n"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['t.json']
+- name: a yaw table without its path
+  files: {<<: *farm, c.yaml: "layout: row.yaml\nobjective: {uncertainty: null}\ncontrol: {optimiser: {kind: table}}\n", t.json: "{\"turbine_ids\":[\"A\",\"B\",\"C\"],\"spec\":{\"wd_step\":180.0,\"speeds\":[8.0],\"ti\":0.06,\"bounds\":[-25,25],\"wd_std\":null,\"evaluations\":100,\"variant\":\"niayifar\",\"rotor_average\":\"gq4x4\"},\"bins\":[{\"wd\":0.0,\"ws\":8.0,\"gain\":0.0,\"yaw\":[0.0,0.0,0.0]},{\"wd\":180.0,\"ws\":8.0,\"gain\":0.01,\"yaw\":[5.0,5.0,0.0]}]}"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['path']
+- name: a yaw table with a stray key
+  files: {<<: *farm, c.yaml: "layout: row.yaml\nobjective: {uncertainty: null}\ncontrol: {optimiser: {kind: table, path: t.json, passes: [9]}}\n", t.json: "{\"turbine_ids\":[\"A\",\"B\",\"C\"],\"spec\":{\"wd_step\":180.0,\"speeds\":[8.0],\"ti\":0.06,\"bounds\":[-25,25],\"wd_std\":null,\"evaluations\":100,\"variant\":\"niayifar\",\"rotor_average\":\"gq4x4\"},\"bins\":[{\"wd\":0.0,\"ws\":8.0,\"gain\":0.0,\"yaw\":[0.0,0.0,0.0]},{\"wd\":180.0,\"ws\":8.0,\"gain\":0.01,\"yaw\":[5.0,5.0,0.0]}]}"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['passes']
+- name: a yaw table under direction uncertainty
+  files: {<<: *farm, c.yaml: "layout: row.yaml\ncontrol: {optimiser: {kind: table, path: t.json}}\n", t.json: "{\"turbine_ids\":[\"A\",\"B\",\"C\"],\"spec\":{\"wd_step\":180.0,\"speeds\":[8.0],\"ti\":0.06,\"bounds\":[-25,25],\"wd_std\":null,\"evaluations\":100,\"variant\":\"niayifar\",\"rotor_average\":\"gq4x4\"},\"bins\":[{\"wd\":0.0,\"ws\":8.0,\"gain\":0.0,\"yaw\":[0.0,0.0,0.0]},{\"wd\":180.0,\"ws\":8.0,\"gain\":0.01,\"yaw\":[5.0,5.0,0.0]}]}"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['objective.uncertainty', 'null']
+- name: a yaw table charged for travel
+  files: {<<: *farm, c.yaml: "layout: row.yaml\nobjective: {uncertainty: null}\ncontrol: {travel_penalty: {energy_per_degree: 50, horizon: 600}, optimiser: {kind: table, path: t.json}}\n", t.json: "{\"turbine_ids\":[\"A\",\"B\",\"C\"],\"spec\":{\"wd_step\":180.0,\"speeds\":[8.0],\"ti\":0.06,\"bounds\":[-25,25],\"wd_std\":null,\"evaluations\":100,\"variant\":\"niayifar\",\"rotor_average\":\"gq4x4\"},\"bins\":[{\"wd\":0.0,\"ws\":8.0,\"gain\":0.0,\"yaw\":[0.0,0.0,0.0]},{\"wd\":180.0,\"ws\":8.0,\"gain\":0.01,\"yaw\":[5.0,5.0,0.0]}]}"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['travel_penalty']
