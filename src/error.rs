@@ -114,13 +114,34 @@ pub fn quote_line(message: &str, text: &str, line: Option<usize>) -> String {
 /// Writes a whole file atomically: to a temporary name beside it, renamed when complete, so
 /// that a failure leaves no half-written file. Maps the failure to [`Error::Io`].
 pub fn write_file(path: &Path, contents: impl AsRef<[u8]>) -> Result<()> {
+    write_file_with(path, |out| {
+        out.write_all(contents.as_ref())
+            .map_err(|e| Error::io(path)(e))
+    })
+}
+
+/// [`write_file`] for output made as it is written: `write` streams into a buffered
+/// temporary file, renamed into place once `write` succeeds (removed if it fails).
+pub fn write_file_with(
+    path: &Path,
+    write: impl FnOnce(&mut dyn std::io::Write) -> Result<()>,
+) -> Result<()> {
     check_output(path)?;
     let partial = partial_path(path);
-    let written = std::fs::write(&partial, contents).and_then(|()| std::fs::rename(&partial, path));
+    let written = std::fs::File::create(&partial)
+        .map_err(Error::io(path))
+        .and_then(|file| {
+            let mut out = std::io::BufWriter::new(file);
+            write(&mut out)?;
+            out.into_inner()
+                .map(drop)
+                .map_err(|e| Error::io(path)(e.into_error()))
+        })
+        .and_then(|()| std::fs::rename(&partial, path).map_err(Error::io(path)));
     if written.is_err() {
         let _ = std::fs::remove_file(&partial);
     }
-    written.map_err(Error::io(path))
+    written
 }
 
 /// The hidden name beside `path` that an output is built under before it is renamed into

@@ -109,13 +109,6 @@ fn load_surrogate(model: &Option<PathBuf>) -> Result<Surrogate> {
         .with_context(|| format!("loading the surrogate from {}", dir.display()))
 }
 
-fn write_output(path: &Option<PathBuf>, text: &str) -> Result<()> {
-    match path {
-        Some(p) => Ok(wakesteer::error::write_file(p, text)?),
-        None => Ok(std::io::stdout().write_all(text.as_bytes())?),
-    }
-}
-
 /// Refuses, before any work, output files that could not be written.
 fn check_outputs<'a>(paths: impl IntoIterator<Item = &'a Option<PathBuf>>) -> Result<()> {
     for path in paths.into_iter().flatten().filter(|p| *p != Path::new("-")) {
@@ -153,8 +146,15 @@ fn farm_power(args: FarmPowerArgs) -> Result<()> {
         Some(s) => CaseModel::Surrogate(s),
         None => CaseModel::Wake(turbine),
     };
-    let outputs = file.evaluate(&model)?;
-    write_output(&args.output, &file.to_json(&outputs, model.engine()))
+    match &args.output {
+        Some(path) => wakesteer::error::write_file_with(path, |out| file.write(&model, out, path))?,
+        None => {
+            let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+            file.write(&model, &mut out, Path::new("standard output"))?;
+            out.flush()?;
+        }
+    }
+    Ok(())
 }
 
 fn aep(args: AepArgs) -> Result<()> {

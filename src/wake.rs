@@ -23,7 +23,7 @@ use crate::objective::{
 };
 
 /// The deficit model's expansion rate (§4).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Variant {
     /// Constant k = 0.0324555; TI is not used.
@@ -33,7 +33,9 @@ pub enum Variant {
 }
 
 /// Where the deficit is sampled on the destination rotor (§7).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, clap::ValueEnum,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum RotorAverage {
     /// The hub only (PyWake's default).

@@ -1,6 +1,10 @@
 //! Flow cases in PyWake's golden-case JSON schema (docs/wake-model.md §0): parsing with errors that
 //! name the case and the field, and writing the same schema back with computed outputs.
 
+use std::collections::HashMap;
+use std::io::Write;
+use std::path::Path;
+
 use rayon::prelude::*;
 use serde_json::{Map, Value};
 
@@ -30,29 +34,47 @@ impl CaseModel<'_> {
         }
     }
 
-    /// One case's outputs.
-    pub fn evaluate(&self, case: &Case) -> Result<CaseOutput> {
+    /// Whether cases that differ only in free-stream speed share one preparation: the wake
+    /// simulator's depends on direction and TI alone; the surrogate's on the whole wind.
+    fn shares_speeds(&self) -> bool {
+        matches!(self, CaseModel::Wake(_))
+    }
+
+    /// The outputs of cases that share a layout, a model and (but for the speed, where
+    /// [`Self::shares_speeds`]) a wind: one preparation, then the batch path.
+    fn evaluate_group(&self, cases: &[&Case]) -> Result<Vec<CaseOutput>> {
+        let first = cases[0];
+        let n = first.xy.len();
+        let yaw: Vec<f64> = cases.iter().flat_map(|c| c.yaw.iter().copied()).collect();
         match self {
             CaseModel::Wake(turbine) => {
-                let model = WakeModel::new(turbine.clone(), case.variant, case.rotor_average);
-                let r = model.prepare(&case.xy, case.wind)?.evaluate(&case.yaw)?;
-                Ok(CaseOutput {
-                    ws_eff: r.ws_eff,
-                    power: r.power,
-                    ct: r.ct,
-                    farm_power: r.farm_power[0],
-                })
+                let model = WakeModel::new(turbine.clone(), first.variant, first.rotor_average);
+                let speeds: Vec<f64> = cases.iter().map(|c| c.wind.ws).collect();
+                let r = model
+                    .prepare(&first.xy, first.wind)?
+                    .evaluate_speeds(&speeds, &yaw)?;
+                Ok((0..cases.len())
+                    .map(|k| CaseOutput {
+                        ws_eff: r.ws_eff[k * n..(k + 1) * n].to_vec(),
+                        power: r.power[k * n..(k + 1) * n].to_vec(),
+                        ct: r.ct[k * n..(k + 1) * n].to_vec(),
+                        farm_power: r.farm_power[k],
+                    })
+                    .collect())
             }
             CaseModel::Surrogate(s) => {
-                let mut power = vec![0.0; case.yaw.len()];
-                s.prepare(&case.xy, case.wind)?
-                    .turbine_power_batch(&case.yaw, &mut power)?;
-                Ok(CaseOutput {
-                    ws_eff: vec![f64::NAN; power.len()],
-                    ct: vec![f64::NAN; power.len()],
-                    farm_power: power.iter().sum(),
-                    power,
-                })
+                let mut power = vec![0.0; yaw.len()];
+                s.prepare(&first.xy, first.wind)?
+                    .turbine_power_batch(&yaw, &mut power)?;
+                Ok(power
+                    .chunks(n)
+                    .map(|p| CaseOutput {
+                        ws_eff: vec![f64::NAN; n],
+                        ct: vec![f64::NAN; n],
+                        farm_power: p.iter().sum(),
+                        power: p.to_vec(),
+                    })
+                    .collect())
             }
         }
     }
@@ -118,14 +140,23 @@ impl CaseFile {
         if list.is_empty() {
             return Err(Error::invalid("cases", "the file holds no case"));
         }
-        let mut objects = Vec::with_capacity(list.len());
-        let mut cases = Vec::with_capacity(list.len());
-        let mut ids = std::collections::HashMap::new();
-        for (i, value) in list.into_iter().enumerate() {
-            let Value::Object(obj) = value else {
-                return Err(Error::invalid(format!("case {i}"), "is not a JSON object"));
-            };
-            let case = parse_case(i, &obj)?;
+        let objects = list
+            .into_iter()
+            .enumerate()
+            .map(|(i, value)| match value {
+                Value::Object(obj) => Ok(obj),
+                _ => Err(Error::invalid(format!("case {i}"), "is not a JSON object")),
+            })
+            .collect::<Result<Vec<_>>>()?;
+        // In parallel, then in file order, so that the first bad case is the one named.
+        let parsed: Vec<Result<Case>> = objects
+            .par_iter()
+            .enumerate()
+            .map(|(i, obj)| parse_case(i, obj))
+            .collect();
+        let cases = parsed.into_iter().collect::<Result<Vec<_>>>()?;
+        let mut ids = HashMap::new();
+        for (i, case) in cases.iter().enumerate() {
             if let Some(first) = ids.insert(case.id.clone(), i) {
                 return Err(Error::invalid(
                     format!("case {i}"),
@@ -135,60 +166,113 @@ impl CaseFile {
                     ),
                 ));
             }
-            objects.push(obj);
-            cases.push(case);
         }
         Ok(CaseFile { objects, cases })
     }
 
-    /// Every case's outputs, in parallel, in file order.
+    /// Every case's outputs, in file order.
     pub fn evaluate(&self, model: &CaseModel) -> Result<Vec<CaseOutput>> {
-        self.cases.par_iter().map(|c| model.evaluate(c)).collect()
+        self.evaluate_range(model, 0..self.cases.len())
     }
 
-    /// The schema with each case's outputs replaced by `outputs` (same order as `cases`).
-    pub fn to_json(&self, outputs: &[CaseOutput], engine: &str) -> String {
-        assert_eq!(outputs.len(), self.objects.len(), "one output per case");
-        let cases: Vec<Value> = self
-            .objects
-            .iter()
-            .zip(outputs)
-            .map(|(obj, out)| {
-                let mut obj = obj.clone();
-                obj.insert("ws_eff".into(), out.ws_eff.clone().into());
-                obj.insert("power".into(), out.power.clone().into());
-                obj.insert("ct".into(), out.ct.clone().into());
-                obj.insert("farm_power".into(), out.farm_power.into());
-                Value::Object(obj)
-            })
-            .collect();
-        let doc = serde_json::json!({
-            "format": "pywake-golden-v1",
-            "meta": { "engine": engine, "wakesteer": env!("CARGO_PKG_VERSION") },
-            "n_cases": cases.len(),
-            "cases": cases,
-        });
-        // One case per line, like the golden files.
-        let mut text = String::from("{");
-        let Value::Object(top) = doc else {
-            unreachable!()
-        };
-        for (key, value) in &top {
-            if key == "cases" {
-                continue;
-            }
-            text += &format!("{}:{},", Value::from(key.as_str()), value);
+    /// The outputs of cases `range`: cases that share a layout, a model and a wind are
+    /// prepared once and evaluated as one batch; groups run in parallel.
+    fn evaluate_range(
+        &self,
+        model: &CaseModel,
+        range: std::ops::Range<usize>,
+    ) -> Result<Vec<CaseOutput>> {
+        let mut groups: HashMap<GroupKey, Vec<usize>> = HashMap::new();
+        for i in range.clone() {
+            let key = GroupKey::of(&self.cases[i], model.shares_speeds());
+            groups.entry(key).or_default().push(i);
         }
-        text += "\"cases\":[\n";
-        let lines: Vec<String> = top["cases"]
-            .as_array()
-            .expect("cases is an array")
-            .iter()
-            .map(Value::to_string)
-            .collect();
-        text += &lines.join(",\n");
-        text += "\n]}\n";
-        text
+        let groups: Vec<Vec<usize>> = groups.into_values().collect();
+        let evaluated = groups
+            .par_iter()
+            .map(|members| {
+                let cases: Vec<&Case> = members.iter().map(|&i| &self.cases[i]).collect();
+                model.evaluate_group(&cases)
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let mut outputs: Vec<Option<CaseOutput>> = vec![None; range.len()];
+        for (members, results) in groups.iter().zip(evaluated) {
+            for (&i, out) in members.iter().zip(results) {
+                outputs[i - range.start] = Some(out);
+            }
+        }
+        Ok(outputs
+            .into_iter()
+            .map(|o| o.expect("every case is in a group"))
+            .collect())
+    }
+
+    /// Evaluates every case and writes the schema with its outputs to `out`, a chunk of
+    /// cases at a time (one case a line, like the golden files), so that a large file's
+    /// outputs are never all held at once. `dest` names `out` in errors.
+    pub fn write(&self, model: &CaseModel, out: &mut dyn Write, dest: &Path) -> Result<()> {
+        let io = |e| Error::io(dest)(e);
+        let meta = serde_json::json!({
+            "engine": model.engine(),
+            "wakesteer": env!("CARGO_PKG_VERSION"),
+        });
+        writeln!(
+            out,
+            "{{\"format\":{},\"meta\":{meta},\"n_cases\":{},\"cases\":[",
+            Value::from(FORMAT),
+            self.cases.len()
+        )
+        .map_err(io)?;
+        for start in (0..self.cases.len()).step_by(WRITE_CHUNK) {
+            let range = start..(start + WRITE_CHUNK).min(self.cases.len());
+            let outputs = self.evaluate_range(model, range.clone())?;
+            let lines: Vec<String> = self.objects[range.clone()]
+                .par_iter()
+                .zip(outputs)
+                .map(|(obj, out)| {
+                    let mut obj = obj.clone();
+                    obj.insert("ws_eff".into(), out.ws_eff.into());
+                    obj.insert("power".into(), out.power.into());
+                    obj.insert("ct".into(), out.ct.into());
+                    obj.insert("farm_power".into(), out.farm_power.into());
+                    Value::Object(obj).to_string()
+                })
+                .collect();
+            for (k, line) in lines.iter().enumerate() {
+                let sep = if range.start + k == 0 { "" } else { ",\n" };
+                write!(out, "{sep}{line}").map_err(io)?;
+            }
+        }
+        out.write_all(b"\n]}\n").map_err(io)
+    }
+}
+
+/// Cases evaluated and written together by [`CaseFile::write`].
+const WRITE_CHUNK: usize = 4096;
+
+/// What cases must share to share a preparation: model, layout and wind (but for the speed
+/// where the model allows), compared bit for bit.
+#[derive(PartialEq, Eq, Hash)]
+struct GroupKey {
+    variant: Variant,
+    rotor_average: RotorAverage,
+    wind: [u64; 3],
+    xy: Vec<[u64; 2]>,
+}
+
+impl GroupKey {
+    fn of(case: &Case, shares_speeds: bool) -> Self {
+        let w = &case.wind;
+        GroupKey {
+            variant: case.variant,
+            rotor_average: case.rotor_average,
+            wind: [
+                if shares_speeds { 0 } else { w.ws.to_bits() },
+                w.wd.to_bits(),
+                w.ti.to_bits(),
+            ],
+            xy: case.xy.iter().map(|p| p.map(f64::to_bits)).collect(),
+        }
     }
 }
 
@@ -339,7 +423,11 @@ const INF_MARK: &str = "\u{0}Infinity";
 const NEG_INF_MARK: &str = "\u{0}-Infinity";
 
 /// Rewrites bare `NaN`, `Infinity` and `-Infinity` tokens (outside strings) as marked strings.
-fn quote_non_finite(text: &str) -> String {
+fn quote_non_finite(text: &str) -> std::borrow::Cow<'_, str> {
+    // Most files hold neither token anywhere: skip the character-by-character pass.
+    if !text.contains("NaN") && !text.contains("Infinity") {
+        return text.into();
+    }
     let mut out = String::with_capacity(text.len());
     let mut in_string = false;
     let mut escaped = false;
@@ -367,7 +455,7 @@ fn quote_non_finite(text: &str) -> String {
         out.push(ch);
         rest = &rest[ch.len_utf8()..];
     }
-    out
+    out.into()
 }
 
 #[cfg(test)]
@@ -413,6 +501,50 @@ mod tests {
             .replace("[10,0]", "[]"));
         assert!(e.contains("empty layout"), "{e}");
         assert!(err("{\"cases\": [").contains("malformed"));
+    }
+
+    /// Cases over two layouts and two winds, speeds and yaws varying, interleaved: more
+    /// than a write chunk, so that groups span chunks.
+    fn mixed(count: usize) -> String {
+        let cases: Vec<String> = (0..count)
+            .map(|k| {
+                let (x2, wd) = if k % 3 == 0 { (400, 268) } else { (560, 270) };
+                format!(
+                    r#"{{"id":"c{k}","group":{k},"variant":"niayifar","ws":{},"wd":{wd},"ti":0.06,"rotor_average":"{}","x":[0,{x2},1100],"y":[0,20,0],"yaw":[{},{},0]}}"#,
+                    4 + k % 9,
+                    if k % 2 == 0 { "gq4x4" } else { "centre" },
+                    (k % 41) as f64 - 20.0,
+                    (k % 7) as f64
+                )
+            })
+            .collect();
+        format!(r#"{{"cases":[{}]}}"#, cases.join(","))
+    }
+
+    #[test]
+    fn grouped_and_streamed_outputs_equal_each_case_prepared_alone() {
+        let file = CaseFile::parse(&mixed(WRITE_CHUNK + 700)).unwrap();
+        let model = CaseModel::Wake(Turbine::v80());
+        let mut out = Vec::new();
+        file.write(&model, &mut out, Path::new("memory")).unwrap();
+        let doc: Value = serde_json::from_slice(&out).unwrap();
+        assert_eq!(doc["n_cases"], WRITE_CHUNK + 700);
+        let written = doc["cases"].as_array().unwrap();
+        assert_eq!(written.len(), file.cases.len());
+        for (k, (case, w)) in file.cases.iter().zip(written).enumerate() {
+            let alone = WakeModel::new(Turbine::v80(), case.variant, case.rotor_average)
+                .prepare(&case.xy, case.wind)
+                .unwrap()
+                .evaluate(&case.yaw)
+                .unwrap();
+            assert_eq!(w["id"], format!("c{k}"));
+            assert_eq!(w["group"], k, "unused keys survive");
+            let power: Vec<f64> = serde_json::from_value(w["power"].clone()).unwrap();
+            let ws_eff: Vec<f64> = serde_json::from_value(w["ws_eff"].clone()).unwrap();
+            assert_eq!(power, alone.power, "case {k}");
+            assert_eq!(ws_eff, alone.ws_eff, "case {k}");
+            assert_eq!(w["farm_power"].as_f64(), Some(alone.farm_power[0]));
+        }
     }
 
     #[test]
