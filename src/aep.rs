@@ -2,14 +2,17 @@
 //! over directions, speeds and turbines, power × the bin's probability ([`Site::probabilities`])
 //! × 8,760 hours. Each direction is one preparation of the wake model (it depends on
 //! direction and TI, not speed) and one batch over its speeds (two with a yaw table);
-//! directions run in parallel.
+//! directions run in parallel. Under direction uncertainty each flow case's power is the
+//! expectation over the true direction about the measured one, with the headings set for
+//! the measured one held (the controller's objective, [`crate::objective::uncertainty`]).
 
 use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::limits;
-use crate::objective::WindCondition;
+use crate::objective::uncertainty::{Uncertain, DEFAULT_SPACING, MAX_SHIFTED_YAW};
+use crate::objective::{wrap_direction, WindCondition};
 use crate::site::Site;
 use crate::table::YawTable;
 use crate::wake::WakeModel;
@@ -26,20 +29,23 @@ pub struct FlowCases {
     pub speeds: Vec<f64>,
     /// The ambient TI of every case instead of the site's.
     pub ti: Option<f64>,
-}
-
-impl Default for FlowCases {
-    /// PyWake's site defaults: every degree, 3 to 25 m/s at 1 m/s.
-    fn default() -> Self {
-        FlowCases {
-            wd_step: 1.0,
-            speeds: (3..=25).map(f64::from).collect(),
-            ti: None,
-        }
-    }
+    /// The true direction ~ N(the case's, σ²) [deg], headings held as the case's direction
+    /// sets them (greedy and steered alike); none: the case's direction exactly.
+    pub wd_std: Option<f64>,
 }
 
 impl FlowCases {
+    /// PyWake's defaults for `site`: every degree, 3 to 25 m/s at 1 m/s, or a one-speed
+    /// site's sectors at its speed.
+    pub fn of(site: &Site) -> Self {
+        FlowCases {
+            wd_step: site.default_wd_step(),
+            speeds: site.default_speeds(),
+            ti: None,
+            wd_std: None,
+        }
+    }
+
     pub fn validate(&self) -> Result<()> {
         limits::Interval::open_closed(0.0, 360.0).check("wd_step", self.wd_step)?;
         let steps = 360.0 / self.wd_step;
@@ -64,6 +70,9 @@ impl FlowCases {
         }
         if let Some(ti) = self.ti {
             limits::TURBULENCE.check("ti", ti)?;
+        }
+        if let Some(std) = self.wd_std {
+            limits::DIRECTION_STD.check("wd_std", std)?;
         }
         Ok(())
     }
@@ -139,6 +148,9 @@ pub struct Aep {
     pub wake_loss_pct: f64,
     /// Directions × speeds summed.
     pub flow_cases: usize,
+    /// The direction uncertainty each case was averaged over [deg], if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wd_std: Option<f64>,
     pub sectors: Vec<SectorEnergy>,
 }
 
@@ -182,35 +194,55 @@ pub fn aep(
 ) -> Result<Aep> {
     cases.validate()?;
     site.validate()?;
+    site.check_speeds(&cases.speeds)?;
     let directions = cases.directions();
     let speeds = &cases.speeds;
     let n = xy.len();
-    let zero_yaw = vec![0.0; n * speeds.len()];
-    let free: Vec<f64> = speeds
-        .iter()
-        .map(|&ws| n as f64 * model.turbine.operating_point(ws, 1.0).power)
-        .collect();
+    // (direction offset, weight) of the true direction about the case's, the controller's
+    // quadrature; one node of weight 1 without uncertainty, which sums the same bits.
+    let nodes = match cases.wd_std {
+        Some(std) => Uncertain::new(model, std, DEFAULT_SPACING)?
+            .nodes()
+            .to_vec(),
+        None => vec![(0.0, 1.0)],
+    };
     let per_direction: Vec<Energy> = directions
         .par_iter()
         .map(|&wd| {
             let ti = cases.ti.unwrap_or_else(|| site.ti(wd));
-            let flow = model.prepare(xy, WindCondition::new(speeds[0], wd, ti))?;
-            let farm = flow.evaluate_speeds(speeds, &zero_yaw)?.farm_power;
             let p = site.probabilities(wd, cases.wd_step, speeds);
             let gwh = |power: &[f64]| -> f64 {
                 power.iter().zip(&p).map(|(w, p)| w * p).sum::<f64>() * HOURS_PER_YEAR * 1e-9
             };
-            let steered = match table {
-                Some(t) => {
-                    let yaw: Vec<f64> = speeds.iter().flat_map(|&ws| t.offsets(wd, ws)).collect();
-                    Some(gwh(&flow.evaluate_speeds(speeds, &yaw)?.farm_power))
+            // Rows: zero offsets at every speed, then the table's.
+            let mut yaw = vec![0.0; n * speeds.len()];
+            if let Some(t) = table {
+                yaw.extend(speeds.iter().flat_map(|&ws| t.offsets(wd, ws)));
+            }
+            let rows = yaw.len() / n;
+            let row_speeds: Vec<f64> = speeds.iter().cycle().take(rows).copied().collect();
+            let (mut farm, mut free) = (vec![0.0; rows], vec![0.0; speeds.len()]);
+            let mut shifted = vec![0.0; yaw.len()];
+            for &(delta, weight) in &nodes {
+                let at = WindCondition::new(speeds[0], wrap_direction(wd + delta), ti);
+                for (s, y) in shifted.iter_mut().zip(&yaw) {
+                    *s = (y + delta).clamp(-MAX_SHIFTED_YAW, MAX_SHIFTED_YAW);
                 }
-                None => None,
-            };
+                let flow = model.prepare(xy, at)?;
+                let power = flow.evaluate_speeds(&row_speeds, &shifted)?.farm_power;
+                for (f, p) in farm.iter_mut().zip(power) {
+                    *f += weight * p;
+                }
+                let cos = delta.to_radians().cos();
+                for (f, &ws) in free.iter_mut().zip(speeds) {
+                    *f += weight * n as f64 * model.turbine.operating_point(ws, cos).power;
+                }
+            }
+            let (unyawed, steered) = farm.split_at(speeds.len());
             Ok(Energy {
-                aep_gwh: gwh(&farm),
+                aep_gwh: gwh(unyawed),
                 aep_no_wake_gwh: gwh(&free),
-                aep_steered_gwh: steered,
+                aep_steered_gwh: table.map(|_| gwh(steered)),
                 uplift_pct: None,
             })
         })
@@ -233,6 +265,7 @@ pub fn aep(
         total: total.finish(),
         wake_loss_pct: total.wake_loss_pct(),
         flow_cases: directions.len() * speeds.len(),
+        wd_std: cases.wd_std,
         sectors,
     })
 }

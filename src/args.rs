@@ -478,15 +478,21 @@ pub struct AepArgs {
     /// Site file: the wind rose (docs/aep.md).
     #[arg(long, default_value = "config/sites/hornsrev1.yaml")]
     pub site: PathBuf,
-    /// Directions every this many degrees from 0, each standing for a bin as wide.
-    #[arg(long, default_value_t = 1.0)]
-    pub wd_step: f64,
-    /// Free-stream speeds `A..B` [m/s], every 1 m/s.
-    #[arg(long, default_value = "3..25", value_parser = parse_speeds)]
-    pub ws: Speeds,
+    /// Directions every this many degrees from 0, each standing for a bin as wide [default:
+    /// 1, or a one-speed site's sector width].
+    #[arg(long)]
+    pub wd_step: Option<f64>,
+    /// Free-stream speeds `A..B` [m/s], every 1 m/s [default: 3..25, or a one-speed site's
+    /// speed].
+    #[arg(long, value_parser = parse_speeds)]
+    pub ws: Option<Speeds>,
     /// Ambient turbulence intensity of every case, instead of the site's.
     #[arg(long)]
     pub ti: Option<f64>,
+    /// Under direction uncertainty: each case's power averaged over a true direction
+    /// ~ N(the case's, σ²) [deg], headings held as the case's direction sets them.
+    #[arg(long)]
+    pub wd_std: Option<f64>,
     #[arg(long, value_enum, default_value = "niayifar")]
     pub variant: Variant,
     #[arg(long, value_enum, default_value = "gq4x4")]

@@ -254,10 +254,7 @@ impl Spec {
         playgen::check_spacing(self.spacing, &Limits::default())?;
         self.turbine.validate()?;
         let [ws0, ws1] = self.wind.ws;
-        let (cut_in, cut_out) = (
-            self.turbine.ws[0],
-            self.turbine.ws[self.turbine.ws.len() - 1],
-        );
+        let (cut_in, cut_out) = self.turbine.speed_range();
         if !(cut_in <= ws0 && ws0 < ws1 && ws1 <= cut_out) {
             return Err(Error::invalid(
                 "wind.ws",

@@ -161,10 +161,12 @@ fn aep(args: AepArgs) -> Result<()> {
     check_outputs([&args.plot])?;
     let (layout, turbine) = Layout::load_with_turbine(&args.layout)?;
     let site = Site::load(&args.site)?;
+    let defaults = FlowCases::of(&site);
     let cases = FlowCases {
-        wd_step: args.wd_step,
-        speeds: args.ws.0,
+        wd_step: args.wd_step.unwrap_or(defaults.wd_step),
+        speeds: args.ws.map_or(defaults.speeds, |s| s.0),
         ti: args.ti,
+        wd_std: args.wd_std,
     };
     let table = match &args.yaw_table {
         Some(path) => {

@@ -419,8 +419,11 @@ pub fn replay_table(r: &ReplayReport, seconds: f64) -> String {
 /// `aep`: each site sector's energy and the total.
 pub fn aep_table(site: &Site, a: &Aep, seconds: f64) -> String {
     let steered = a.total.aep_steered_gwh.is_some();
+    let uncertainty = a
+        .wd_std
+        .map_or(String::new(), |s| format!(", each over wd σ {s}°"));
     let mut s = format!(
-        "{} ({} sectors): {} flow cases in {seconds:.2} s\n{:>9} {:>10} {:>13} {:>10}",
+        "{} ({} sectors): {} flow cases{uncertainty} in {seconds:.2} s\n{:>9} {:>10} {:>13} {:>10}",
         site.name,
         site.sector_count(),
         a.flow_cases,
@@ -447,7 +450,7 @@ pub fn aep_table(site: &Site, a: &Aep, seconds: f64) -> String {
         s.push('\n');
     };
     for sector in &a.sectors {
-        row(&mut s, format!("{:.0}°", sector.direction), &sector.energy);
+        row(&mut s, format!("{}°", sector.direction), &sector.energy);
     }
     row(&mut s, "total".into(), &a.total);
     s

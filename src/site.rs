@@ -1,18 +1,20 @@
 //! Wind climates: how often each wind blows at a site. A site is sectors centred at 0, w,
 //! 2w, … (w = 360° / their count), each with a frequency and a Weibull distribution of
 //! speed, and the ambient TI, as PyWake's `UniformWeibullSite` describes one (with its
-//! default nearest-sector lookup). [`Site::probabilities`] gives the probability of each
-//! direction × speed bin exactly as PyWake computes it, so that an AEP sums the same terms.
+//! default nearest-sector lookup); or sectors whose wind always blows at one speed, as
+//! PyWake's `UniformSite` with one speed (IEA Wind Task 37's case studies).
+//! [`Site::probabilities`] gives the probability of each direction × speed bin exactly as
+//! PyWake computes it, so that an AEP sums the same terms.
 
 use std::path::Path;
 
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 
 use crate::error::{read_yaml, Error, Result};
 use crate::limits;
 
 /// A site file (YAML), e.g. config/sites/hornsrev1.yaml.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Site {
     pub name: String,
@@ -23,7 +25,7 @@ pub struct Site {
 }
 
 /// Ambient TI [-], constant or per sector.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(untagged)]
 pub enum SiteTi {
     Constant(f64),
@@ -31,15 +33,50 @@ pub enum SiteTi {
 }
 
 /// The sectors' columns, one value per sector, the first sector centred on north (0°).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(try_from = "SectorsFile")]
 pub struct Sectors {
     /// How often the wind comes from each sector, relative: divided by their sum.
     pub frequency: Vec<f64>,
-    /// Weibull scale A [m/s].
-    pub weibull_a: Vec<f64>,
-    /// Weibull shape k [-].
-    pub weibull_k: Vec<f64>,
+    pub speeds: SectorSpeeds,
+}
+
+/// How fast the wind blows in each sector.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SectorSpeeds {
+    /// A Weibull distribution per sector: scale A [m/s] and shape k [-].
+    Weibull { a: Vec<f64>, k: Vec<f64> },
+    /// Always this speed [m/s], in every sector.
+    Constant(f64),
+}
+
+/// A site file's `sectors`: `weibull_a` and `weibull_k` columns, or one `speed`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SectorsFile {
+    frequency: Vec<f64>,
+    weibull_a: Option<Vec<f64>>,
+    weibull_k: Option<Vec<f64>>,
+    speed: Option<f64>,
+}
+
+impl TryFrom<SectorsFile> for Sectors {
+    type Error = &'static str;
+
+    fn try_from(f: SectorsFile) -> std::result::Result<Self, &'static str> {
+        let speeds = match (f.weibull_a, f.weibull_k, f.speed) {
+            (Some(a), Some(k), None) => SectorSpeeds::Weibull { a, k },
+            (None, None, Some(speed)) => SectorSpeeds::Constant(speed),
+            (_, _, Some(_)) => {
+                return Err("gives one speed and Weibull columns: give one or the other")
+            }
+            _ => return Err("needs weibull_a and weibull_k columns, or one speed"),
+        };
+        Ok(Sectors {
+            frequency: f.frequency,
+            speeds,
+        })
+    }
 }
 
 /// Weibull A above this is no wind climate on Earth [m/s].
@@ -58,18 +95,26 @@ impl Site {
         let s = &self.sectors;
         let count = s.frequency.len();
         limits::check_count("sectors.frequency", count as u64, 1, 360)?;
-        for (name, column) in [("weibull_a", &s.weibull_a), ("weibull_k", &s.weibull_k)] {
-            if column.len() != count {
-                return Err(Error::invalid(
-                    format!("sectors.{name}"),
-                    format!("{} values for {count} sectors", column.len()),
-                ));
-            }
-        }
         for i in 0..count {
             limits::NON_NEGATIVE.check(format!("sectors.frequency[{i}]"), s.frequency[i])?;
-            WEIBULL_A.check(format!("sectors.weibull_a[{i}]"), s.weibull_a[i])?;
-            WEIBULL_K.check(format!("sectors.weibull_k[{i}]"), s.weibull_k[i])?;
+        }
+        match &s.speeds {
+            SectorSpeeds::Weibull { a, k } => {
+                for (name, column, range) in
+                    [("weibull_a", a, WEIBULL_A), ("weibull_k", k, WEIBULL_K)]
+                {
+                    if column.len() != count {
+                        return Err(Error::invalid(
+                            format!("sectors.{name}"),
+                            format!("{} values for {count} sectors", column.len()),
+                        ));
+                    }
+                    for (i, v) in column.iter().enumerate() {
+                        range.check(format!("sectors.{name}[{i}]"), *v)?;
+                    }
+                }
+            }
+            SectorSpeeds::Constant(speed) => limits::WIND_SPEED.check("sectors.speed", *speed)?,
         }
         if s.frequency.iter().sum::<f64>() <= 0.0 {
             return Err(Error::invalid(
@@ -127,17 +172,57 @@ impl Site {
 
     /// The probability of each bin of `speeds` (see [`speed_bins`]) with the wind in the
     /// `wd_bin`-degree bin around `wd`: the sector's frequency per degree times the bin's
-    /// width, times the sector's Weibull probability of the speed bin.
+    /// width, times the sector's Weibull probability of the speed bin (or 1 at a
+    /// one-speed site's speed, which [`Site::check_speeds`] makes the only one).
     pub fn probabilities(&self, wd: f64, wd_bin: f64, speeds: &[f64]) -> Vec<f64> {
         let s = &self.sectors;
         let i = self.sector_of(wd);
         // PyWake's operations, in its order: frequency / sector width * bin size.
         let p_wd = s.frequency[i] / s.frequency.iter().sum::<f64>() / self.sector_width() * wd_bin;
-        let (a, k) = (s.weibull_a[i], s.weibull_k[i]);
-        speed_bins(speeds)
-            .into_iter()
-            .map(|(lower, upper)| p_wd * (weibull_cdf(upper, a, k) - weibull_cdf(lower, a, k)))
-            .collect()
+        match &s.speeds {
+            SectorSpeeds::Weibull { a, k } => {
+                let (a, k) = (a[i], k[i]);
+                speed_bins(speeds)
+                    .into_iter()
+                    .map(|(lower, upper)| {
+                        p_wd * (weibull_cdf(upper, a, k) - weibull_cdf(lower, a, k))
+                    })
+                    .collect()
+            }
+            SectorSpeeds::Constant(speed) => speeds
+                .iter()
+                .map(|ws| if ws == speed { p_wd } else { 0.0 })
+                .collect(),
+        }
+    }
+
+    /// The speeds an AEP sums over by default: PyWake's 3 to 25 m/s at 1 m/s, or a one-speed
+    /// site's speed.
+    pub fn default_speeds(&self) -> Vec<f64> {
+        match self.sectors.speeds {
+            SectorSpeeds::Weibull { .. } => (3..=25).map(f64::from).collect(),
+            SectorSpeeds::Constant(speed) => vec![speed],
+        }
+    }
+
+    /// The direction step an AEP sums over by default: PyWake's 1°, or a one-speed site's
+    /// sector width (PyWake's `UniformSite` takes its directions from its sectors).
+    pub fn default_wd_step(&self) -> f64 {
+        match self.sectors.speeds {
+            SectorSpeeds::Weibull { .. } => 1.0,
+            SectorSpeeds::Constant(_) => self.sector_width(),
+        }
+    }
+
+    /// Refuses speeds a one-speed site never blows at.
+    pub fn check_speeds(&self, speeds: &[f64]) -> Result<()> {
+        match self.sectors.speeds {
+            SectorSpeeds::Constant(speed) if speeds != [speed] => Err(Error::invalid(
+                "ws",
+                format!("the site {:?} blows at {speed} m/s only", self.name),
+            )),
+            _ => Ok(()),
+        }
     }
 }
 
@@ -176,8 +261,10 @@ mod tests {
             ti: SiteTi::Constant(0.1),
             sectors: Sectors {
                 frequency: (1..=count).map(|i| i as f64).collect(),
-                weibull_a: vec![9.0; count],
-                weibull_k: vec![2.0; count],
+                speeds: SectorSpeeds::Weibull {
+                    a: vec![9.0; count],
+                    k: vec![2.0; count],
+                },
             },
         }
     }
@@ -222,8 +309,14 @@ mod tests {
 
     #[test]
     fn bad_sites_are_refused_by_name() {
+        fn weibull(s: &mut Site) -> (&mut Vec<f64>, &mut Vec<f64>) {
+            match &mut s.sectors.speeds {
+                SectorSpeeds::Weibull { a, k } => (a, k),
+                SectorSpeeds::Constant(_) => unreachable!(),
+            }
+        }
         let mut s = site(12);
-        s.sectors.weibull_k.pop();
+        weibull(&mut s).1.pop();
         assert!(s
             .validate()
             .unwrap_err()
@@ -237,7 +330,7 @@ mod tests {
             .to_string()
             .contains("never blows"));
         let mut s = site(12);
-        s.sectors.weibull_a[3] = f64::NAN;
+        weibull(&mut s).0[3] = f64::NAN;
         assert!(s
             .validate()
             .unwrap_err()
@@ -246,5 +339,29 @@ mod tests {
         let mut s = site(12);
         s.ti = SiteTi::PerSector(vec![0.1; 11]);
         assert!(s.validate().unwrap_err().to_string().contains("11 values"));
+        let file = |sectors: &str| {
+            serde_norway::from_str::<Site>(&format!("name: x\nti: 0.1\nsectors: {sectors}"))
+                .unwrap_err()
+                .to_string()
+        };
+        assert!(file("{frequency: [1], weibull_a: [9]}").contains("or one speed"));
+        assert!(
+            file("{frequency: [1], weibull_a: [9], weibull_k: [2], speed: 8}")
+                .contains("one or the other")
+        );
+    }
+
+    #[test]
+    fn a_one_speed_site_blows_at_its_speed_from_its_sectors() {
+        let mut s = site(4);
+        s.sectors.speeds = SectorSpeeds::Constant(9.8);
+        assert_eq!(s.default_speeds(), [9.8]);
+        assert_eq!(s.default_wd_step(), 90.0);
+        assert_eq!(s.probabilities(90.0, 90.0, &[9.8]), [0.2]);
+        assert!(s
+            .check_speeds(&[9.0, 9.8])
+            .unwrap_err()
+            .to_string()
+            .contains("9.8 m/s only"));
     }
 }

@@ -75,6 +75,7 @@ impl TableSpec {
             wd_step: self.wd_step,
             speeds: self.speeds.clone(),
             ti: Some(self.ti),
+            wd_std: None,
         }
         .validate()?;
         optimise::check_bounds(self.bounds.0, self.bounds.1)?;

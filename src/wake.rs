@@ -1,7 +1,7 @@
 //! The wake simulator: PyWake 2.6.20's `PropagateDownwind` with the Bastankhah or Niayifar
-//! Gaussian deficit, Jiménez deflection and squared-sum superposition, reproduced to
-//! round-off (docs/wake-model.md describes the model; section numbers below
-//! refer to it). It is the ground truth for data, tests, replay and the simulated plant.
+//! Gaussian deficit (or IEA Wind Task 37's simple Bastankhah Gaussian), Jiménez deflection
+//! and squared-sum superposition, reproduced to round-off (docs/wake-model.md describes the
+//! model; section numbers below refer to it). It is the ground truth for data, tests, replay and the simulated plant.
 //!
 //! Speed comes from splitting the work by what it depends on. [`WakeModel::prepare`] takes a
 //! farm and a wind condition and does everything that does not depend on yaw: the wind-frame
@@ -22,7 +22,7 @@ use crate::objective::{
     check_power_batch, check_yaw_batch, FarmModel, FarmPower, WindCondition, WindFrame,
 };
 
-/// The deficit model's expansion rate (§4).
+/// The deficit model (§4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Variant {
@@ -30,6 +30,10 @@ pub enum Variant {
     Bastankhah,
     /// k = 0.38·TI + 0.004 with the ambient TI.
     Niayifar,
+    /// IEA Wind Task 37's simple Bastankhah Gaussian (PyWake's
+    /// `IEA37SimpleBastankhahGaussianDeficit`, its case study 1): σ = k·x + D/√8 with
+    /// k = 0.0324555, deficit U∞·(1 − √(1 − ct·D²/(8σ²))); TI is not used.
+    Iea37,
 }
 
 /// Where the deficit is sampled on the destination rotor (§7).
@@ -50,15 +54,47 @@ impl Variant {
         match self {
             Variant::Bastankhah => "bastankhah",
             Variant::Niayifar => "niayifar",
+            Variant::Iea37 => "iea37",
         }
     }
 
     /// Wake expansion rate k for ambient turbulence intensity `ti`.
     pub fn expansion_rate(self, ti: f64) -> f64 {
         match self {
-            Variant::Bastankhah => 0.0324555,
+            Variant::Bastankhah | Variant::Iea37 => 0.0324555,
             Variant::Niayifar => NIAYIFAR_K[0] * ti + NIAYIFAR_K[1],
         }
+    }
+
+    /// The widest the wake starts, ε·D at dw = 0, over every thrust up to `ct_max` [m].
+    fn max_initial_width(self, ct_max: f64, d: f64) -> f64 {
+        match self {
+            Variant::Iea37 => d / IEA37_SQRT_8,
+            _ => epsilon(ct_max) * d,
+        }
+    }
+
+    /// The narrowest the wake starts, at any thrust [m] (ε is least at ct = 0).
+    fn min_initial_width(self, d: f64) -> f64 {
+        match self {
+            Variant::Iea37 => d / IEA37_SQRT_8,
+            _ => 0.2 * d,
+        }
+    }
+}
+
+/// IEA 37's initial wake width is D/√8 whatever the thrust; √8 as numpy gives it.
+const IEA37_SQRT_8: f64 = 2.8284271247461903;
+
+/// The deficit amplitude over U∞ for `ct_ratio` = ct·D²/(8σ²): Madsen's capped 2a (§4.1),
+/// or IEA 37's 1 − √(1 − ct_ratio) (clipped at 1 where ct_ratio > 1, which PyWake would
+/// turn into NaN).
+#[inline(always)]
+fn deficit_amplitude<const IEA: bool>(ct_ratio: f64) -> f64 {
+    if IEA {
+        1.0 - (1.0 - ct_ratio).max(0.0).sqrt()
+    } else {
+        (2.0 * madsen_a(ct_ratio)).min(1.0)
     }
 }
 
@@ -247,7 +283,7 @@ impl WakeModel {
         let mut order: Vec<usize> = (0..xy.len()).collect();
         order.sort_by(|&a, &b| downwind[a].total_cmp(&downwind[b]));
 
-        let bounds = PairBounds::new(&self.turbine, self.rotor_average, k);
+        let bounds = PairBounds::new(&self.turbine, self.variant, self.rotor_average, k);
         let mut starts = Vec::with_capacity(order.len() + 1);
         let mut pairs = Vec::new();
         for (b, &dst) in order.iter().enumerate() {
@@ -318,7 +354,7 @@ struct PairBounds {
 }
 
 impl PairBounds {
-    fn new(turbine: &Turbine, rotor_average: RotorAverage, k: f64) -> Self {
+    fn new(turbine: &Turbine, variant: Variant, rotor_average: RotorAverage, k: f64) -> Self {
         let ct_max = turbine.max_ct();
         // max over θ of cos²θ·sinθ is 2/(3√3).
         let alpha_max = 2.0 / (3.0 * 3f64.sqrt()) * ct_max / 2.0;
@@ -329,7 +365,7 @@ impl PairBounds {
             .fold(0.0, f64::max);
         PairBounds {
             k,
-            eps_d_max: epsilon(ct_max) * turbine.diameter,
+            eps_d_max: variant.max_initial_width(ct_max, turbine.diameter),
             alpha_max,
             tan_alpha_max: alpha_max.min(PI / 2.0 - 1e-9).tan(),
             node_reach: reach * turbine.diameter / 2.0,
@@ -357,6 +393,7 @@ impl PairBounds {
 #[derive(Debug, Clone, Copy)]
 pub struct DeficitBound {
     bounds: PairBounds,
+    variant: Variant,
     ct_max: f64,
     diameter: f64,
 }
@@ -366,7 +403,8 @@ impl WakeModel {
     pub fn deficit_bound(&self, ti: f64) -> DeficitBound {
         let k = self.variant.expansion_rate(ti);
         DeficitBound {
-            bounds: PairBounds::new(&self.turbine, self.rotor_average, k),
+            bounds: PairBounds::new(&self.turbine, self.variant, self.rotor_average, k),
+            variant: self.variant,
             ct_max: self.turbine.max_ct(),
             diameter: self.turbine.diameter,
         }
@@ -375,17 +413,21 @@ impl WakeModel {
 
 impl DeficitBound {
     /// For a destination `dw` ≥ 0 m downwind of the source and `hcw` m across: the centre-line
-    /// amplitude at the largest ct and the narrowest initial width ε = 0.2 D (ct = 0), times
-    /// the Gaussian at the widest one, `hcw` less the largest deflection and node offset.
+    /// amplitude at the largest ct and the narrowest initial width (ε = 0.2 D at ct = 0, or
+    /// IEA 37's fixed one), times the Gaussian at the widest one, `hcw` less the largest
+    /// deflection and node offset.
     pub fn max_deficit(&self, dw: f64, hcw: f64) -> f64 {
         if dw < 0.0 {
             return 0.0;
         }
         let b = &self.bounds;
         let d = self.diameter;
-        let narrowest = b.k * dw + 0.2 * d;
-        let amplitude =
-            (2.0 * madsen_a(self.ct_max * d * d / (8.0 * narrowest * narrowest))).min(1.0);
+        let narrowest = b.k * dw + self.variant.min_initial_width(d);
+        let ratio = self.ct_max * d * d / (8.0 * narrowest * narrowest);
+        let amplitude = match self.variant {
+            Variant::Iea37 => deficit_amplitude::<true>(ratio),
+            _ => deficit_amplitude::<false>(ratio),
+        };
         let (gap, widest) = b.gap_and_width(dw, hcw, deflection_g0(&decays(dw, d)));
         amplitude * (-0.5 * gap * gap / (widest * widest)).exp()
     }
@@ -586,7 +628,7 @@ impl FarmFlow<'_> {
     // Lane loops index several per-lane arrays in lock step; that is what vectorises.
     #[allow(clippy::needless_range_loop)]
     #[inline(always)]
-    fn sweep<const L: usize, const GQ: bool, const SERIES: bool>(
+    fn sweep<const L: usize, const GQ: bool, const SERIES: bool, const IEA: bool>(
         &self,
         yaw: &[f64],
         ws: [f64; L],
@@ -611,7 +653,7 @@ impl FarmFlow<'_> {
                     let (mut amplitude, mut h, mut e) = ([0.0; L], [0.0; L], [0.0; L]);
                     for l in 0..L {
                         (amplitude[l], h[l], e[l]) =
-                            self.deficit_terms::<SERIES, L>(pair, src, l, ws[l]);
+                            self.deficit_terms::<SERIES, IEA, L>(pair, src, l, ws[l]);
                     }
                     let mut shape = [0.0; L];
                     for &(nx, ny, w) in &GQ4X4 {
@@ -628,7 +670,7 @@ impl FarmFlow<'_> {
                 } else {
                     for l in 0..L {
                         let (amplitude, h, e) =
-                            self.deficit_terms::<SERIES, L>(pair, src, l, ws[l]);
+                            self.deficit_terms::<SERIES, IEA, L>(pair, src, l, ws[l]);
                         let du = amplitude * exp_nonpositive(e * h * h);
                         sum_sq[l] += du * du; // §6 squared sum
                     }
@@ -643,7 +685,11 @@ impl FarmFlow<'_> {
                 let op = turbine.operating_point(u, co);
                 let alpha0 = co * co * sin_g.abs() * op.ct / 2.0;
                 as_source.ct[l] = op.ct;
-                as_source.eps_d[l] = epsilon(op.ct) * d;
+                as_source.eps_d[l] = if IEA {
+                    d / IEA37_SQRT_8
+                } else {
+                    epsilon(op.ct) * d
+                };
                 as_source.signed_alpha0[l] = if gamma < 0.0 { -alpha0 } else { alpha0 };
                 as_source.alpha0_sq[l] = alpha0 * alpha0;
                 ws_eff[l * n + t] = u;
@@ -660,7 +706,7 @@ impl FarmFlow<'_> {
     /// cross-wind distance [m] and the Gaussian's exponent factor -1/(2σ²), so that the
     /// deficit at cross-wind offset h is amplitude·exp(factor·h²).
     #[inline(always)]
-    fn deficit_terms<const SERIES: bool, const L: usize>(
+    fn deficit_terms<const SERIES: bool, const IEA: bool, const L: usize>(
         &self,
         pair: &Pair,
         src: &Sources<L>,
@@ -668,10 +714,10 @@ impl FarmFlow<'_> {
         ws: f64,
     ) -> (f64, f64, f64) {
         let d = self.model.turbine.diameter;
-        // §4: Gaussian deficit with Madsen's ct→a, capped at U∞ (ct = 0 gives 0).
+        // §4: Gaussian deficit (ct = 0 gives 0).
         let sigma = self.k * pair.dw + src.eps_d[l];
         let inv_s2 = 1.0 / (sigma * sigma);
-        let amplitude = ws * (2.0 * madsen_a(src.ct[l] * (d * d / 8.0) * inv_s2)).min(1.0);
+        let amplitude = ws * deficit_amplitude::<IEA>(src.ct[l] * (d * d / 8.0) * inv_s2);
         // §5: positive yaw moves the wake to -hcw, i.e. the rotor sits at hcw + δ.
         let shift = if SERIES {
             deflection_series(pair, src.signed_alpha0[l], src.alpha0_sq[l])
@@ -704,20 +750,37 @@ impl FarmFlow<'_> {
         ct: &mut [f64],
         power: &mut [f64],
     ) -> f64 {
+        if self.model.variant == Variant::Iea37 {
+            self.evaluate_one_as::<true>(yaw, ws, scratch, ws_eff, ct, power)
+        } else {
+            self.evaluate_one_as::<false>(yaw, ws, scratch, ws_eff, ct, power)
+        }
+    }
+
+    /// [`Self::evaluate_one`] with IEA 37's deficit or the others'.
+    fn evaluate_one_as<const IEA: bool>(
+        &self,
+        yaw: &[f64],
+        ws: f64,
+        scratch: &mut Scratch,
+        ws_eff: &mut [f64],
+        ct: &mut [f64],
+        power: &mut [f64],
+    ) -> f64 {
         let ws = [ws];
         let s = &mut scratch.single;
         let farm = match (self.model.rotor_average, self.series_valid) {
             (RotorAverage::Centre, true) => {
-                self.sweep::<1, false, true>(yaw, ws, s, ws_eff, ct, power)
+                self.sweep::<1, false, true, IEA>(yaw, ws, s, ws_eff, ct, power)
             }
             (RotorAverage::Centre, false) => {
-                self.sweep::<1, false, false>(yaw, ws, s, ws_eff, ct, power)
+                self.sweep::<1, false, false, IEA>(yaw, ws, s, ws_eff, ct, power)
             }
             (RotorAverage::Gq4x4, true) => {
-                self.sweep::<1, true, true>(yaw, ws, s, ws_eff, ct, power)
+                self.sweep::<1, true, true, IEA>(yaw, ws, s, ws_eff, ct, power)
             }
             (RotorAverage::Gq4x4, false) => {
-                self.sweep::<1, true, false>(yaw, ws, s, ws_eff, ct, power)
+                self.sweep::<1, true, false, IEA>(yaw, ws, s, ws_eff, ct, power)
             }
         };
         farm[0]
@@ -793,6 +856,29 @@ impl FarmFlow<'_> {
         power: &mut [f64],
     ) -> [f64; LANES] {
         let gq = self.model.rotor_average == RotorAverage::Gq4x4;
+        match (gq, self.model.variant == Variant::Iea37) {
+            (true, false) => {
+                self.sweep_lanes_as::<true, false>(yaw, ws, sources, ws_eff, ct, power)
+            }
+            (false, false) => {
+                self.sweep_lanes_as::<false, false>(yaw, ws, sources, ws_eff, ct, power)
+            }
+            (true, true) => self.sweep_lanes_as::<true, true>(yaw, ws, sources, ws_eff, ct, power),
+            (false, true) => {
+                self.sweep_lanes_as::<false, true>(yaw, ws, sources, ws_eff, ct, power)
+            }
+        }
+    }
+
+    fn sweep_lanes_as<const GQ: bool, const IEA: bool>(
+        &self,
+        yaw: &[f64],
+        ws: [f64; LANES],
+        sources: &mut Vec<Sources<LANES>>,
+        ws_eff: &mut [f64],
+        ct: &mut [f64],
+        power: &mut [f64],
+    ) -> [f64; LANES] {
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx512f")
@@ -800,29 +886,15 @@ impl FarmFlow<'_> {
             {
                 // SAFETY: the CPU has the features the function is compiled for.
                 return unsafe {
-                    if gq {
-                        simd::avx512::<true>(self, yaw, ws, sources, ws_eff, ct, power)
-                    } else {
-                        simd::avx512::<false>(self, yaw, ws, sources, ws_eff, ct, power)
-                    }
+                    simd::avx512::<GQ, IEA>(self, yaw, ws, sources, ws_eff, ct, power)
                 };
             }
             if std::arch::is_x86_feature_detected!("avx2") {
                 // SAFETY: as above.
-                return unsafe {
-                    if gq {
-                        simd::avx2::<true>(self, yaw, ws, sources, ws_eff, ct, power)
-                    } else {
-                        simd::avx2::<false>(self, yaw, ws, sources, ws_eff, ct, power)
-                    }
-                };
+                return unsafe { simd::avx2::<GQ, IEA>(self, yaw, ws, sources, ws_eff, ct, power) };
             }
         }
-        if gq {
-            self.sweep::<LANES, true, true>(yaw, ws, sources, ws_eff, ct, power)
-        } else {
-            self.sweep::<LANES, false, true>(yaw, ws, sources, ws_eff, ct, power)
-        }
+        self.sweep::<LANES, GQ, true, IEA>(yaw, ws, sources, ws_eff, ct, power)
     }
 
     /// Evaluates B configurations (`yaw` is B×N row-major, degrees), in parallel.
@@ -887,7 +959,7 @@ mod simd {
     use super::{FarmFlow, Sources, LANES};
 
     #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2")]
-    pub(super) unsafe fn avx512<const GQ: bool>(
+    pub(super) unsafe fn avx512<const GQ: bool, const IEA: bool>(
         flow: &FarmFlow<'_>,
         yaw: &[f64],
         ws: [f64; LANES],
@@ -896,11 +968,11 @@ mod simd {
         ct: &mut [f64],
         power: &mut [f64],
     ) -> [f64; LANES] {
-        flow.sweep::<LANES, GQ, true>(yaw, ws, sources, ws_eff, ct, power)
+        flow.sweep::<LANES, GQ, true, IEA>(yaw, ws, sources, ws_eff, ct, power)
     }
 
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn avx2<const GQ: bool>(
+    pub(super) unsafe fn avx2<const GQ: bool, const IEA: bool>(
         flow: &FarmFlow<'_>,
         yaw: &[f64],
         ws: [f64; LANES],
@@ -909,7 +981,7 @@ mod simd {
         ct: &mut [f64],
         power: &mut [f64],
     ) -> [f64; LANES] {
-        flow.sweep::<LANES, GQ, true>(yaw, ws, sources, ws_eff, ct, power)
+        flow.sweep::<LANES, GQ, true, IEA>(yaw, ws, sources, ws_eff, ct, power)
     }
 }
 

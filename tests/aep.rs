@@ -6,10 +6,12 @@ mod common;
 
 use std::path::Path;
 
-use wakesteer::aep::{aep, FlowCases};
+use wakesteer::aep::{aep, FlowCases, HOURS_PER_YEAR};
 use wakesteer::farm::turbine::Turbine;
-use wakesteer::site::{Sectors, Site, SiteTi};
+use wakesteer::objective::uncertainty::{Uncertain, DEFAULT_SPACING};
+use wakesteer::site::{SectorSpeeds, Sectors, Site, SiteTi};
 use wakesteer::table::{self, TableSpec, YawTable};
+use wakesteer::FarmModel;
 use wakesteer::{RotorAverage, Variant, WakeModel};
 
 /// Four turbines 5 D apart in a west-east row, and a fifth off it.
@@ -210,14 +212,17 @@ fn the_table_never_loses_energy_against_greedy_on_its_own_bins() {
         ti: SiteTi::Constant(0.06),
         sectors: Sectors {
             frequency: vec![1.0, 1.0, 1.0, 4.0],
-            weibull_a: vec![8.0; 4],
-            weibull_k: vec![2.0; 4],
+            speeds: SectorSpeeds::Weibull {
+                a: vec![8.0; 4],
+                k: vec![2.0; 4],
+            },
         },
     };
     let cases = FlowCases {
         wd_step: 30.0,
         speeds: vec![7.0, 9.0],
         ti: None,
+        wd_std: None,
     };
     let (_, xy) = farm();
     let steered = aep(&model(), &xy, &site, &cases, Some(&t)).unwrap();
@@ -234,6 +239,71 @@ fn the_table_never_loses_energy_against_greedy_on_its_own_bins() {
     }
     // The row's sector (west) gains.
     assert!(steered.sectors[3].energy.uplift_pct.unwrap() > 0.5);
+}
+
+/// Under direction uncertainty every case is the controller's expected power (its
+/// `Uncertain` objective, headings held), greedy and steered alike.
+#[test]
+fn direction_uncertainty_takes_the_controllers_expected_power() {
+    let dir = common::temp_dir("table-aep-uncertain");
+    let t = make(&spec(), &dir.join("t.progress"));
+    let site = Site {
+        name: "west".into(),
+        ti: SiteTi::Constant(0.06),
+        sectors: Sectors {
+            frequency: vec![1.0],
+            speeds: SectorSpeeds::Weibull {
+                a: vec![8.0],
+                k: vec![2.0],
+            },
+        },
+    };
+    let cases = FlowCases {
+        wd_step: 90.0,
+        speeds: vec![7.0, 9.0],
+        ti: None,
+        wd_std: Some(3.0),
+    };
+    let (_, xy) = farm();
+    let m = model();
+    let got = aep(&m, &xy, &site, &cases, Some(&t)).unwrap();
+    let objective = Uncertain::new(&m, 3.0, DEFAULT_SPACING).unwrap();
+    let (mut unyawed, mut steered) = (0.0, 0.0);
+    for wd in [0.0, 90.0, 180.0, 270.0] {
+        let p = site.probabilities(wd, 90.0, &cases.speeds);
+        for (&ws, p) in cases.speeds.iter().zip(p) {
+            let farm = objective
+                .prepare(&xy, wakesteer::WindCondition::new(ws, wd, 0.06))
+                .unwrap();
+            let mut yaw = vec![0.0; xy.len()];
+            yaw.extend(t.offsets(wd, ws));
+            let mut power = [0.0; 2];
+            farm.farm_power_batch(&yaw, &mut power).unwrap();
+            unyawed += power[0] * p * HOURS_PER_YEAR * 1e-9;
+            steered += power[1] * p * HOURS_PER_YEAR * 1e-9;
+        }
+    }
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b;
+    assert!(
+        close(got.total.aep_gwh, unyawed),
+        "{} vs {unyawed}",
+        got.total.aep_gwh
+    );
+    assert!(close(got.total.aep_steered_gwh.unwrap(), steered));
+    let exact = aep(
+        &m,
+        &xy,
+        &site,
+        &FlowCases {
+            wd_std: None,
+            ..cases
+        },
+        Some(&t),
+    )
+    .unwrap();
+    // Without wakes only the misalignment of the held headings is left, and it costs.
+    assert!(got.total.aep_no_wake_gwh < exact.total.aep_no_wake_gwh);
+    assert!(got.total.aep_gwh != exact.total.aep_gwh);
 }
 
 #[test]

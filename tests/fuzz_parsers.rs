@@ -119,8 +119,9 @@ proptest! {
     fn turbines(e in edits()) {
         let dir = common::temp_dir("fuzz-turbine");
         if let Ok(t) = Turbine::load(&file(&dir, "t.yaml", &mutate(TURBINE, &e))) {
-            prop_assert!(t.ct.iter().all(|c| limits::THRUST.contains(*c)), "{t:?}");
-            prop_assert!(t.ws.windows(2).all(|w| w[0] < w[1]), "{t:?}");
+            let tables = t.tables().expect("the V80's file mutated into a cubic curve");
+            prop_assert!(tables.ct.iter().all(|c| limits::THRUST.contains(*c)), "{t:?}");
+            prop_assert!(tables.ws.windows(2).all(|w| w[0] < w[1]), "{t:?}");
         }
     }
 

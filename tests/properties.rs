@@ -52,7 +52,7 @@ fn flow(model: &WakeModel, xy: &[[f64; 2]], yaw: &[f64], wind: WindCondition) ->
 /// 6,900 km) the power curve's slope turns a 3e-11 relative wind-speed difference into a
 /// 7e-9 relative power difference.
 fn assert_close(model: &WakeModel, a: &FlowBatch, b: &FlowBatch, what: &str) {
-    let rated = model.turbine.power.iter().copied().fold(0.0, f64::max);
+    let rated = model.turbine.rated_power();
     for (i, (x, y)) in a.ws_eff.iter().zip(&b.ws_eff).enumerate() {
         assert!(
             (x - y).abs() <= 1e-9 * x.abs().max(y.abs()),

@@ -74,6 +74,11 @@ fn features(n: usize, seed: u64) -> Tensor {
     Tensor::from_vec(v, (1, n, 5), &Device::Cpu).unwrap()
 }
 
+/// The V80's power table.
+fn v80_power() -> Vec<f64> {
+    Turbine::v80().tables().expect("tabulated").power.clone()
+}
+
 #[test]
 fn every_parameter_receives_a_gradient() {
     // With edge features (the cpu preset's kind) and without (the paper's presets).
@@ -237,14 +242,14 @@ fn deflected_wake_cones_follow_the_wake_simulators_wake() {
 #[test]
 fn wake_prior_is_the_wake_simulators_squared_sum() {
     let ct = 0.75;
-    let turbine = Turbine {
-        name: "constant thrust".into(),
-        diameter: 80.0,
-        hub_height: 70.0,
-        ws: vec![3.0, 25.0],
-        power: vec![0.0, 2e6],
-        ct: vec![ct, ct],
-    };
+    let turbine = Turbine::tabulated(
+        "constant thrust",
+        80.0,
+        70.0,
+        vec![3.0, 25.0],
+        vec![0.0, 2e6],
+        vec![ct, ct],
+    );
     let spread = 0.04;
     // Channels 0 and 1 at the rotor centre, 2 and 3 their rotor averages.
     let simulators = [
@@ -1143,7 +1148,7 @@ fn growing(data: &Path, config: &SurrogateConfig, settings: TrainSettings) {
     // decoder's output layer starts at zero, so the model starts from the prior alone.
     let mut with_power = tiny();
     let cone = with_power.wake_cone.as_mut().unwrap();
-    prior_thrust_mut(cone).as_mut().unwrap().curve_power = Some(Turbine::v80().power);
+    prior_thrust_mut(cone).as_mut().unwrap().curve_power = Some(v80_power());
     let powered = temp_dir("surrogate-grown-power");
     train(
         &data,
@@ -1397,7 +1402,7 @@ fn bad_weights(model: &Path) {
         // And so must the power curve the prior's power reads.
         (
             |c| {
-                let mut power = Turbine::v80().power;
+                let mut power = v80_power();
                 power[10] *= 1.01;
                 c["model"]["wake_cone"]["prior_thrust"]["curve_power"] = power.into();
             },

@@ -299,10 +299,11 @@ fn parse_case(index: usize, obj: &Map<String, Value>) -> Result<Case> {
         Some(Value::String(s)) => match s.as_str() {
             "bastankhah" => Variant::Bastankhah,
             "niayifar" => Variant::Niayifar,
+            "iea37" => Variant::Iea37,
             other => {
                 return Err(ctx(Error::invalid(
                     "variant",
-                    format!("unknown variant {other:?} (expected bastankhah or niayifar)"),
+                    format!("unknown variant {other:?} (expected bastankhah, niayifar or iea37)"),
                 )))
             }
         },

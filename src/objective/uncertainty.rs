@@ -186,7 +186,7 @@ struct UncertainFarm<'a> {
 }
 
 /// Offsets are kept inside the wake model's domain when a swing would carry them past it.
-const MAX_SHIFTED_YAW: f64 = 89.0;
+pub(crate) const MAX_SHIFTED_YAW: f64 = 89.0;
 
 impl FarmPower for UncertainFarm<'_> {
     fn n_turbines(&self) -> usize {

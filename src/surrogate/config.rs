@@ -251,10 +251,11 @@ impl WakeCone {
 impl PriorThrust {
     /// The turbine's ct curve at these passes, for a ws feature normalised as `ws`.
     pub fn new(turbine: &Turbine, ws: FeatureScale, passes: usize) -> Self {
+        let (curve_ws, curve_ct) = turbine.ct_table();
         PriorThrust {
             ws,
-            curve_ws: turbine.ws.clone(),
-            curve_ct: turbine.ct.clone(),
+            curve_ws,
+            curve_ct,
             passes,
             curve_power: None,
         }
@@ -494,7 +495,7 @@ fn cpu_prior_power() -> ModelConfig {
         .thrust
         .as_mut()
         .expect("cpu-prior-thrust has the thrust");
-    thrust.curve_power = Some(Turbine::v80().power);
+    thrust.curve_power = Turbine::v80().tables().map(|t| t.power.clone());
     thrust.passes = PRIOR_POWER_PASSES;
     cfg
 }

@@ -287,13 +287,18 @@ impl SurrogateConfig {
                 n.ws_scale,
             ));
             let t = &self.turbine;
-            if thrust.curve_ws != t.ws || thrust.curve_ct != t.ct {
+            if (thrust.curve_ws.clone(), thrust.curve_ct.clone()) != t.ct_table() {
                 return Err(format!(
                     "wake_cone.prior_thrust's ct curve does not match turbine {}'s tables",
                     t.name
                 ));
             }
-            if thrust.curve_power.as_ref().is_some_and(|p| *p != t.power) {
+            let table_power = t.tables().map(|t| &t.power);
+            if thrust
+                .curve_power
+                .as_ref()
+                .is_some_and(|p| Some(p) != table_power)
+            {
                 return Err(format!(
                     "wake_cone.prior_thrust's curve_power does not match turbine {}'s power table",
                     t.name

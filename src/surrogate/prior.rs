@@ -315,7 +315,7 @@ mod tests {
         let t = Tensor::new(ws.as_slice(), &Device::Cpu)?;
         let ct = curve.ct(&t)?.to_vec1::<f32>()?;
         for (u, got) in ws.iter().zip(ct) {
-            let want = crate::farm::turbine::interp(*u as f64, &v80.ws, &v80.ct);
+            let want = v80.operating_point(*u as f64, 1.0).ct;
             assert!(
                 (got as f64 - want).abs() < 1e-5,
                 "{u} m/s: {got} against {want}"

@@ -134,3 +134,45 @@
     row.yaml: "turbine: {root}/config/turbines/v80.yaml\nturbines:\n  - {id: A, x: 0, y: 0}\n  - {id: B, x: 560, y: 0}\n"
   args: [yaw-table, --layout, row.yaml, --ws, '8..9', --wd-step, 90, --ti, 0.06, --evaluations, 40, -o, t.json]
   answer: '8 bins (4 directions × 2 speeds'
+- name: a one-speed site that also gives Weibull columns
+  files: {s.yaml: "name: s\nti: 0.1\nsectors: {frequency: [1, 1], weibull_a: [9, 9], weibull_k: [2, 2], speed: 9.8}\n"}
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, s.yaml]
+  refuse: ['s.yaml', 'one or the other']
+- name: a site with neither Weibull columns nor a speed
+  files: {s.yaml: "name: s\nti: 0.1\nsectors: {frequency: [1, 1]}\n"}
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, s.yaml]
+  refuse: ['s.yaml', 'or one speed']
+- name: a one-speed site at a NaN speed
+  files: {s.yaml: "name: s\nti: 0.1\nsectors: {frequency: [1, 1], speed: .nan}\n"}
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, s.yaml]
+  refuse: ['sectors.speed', 'NaN']
+- name: a one-speed site asked for other speeds
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, '{root}/config/sites/iea37.yaml', --ws, 4..12]
+  refuse: ['ws', '9.8 m/s only']
+- name: IEA 37's site, its variant and a V80 farm
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, '{root}/config/sites/iea37.yaml', --variant, iea37, --rotor-average, centre]
+  answer: '16 flow cases'
+- name: a cubic turbine that also gives tables
+  files:
+    t.yaml: "name: t\ndiameter: 130\nhub_height: 110\nws: [4, 25]\npower: [0, 3e6]\nct: [0.8, 0.8]\ncubic: {cut_in: 4, rated_speed: 9.8, cut_out: 25, rated_power: 3.35e6, ct: 0.8}\n"
+    l.yaml: "turbine: t.yaml\nturbines:\n  - {id: A, x: 0, y: 0}\n  - {id: B, x: 650, y: 0}\n"
+  args: [aep, --layout, l.yaml, --site, '{root}/config/sites/iea37.yaml']
+  refuse: ['t.yaml', 'one or the other']
+- name: a cubic turbine rated below its cut-in
+  files:
+    t.yaml: "name: t\ndiameter: 130\nhub_height: 110\ncubic: {cut_in: 10, rated_speed: 9.8, cut_out: 25, rated_power: 3.35e6, ct: 0.8}\n"
+    l.yaml: "turbine: t.yaml\nturbines:\n  - {id: A, x: 0, y: 0}\n  - {id: B, x: 650, y: 0}\n"
+  args: [aep, --layout, l.yaml, --site, '{root}/config/sites/iea37.yaml']
+  refuse: ['t.yaml', 'cut_in < rated_speed']
+- name: a cubic turbine of thrust 3
+  files:
+    t.yaml: "name: t\ndiameter: 130\nhub_height: 110\ncubic: {cut_in: 4, rated_speed: 9.8, cut_out: 25, rated_power: 3.35e6, ct: 3}\n"
+    l.yaml: "turbine: t.yaml\nturbines:\n  - {id: A, x: 0, y: 0}\n  - {id: B, x: 650, y: 0}\n"
+  args: [aep, --layout, l.yaml, --site, '{root}/config/sites/iea37.yaml']
+  refuse: ['cubic.ct', '3']
+- name: a turbine with no curves
+  files:
+    t.yaml: "name: t\ndiameter: 130\nhub_height: 110\n"
+    l.yaml: "turbine: t.yaml\nturbines:\n  - {id: A, x: 0, y: 0}\n  - {id: B, x: 650, y: 0}\n"
+  args: [aep, --layout, l.yaml, --site, '{root}/config/sites/iea37.yaml']
+  refuse: ['t.yaml', 'needs its curves']
