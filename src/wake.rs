@@ -7,7 +7,7 @@
 //! farm and a wind condition and does everything that does not depend on yaw: the wind-frame
 //! transform, the processing order, the list of source→destination pairs whose wake can
 //! matter at all, and the yaw-independent part of the Jiménez integral. Evaluating a yaw
-//! configuration then costs a few flops and one `exp` per pair (twelve with `gq4x4`).
+//! configuration then costs a few flops and one `exp` per pair (six with `gq4x4`).
 
 use std::f64::consts::PI;
 
@@ -648,20 +648,36 @@ impl FarmFlow<'_> {
             for pair in &self.pairs[self.starts[b]..self.starts[b + 1]] {
                 let src = &sources[pair.src];
                 if GQ {
-                    // §7: average each source's deficit over the rotor nodes, nodes outermost
-                    // so that the exponentials vectorise across lanes.
+                    // §7: average each source's deficit over the rotor nodes. The Gaussian
+                    // separates across and along the rotor, exp(e(x² + y²)) =
+                    // exp(e x²)·exp(e y²), and the grid has four columns and two distinct
+                    // |y|: six exponentials instead of twelve, each a loop over the lanes so
+                    // that it vectorises.
                     let (mut amplitude, mut h, mut e) = ([0.0; L], [0.0; L], [0.0; L]);
                     for l in 0..L {
                         (amplitude[l], h[l], e[l]) =
                             self.deficit_terms::<SERIES, IEA, L>(pair, src, l, ws[l]);
                     }
-                    let mut shape = [0.0; L];
-                    for &(nx, ny, w) in &GQ4X4 {
-                        let vp2 = (radius * ny) * (radius * ny);
-                        for l in 0..L {
-                            let hp = h[l] + radius * nx;
-                            shape[l] += w * exp_nonpositive(e[l] * (hp * hp + vp2));
+                    let (inner, outer) = (radius * GQ_A, radius * GQ_B);
+                    let (mut at_inner, mut at_outer) = ([0.0; L], [0.0; L]);
+                    for l in 0..L {
+                        at_inner[l] = exp_nonpositive(e[l] * (inner * inner));
+                        at_outer[l] = exp_nonpositive(e[l] * (outer * outer));
+                    }
+                    let (mut outer_columns, mut inner_columns) = ([0.0; L], [0.0; L]);
+                    for (columns, x) in [(&mut outer_columns, outer), (&mut inner_columns, inner)] {
+                        for side in [-x, x] {
+                            for l in 0..L {
+                                let hp = h[l] + side;
+                                columns[l] += exp_nonpositive(e[l] * (hp * hp));
+                            }
                         }
+                    }
+                    let mut shape = [0.0; L];
+                    for l in 0..L {
+                        shape[l] = outer_columns[l] * (2.0 * GQ_W_EDGE * at_inner[l])
+                            + inner_columns[l]
+                                * (2.0 * GQ_W_INNER * at_inner[l] + 2.0 * GQ_W_EDGE * at_outer[l]);
                     }
                     for l in 0..L {
                         let du = amplitude[l] * shape[l];
