@@ -538,6 +538,10 @@ pub struct YawTableArgs {
     pub variant: Variant,
     #[arg(long, value_enum, default_value = "gq4x4")]
     pub rotor_average: RotorAverage,
+    /// Start each bin's search from this table's offsets at the same bin (e.g. a robust
+    /// table from the deterministic one) instead of from the bin before it.
+    #[arg(long)]
+    pub seed: Option<PathBuf>,
     /// The table as JSON; its CSV goes beside it (the same name, `.csv`).
     #[arg(short, long)]
     pub output: PathBuf,

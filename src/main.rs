@@ -208,6 +208,7 @@ fn yaw_table(args: YawTableArgs) -> Result<()> {
         rotor_average: args.rotor_average,
     };
     spec.validate()?;
+    let seed = args.seed.as_deref().map(YawTable::load).transpose()?;
     let progress = table::progress_path(&args.output);
     let bar = indicatif::ProgressBar::new(spec.bin_count() as u64).with_style(
         indicatif::ProgressStyle::with_template(
@@ -221,6 +222,7 @@ fn yaw_table(args: YawTableArgs) -> Result<()> {
         &layout.ids(),
         &layout.positions(),
         &spec,
+        seed.as_ref(),
         &progress,
         &|k| bar.set_position(k as u64),
     )?;

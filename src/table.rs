@@ -124,16 +124,23 @@ struct ProgressHeader {
 }
 
 /// Makes the table of `turbine`s `ids` at `xy`, resuming from `progress` when it holds
-/// bins of the same spec and farm. `done(k)` is told the number of bins finished.
+/// bins of the same spec and farm. Each bin starts from the bin before it in direction, or
+/// from `seed`'s offsets at the same bin when one is given (a robust table from the
+/// deterministic one: the search keeps the best of what it tries, the seed and zero yaw
+/// among them). `done(k)` is told the number of bins finished.
 pub fn make(
     turbine: &Turbine,
     ids: &[String],
     xy: &[[f64; 2]],
     spec: &TableSpec,
+    seed: Option<&YawTable>,
     progress: &Path,
     done: &(dyn Fn(usize) + Sync),
 ) -> Result<YawTable> {
     spec.validate()?;
+    if let Some(seed) = seed {
+        seed.check_seed_for(spec, ids)?;
+    }
     let model = &WakeModel::new(turbine.clone(), spec.variant, spec.rotor_average);
     let header = ProgressHeader {
         turbine_ids: ids.to_vec(),
@@ -165,14 +172,18 @@ pub fn make(
     let chains: Vec<Vec<Bin>> = spec
         .speeds
         .par_iter()
-        .map(|&ws| {
+        .enumerate()
+        .map(|(s, &ws)| {
             let mut chain: Vec<Bin> = Vec::with_capacity(directions.len());
-            for &wd in &directions {
+            for (d, &wd) in directions.iter().enumerate() {
                 if let Some(bin) = finished.get(&key(wd, ws)) {
                     chain.push(bin.clone());
                     continue;
                 }
-                let warm = chain.last().map(|b| b.yaw.as_slice());
+                let warm = match seed {
+                    Some(seed) => Some(seed.bin(d, s).yaw.as_slice()),
+                    None => chain.last().map(|b| b.yaw.as_slice()),
+                };
                 let bin = optimise_bin(model, xy, spec, &optimiser, wd, ws, warm)?;
                 append(
                     &log,
@@ -423,6 +434,33 @@ impl YawTable {
                     .sum()
             })
             .collect()
+    }
+
+    /// Refuses a table as the seed of one of `spec` for turbines `ids` unless it has the same
+    /// bins and turbines and its offsets lie within `spec`'s bounds.
+    pub fn check_seed_for(&self, spec: &TableSpec, ids: &[String]) -> Result<()> {
+        self.check_farm(ids)?;
+        let s = &self.spec;
+        if s.wd_step != spec.wd_step || s.speeds != spec.speeds {
+            return Err(Error::invalid(
+                "seed table",
+                format!(
+                    "its bins (every {}°, speeds {:?}) are not this table's (every {}°, {:?})",
+                    s.wd_step, s.speeds, spec.wd_step, spec.speeds
+                ),
+            ));
+        }
+        let (lo, hi) = spec.bounds;
+        if s.bounds.0 < lo || s.bounds.1 > hi {
+            return Err(Error::invalid(
+                "seed table",
+                format!(
+                    "made within [{}, {}]°, outside this table's bounds [{lo}, {hi}]°",
+                    s.bounds.0, s.bounds.1
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// Refuses a table made for other turbines than `ids` (in that order), saying which.

@@ -45,7 +45,7 @@ fn spec() -> TableSpec {
 
 fn make(spec: &TableSpec, progress: &Path) -> YawTable {
     let (ids, xy) = farm();
-    table::make(&Turbine::v80(), &ids, &xy, spec, progress, &|_| {}).unwrap()
+    table::make(&Turbine::v80(), &ids, &xy, spec, None, progress, &|_| {}).unwrap()
 }
 
 #[test]
@@ -85,18 +85,30 @@ fn an_interrupted_table_resumes_to_the_same_bins() {
     std::fs::write(&resumed_at, cut).unwrap();
     let counted = std::sync::Mutex::new(Vec::new());
     let (ids, xy) = farm();
-    let resumed = table::make(&Turbine::v80(), &ids, &xy, &spec(), &resumed_at, &|k| {
-        counted.lock().unwrap().push(k)
-    })
+    let resumed = table::make(
+        &Turbine::v80(),
+        &ids,
+        &xy,
+        &spec(),
+        None,
+        &resumed_at,
+        &|k| counted.lock().unwrap().push(k),
+    )
     .unwrap();
     assert_eq!(resumed, whole);
     // It counted from the seven bins already made, and cut the broken line off before
     // appending: the file now holds every bin, so a third run makes none.
     assert_eq!(counted.lock().unwrap()[0], 7);
     let again = std::sync::Mutex::new(Vec::new());
-    let third = table::make(&Turbine::v80(), &ids, &xy, &spec(), &resumed_at, &|k| {
-        again.lock().unwrap().push(k)
-    })
+    let third = table::make(
+        &Turbine::v80(),
+        &ids,
+        &xy,
+        &spec(),
+        None,
+        &resumed_at,
+        &|k| again.lock().unwrap().push(k),
+    )
     .unwrap();
     assert_eq!(third, whole);
     assert_eq!(*again.lock().unwrap(), vec![24]);
@@ -124,7 +136,8 @@ fn a_progress_file_of_another_spec_is_refused() {
     make(&spec(), &progress);
     let other = TableSpec { ti: 0.08, ..spec() };
     let (ids, xy) = farm();
-    let err = table::make(&Turbine::v80(), &ids, &xy, &other, &progress, &|_| {}).unwrap_err();
+    let err =
+        table::make(&Turbine::v80(), &ids, &xy, &other, None, &progress, &|_| {}).unwrap_err();
     assert!(err.to_string().contains("another farm or spec"), "{err}");
 }
 
@@ -203,21 +216,27 @@ fn a_table_that_does_not_fit_is_refused_with_the_reason() {
     assert_eq!(csv.lines().count(), 1 + 24);
 }
 
+/// A site of these sector frequencies, Weibull A 8 m/s and k 2 in each, TI 0.06.
+fn site(frequency: Vec<f64>) -> Site {
+    let count = frequency.len();
+    Site {
+        name: "west".into(),
+        ti: SiteTi::Constant(0.06),
+        sectors: Sectors {
+            frequency,
+            speeds: SectorSpeeds::Weibull {
+                a: vec![8.0; count],
+                k: vec![2.0; count],
+            },
+        },
+    }
+}
+
 #[test]
 fn the_table_never_loses_energy_against_greedy_on_its_own_bins() {
     let dir = common::temp_dir("table-aep");
     let t = make(&spec(), &dir.join("t.progress"));
-    let site = Site {
-        name: "west".into(),
-        ti: SiteTi::Constant(0.06),
-        sectors: Sectors {
-            frequency: vec![1.0, 1.0, 1.0, 4.0],
-            speeds: SectorSpeeds::Weibull {
-                a: vec![8.0; 4],
-                k: vec![2.0; 4],
-            },
-        },
-    };
+    let site = site(vec![1.0, 1.0, 1.0, 4.0]);
     let cases = FlowCases {
         wd_step: 30.0,
         speeds: vec![7.0, 9.0],
@@ -247,17 +266,7 @@ fn the_table_never_loses_energy_against_greedy_on_its_own_bins() {
 fn direction_uncertainty_takes_the_controllers_expected_power() {
     let dir = common::temp_dir("table-aep-uncertain");
     let t = make(&spec(), &dir.join("t.progress"));
-    let site = Site {
-        name: "west".into(),
-        ti: SiteTi::Constant(0.06),
-        sectors: Sectors {
-            frequency: vec![1.0],
-            speeds: SectorSpeeds::Weibull {
-                a: vec![8.0],
-                k: vec![2.0],
-            },
-        },
-    };
+    let site = site(vec![1.0]);
     let cases = FlowCases {
         wd_step: 90.0,
         speeds: vec![7.0, 9.0],
@@ -304,6 +313,70 @@ fn direction_uncertainty_takes_the_controllers_expected_power() {
     // Without wakes only the misalignment of the held headings is left, and it costs.
     assert!(got.total.aep_no_wake_gwh < exact.total.aep_no_wake_gwh);
     assert!(got.total.aep_gwh != exact.total.aep_gwh);
+}
+
+/// A robust table seeded from the deterministic one keeps, at every bin, at least the
+/// seed's expected power (and zero yaw's), under the objective it was made for.
+#[test]
+fn a_robust_table_seeded_from_the_deterministic_one_never_does_worse() {
+    let dir = common::temp_dir("table-robust-seed");
+    let (ids, xy) = farm();
+    let det = make(&spec(), &dir.join("det.progress"));
+    let robust_spec = TableSpec {
+        wd_std: Some(3.0),
+        ..spec()
+    };
+    let robust = table::make(
+        &Turbine::v80(),
+        &ids,
+        &xy,
+        &robust_spec,
+        Some(&det),
+        &dir.join("robust.progress"),
+        &|_| {},
+    )
+    .unwrap();
+    let m = model();
+    let objective = Uncertain::new(&m, 3.0, DEFAULT_SPACING).unwrap();
+    let mut better = 0;
+    for (r, d) in robust.bins.iter().zip(&det.bins) {
+        let farm = objective
+            .prepare(&xy, wakesteer::WindCondition::new(r.ws, r.wd, 0.06))
+            .unwrap();
+        let mut yaw = r.yaw.clone();
+        yaw.extend(&d.yaw);
+        yaw.extend(vec![0.0; xy.len()]);
+        let mut power = [0.0; 3];
+        farm.farm_power_batch(&yaw, &mut power).unwrap();
+        assert!(
+            power[0] >= power[1] && power[0] >= power[2],
+            "{}° {} m/s: {power:?}",
+            r.wd,
+            r.ws
+        );
+        better += (power[0] > power[1]) as usize;
+    }
+    assert!(better > 0, "the robust search moved some bin");
+    // A seed of other bins is refused with the reason.
+    let other = TableSpec {
+        speeds: vec![7.0],
+        ..robust_spec.clone()
+    };
+    let err = table::make(
+        &Turbine::v80(),
+        &ids,
+        &xy,
+        &other,
+        Some(&det),
+        &dir.join("x"),
+        &|_| {},
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("seed table") && err.contains("are not this table's"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -105,6 +105,8 @@ impl TableFile {
     }
 }
 
+// By hand: an untagged enum's error would only say that no variant matched, where this one
+// names the kind, or the field of the kind's settings, that is wrong.
 impl<'de> Deserialize<'de> for Steering {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         use serde::de::Error as _;
@@ -278,9 +280,7 @@ impl ControlConfig {
         }
         .validate()
     }
-}
 
-impl ControlConfig {
     /// Refuses a yaw table unless it is whole and was made for turbines `ids`, in this
     /// order, within these bounds, saying which does not hold.
     pub fn check_table(&self, ids: &[String], table: &YawTable) -> crate::Result<()> {

@@ -176,3 +176,27 @@
     l.yaml: "turbine: t.yaml\nturbines:\n  - {id: A, x: 0, y: 0}\n  - {id: B, x: 650, y: 0}\n"
   args: [aep, --layout, l.yaml, --site, '{root}/config/sites/iea37.yaml']
   refuse: ['t.yaml', 'needs its curves']
+- name: a direction uncertainty of 100 degrees
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, '{root}/config/sites/hornsrev1.yaml', --wd-std, 100]
+  refuse: ['wd_std', '100']
+- name: a NaN direction uncertainty
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, '{root}/config/sites/hornsrev1.yaml', --wd-std, NaN]
+  refuse: ['wd_std', 'NaN']
+- name: a seed table of other bins
+  files:
+    row.yaml: "turbine: {root}/config/turbines/v80.yaml\nturbines:\n  - {id: A, x: 0, y: 0}\n  - {id: B, x: 560, y: 0}\n"
+    t.json: '{"turbine_ids": ["A", "B"], "spec": {"wd_step": 180.0, "speeds": [8.0], "ti": 0.06, "bounds": [-30.0, 30.0], "wd_std": null, "evaluations": 10, "variant": "niayifar", "rotor_average": "gq4x4"}, "bins": [{"wd": 0.0, "ws": 8.0, "gain": 0.0, "yaw": [0.0, 0.0]}, {"wd": 180.0, "ws": 8.0, "gain": 0.0, "yaw": [0.0, 0.0]}]}'
+  args: [yaw-table, --layout, row.yaml, --ti, 0.06, --ws, 8, --wd-step, 90, --seed, t.json, -o, r.json]
+  refuse: ['seed table', 'are not this table''s']
+- name: a seed table of another farm
+  files:
+    row.yaml: "turbine: {root}/config/turbines/v80.yaml\nturbines:\n  - {id: A, x: 0, y: 0}\n  - {id: B, x: 560, y: 0}\n"
+    t.json: '{"turbine_ids": ["A", "C"], "spec": {"wd_step": 180.0, "speeds": [8.0], "ti": 0.06, "bounds": [-30.0, 30.0], "wd_std": null, "evaluations": 10, "variant": "niayifar", "rotor_average": "gq4x4"}, "bins": [{"wd": 0.0, "ws": 8.0, "gain": 0.0, "yaw": [0.0, 0.0]}, {"wd": 180.0, "ws": 8.0, "gain": 0.0, "yaw": [0.0, 0.0]}]}'
+  args: [yaw-table, --layout, row.yaml, --ti, 0.06, --ws, 8, --wd-step, 180, --seed, t.json, -o, r.json]
+  refuse: ['turbine 1 is "C"']
+- name: a robust table seeded from a deterministic one
+  files:
+    row.yaml: "turbine: {root}/config/turbines/v80.yaml\nturbines:\n  - {id: A, x: 0, y: 0}\n  - {id: B, x: 560, y: 0}\n"
+    t.json: '{"turbine_ids": ["A", "B"], "spec": {"wd_step": 180.0, "speeds": [8.0], "ti": 0.06, "bounds": [-30.0, 30.0], "wd_std": null, "evaluations": 10, "variant": "niayifar", "rotor_average": "gq4x4"}, "bins": [{"wd": 0.0, "ws": 8.0, "gain": 0.0, "yaw": [0.0, 0.0]}, {"wd": 180.0, "ws": 8.0, "gain": 0.0, "yaw": [0.0, 0.0]}]}'
+  args: [yaw-table, --layout, row.yaml, --ti, 0.06, --ws, 8, --wd-step, 180, --wd-std, 3, --seed, t.json, -o, r.json]
+  answer: 'wrote r.json'
