@@ -6,6 +6,8 @@
 //! expectation over the true direction about the measured one, with the headings set for
 //! the measured one held (the controller's objective, [`crate::objective::uncertainty`]).
 
+use std::collections::BTreeMap;
+
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -13,7 +15,7 @@ use crate::error::{Error, Result};
 use crate::limits;
 use crate::objective::uncertainty::{Uncertain, DEFAULT_SPACING, MAX_SHIFTED_YAW};
 use crate::objective::{wrap_direction, WindCondition};
-use crate::site::Site;
+use crate::site::{Site, WindSeries};
 use crate::table::YawTable;
 use crate::wake::WakeModel;
 
@@ -197,75 +199,184 @@ pub fn aep(
     site.check_speeds(&cases.speeds)?;
     let directions = cases.directions();
     let speeds = &cases.speeds;
-    let n = xy.len();
-    // (direction offset, weight) of the true direction about the case's, the controller's
-    // quadrature; one node of weight 1 without uncertainty, which sums the same bits.
-    let nodes = match cases.wd_std {
-        Some(std) => Uncertain::new(model, std, DEFAULT_SPACING)?
-            .nodes()
-            .to_vec(),
-        None => vec![(0.0, 1.0)],
-    };
+    let sum = CaseSum::new(model, xy, table, cases.wd_std)?;
     let per_direction: Vec<Energy> = directions
         .par_iter()
         .map(|&wd| {
             let ti = cases.ti.unwrap_or_else(|| site.ti(wd));
             let p = site.probabilities(wd, cases.wd_step, speeds);
-            let gwh = |power: &[f64]| -> f64 {
-                power.iter().zip(&p).map(|(w, p)| w * p).sum::<f64>() * HOURS_PER_YEAR * 1e-9
-            };
-            // Rows: zero offsets at every speed, then the table's.
-            let mut yaw = vec![0.0; n * speeds.len()];
-            if let Some(t) = table {
-                yaw.extend(speeds.iter().flat_map(|&ws| t.offsets(wd, ws)));
-            }
-            let rows = yaw.len() / n;
-            let row_speeds: Vec<f64> = speeds.iter().cycle().take(rows).copied().collect();
-            let (mut farm, mut free) = (vec![0.0; rows], vec![0.0; speeds.len()]);
-            let mut shifted = vec![0.0; yaw.len()];
-            for &(delta, weight) in &nodes {
-                let at = WindCondition::new(speeds[0], wrap_direction(wd + delta), ti);
-                for (s, y) in shifted.iter_mut().zip(&yaw) {
-                    *s = (y + delta).clamp(-MAX_SHIFTED_YAW, MAX_SHIFTED_YAW);
-                }
-                let flow = model.prepare(xy, at)?;
-                let power = flow.evaluate_speeds(&row_speeds, &shifted)?.farm_power;
-                for (f, p) in farm.iter_mut().zip(power) {
-                    *f += weight * p;
-                }
-                let cos = delta.to_radians().cos();
-                for (f, &ws) in free.iter_mut().zip(speeds) {
-                    *f += weight * n as f64 * model.turbine.operating_point(ws, cos).power;
-                }
-            }
-            let (unyawed, steered) = farm.split_at(speeds.len());
-            Ok(Energy {
-                aep_gwh: gwh(unyawed),
-                aep_no_wake_gwh: gwh(&free),
-                aep_steered_gwh: table.map(|_| gwh(steered)),
-                uplift_pct: None,
-            })
+            sum.energy(wd, ti, speeds, &p)
         })
         .collect::<Result<_>>()?;
-    let mut sectors: Vec<SectorEnergy> = (0..site.sector_count())
-        .map(|i| SectorEnergy {
-            direction: site.sector_centre(i),
-            energy: Energy::default(),
+    let sectors = (0..site.sector_count()).map(|i| site.sector_centre(i));
+    let of = |k: usize| site.sector_of(directions[k]);
+    Ok(Aep::collect(
+        sectors.collect(),
+        per_direction,
+        of,
+        directions.len() * speeds.len(),
+        cases.wd_std,
+    ))
+}
+
+/// Sectors a time series' energy is reported in: twelve of 30°, as most wind roses have.
+pub const SERIES_SECTORS: usize = 12;
+
+/// The AEP of turbines at `xy` under `model` over a wind time series, each row an equal
+/// share of the year (a regular series: 10-minute or hourly means), its TI the row's unless
+/// `ti` replaces it; steered by `table` if given, under direction uncertainty `wd_std` if
+/// given. Rows sharing a direction and TI share a preparation.
+pub fn aep_series(
+    model: &WakeModel,
+    xy: &[[f64; 2]],
+    series: &WindSeries,
+    ti: Option<f64>,
+    wd_std: Option<f64>,
+    table: Option<&YawTable>,
+) -> Result<Aep> {
+    let rows: Vec<WindCondition> = series
+        .0
+        .iter()
+        .map(|(_, w)| WindCondition {
+            ti: ti.unwrap_or(w.ti),
+            ..*w
         })
         .collect();
-    let mut total = Energy::default();
-    for (&wd, e) in directions.iter().zip(per_direction) {
-        sectors[site.sector_of(wd)].energy.add(e);
-        total.add(e);
+    for (i, w) in rows.iter().enumerate() {
+        w.validate()
+            .map_err(|e| e.within(format!("row {}", i + 1)))?;
     }
-    for sector in &mut sectors {
-        sector.energy = sector.energy.finish();
+    if let Some(std) = wd_std {
+        limits::DIRECTION_STD.check("wd_std", std)?;
     }
-    Ok(Aep {
-        total: total.finish(),
-        wake_loss_pct: total.wake_loss_pct(),
-        flow_cases: directions.len() * speeds.len(),
-        wd_std: cases.wd_std,
-        sectors,
-    })
+    let mut groups: BTreeMap<(u64, u64), Vec<f64>> = BTreeMap::new();
+    for w in &rows {
+        groups
+            .entry((w.wd.to_bits(), w.ti.to_bits()))
+            .or_default()
+            .push(w.ws);
+    }
+    let groups: Vec<((f64, f64), Vec<f64>)> = groups
+        .into_iter()
+        .map(|((wd, ti), speeds)| ((f64::from_bits(wd), f64::from_bits(ti)), speeds))
+        .collect();
+    let sum = CaseSum::new(model, xy, table, wd_std)?;
+    let share = 1.0 / rows.len() as f64;
+    let per_group: Vec<Energy> = groups
+        .par_iter()
+        .map(|((wd, ti), speeds)| sum.energy(*wd, *ti, speeds, &vec![share; speeds.len()]))
+        .collect::<Result<_>>()?;
+    let width = 360.0 / SERIES_SECTORS as f64;
+    let sectors = (0..SERIES_SECTORS).map(|i| i as f64 * width).collect();
+    let of = |k: usize| ((groups[k].0 .0 / width + 0.5).floor() as usize) % SERIES_SECTORS;
+    Ok(Aep::collect(sectors, per_group, of, rows.len(), wd_std))
+}
+
+impl Aep {
+    /// Sums `parts` into the total and into the sectors centred at `sectors`, part k going to
+    /// sector `of(k)`, in order (so the sums do not depend on the number of threads).
+    fn collect(
+        sectors: Vec<f64>,
+        parts: Vec<Energy>,
+        of: impl Fn(usize) -> usize,
+        flow_cases: usize,
+        wd_std: Option<f64>,
+    ) -> Self {
+        let mut sectors: Vec<SectorEnergy> = sectors
+            .into_iter()
+            .map(|direction| SectorEnergy {
+                direction,
+                energy: Energy::default(),
+            })
+            .collect();
+        let mut total = Energy::default();
+        for (k, e) in parts.into_iter().enumerate() {
+            sectors[of(k)].energy.add(e);
+            total.add(e);
+        }
+        for sector in &mut sectors {
+            sector.energy = sector.energy.finish();
+        }
+        Aep {
+            total: total.finish(),
+            wake_loss_pct: total.wake_loss_pct(),
+            flow_cases,
+            wd_std,
+            sectors,
+        }
+    }
+}
+
+/// What every flow case of an AEP shares: the model, the farm, the table and the
+/// direction's quadrature.
+struct CaseSum<'a> {
+    model: &'a WakeModel,
+    xy: &'a [[f64; 2]],
+    table: Option<&'a YawTable>,
+    /// (direction offset, weight) of the true direction about the case's, the controller's
+    /// quadrature; one node of weight 1 without uncertainty, which sums the same bits.
+    nodes: Vec<(f64, f64)>,
+}
+
+impl<'a> CaseSum<'a> {
+    fn new(
+        model: &'a WakeModel,
+        xy: &'a [[f64; 2]],
+        table: Option<&'a YawTable>,
+        wd_std: Option<f64>,
+    ) -> Result<Self> {
+        let nodes = match wd_std {
+            Some(std) => Uncertain::new(model, std, DEFAULT_SPACING)?
+                .nodes()
+                .to_vec(),
+            None => vec![(0.0, 1.0)],
+        };
+        Ok(CaseSum {
+            model,
+            xy,
+            table,
+            nodes,
+        })
+    }
+
+    /// The energy of the cases from `wd` at TI `ti` and `speeds`, of probabilities `p`
+    /// [GWh]: one preparation per quadrature direction, the speeds (unyawed, then steered)
+    /// as lanes of one batch.
+    fn energy(&self, wd: f64, ti: f64, speeds: &[f64], p: &[f64]) -> Result<Energy> {
+        let (model, n) = (self.model, self.xy.len());
+        let gwh = |power: &[f64]| -> f64 {
+            power.iter().zip(p).map(|(w, p)| w * p).sum::<f64>() * HOURS_PER_YEAR * 1e-9
+        };
+        // Rows: zero offsets at every speed, then the table's.
+        let mut yaw = vec![0.0; n * speeds.len()];
+        if let Some(t) = self.table {
+            yaw.extend(speeds.iter().flat_map(|&ws| t.offsets(wd, ws)));
+        }
+        let rows = yaw.len() / n;
+        let row_speeds: Vec<f64> = speeds.iter().cycle().take(rows).copied().collect();
+        let (mut farm, mut free) = (vec![0.0; rows], vec![0.0; speeds.len()]);
+        let mut shifted = vec![0.0; yaw.len()];
+        for &(delta, weight) in &self.nodes {
+            let at = WindCondition::new(speeds[0], wrap_direction(wd + delta), ti);
+            for (s, y) in shifted.iter_mut().zip(&yaw) {
+                *s = (y + delta).clamp(-MAX_SHIFTED_YAW, MAX_SHIFTED_YAW);
+            }
+            let flow = model.prepare(self.xy, at)?;
+            let power = flow.evaluate_speeds(&row_speeds, &shifted)?.farm_power;
+            for (f, p) in farm.iter_mut().zip(power) {
+                *f += weight * p;
+            }
+            let cos = delta.to_radians().cos();
+            for (f, &ws) in free.iter_mut().zip(speeds) {
+                *f += weight * n as f64 * model.turbine.operating_point(ws, cos).power;
+            }
+        }
+        let (unyawed, steered) = farm.split_at(speeds.len());
+        Ok(Energy {
+            aep_gwh: gwh(unyawed),
+            aep_no_wake_gwh: gwh(&free),
+            aep_steered_gwh: self.table.map(|_| gwh(steered)),
+            uplift_pct: None,
+        })
+    }
 }

@@ -475,7 +475,8 @@ pub struct AepArgs {
     /// Layout file (YAML or CSV).
     #[arg(long, default_value = "config/layouts/hornsrev1.yaml")]
     pub layout: PathBuf,
-    /// Site file: the wind rose (docs/aep.md).
+    /// Site file: a wind rose (YAML), or a wind time series (CSV: t,speed,direction,ti, each
+    /// row an equal share of the year) (docs/aep.md).
     #[arg(long, default_value = "config/sites/hornsrev1.yaml")]
     pub site: PathBuf,
     /// Directions every this many degrees from 0, each standing for a bin as wide [default:

@@ -19,8 +19,8 @@ use wakesteer::farm::turbine::Turbine;
 use wakesteer::io::cases::{CaseFile, CaseModel};
 use wakesteer::objective::uncertainty::Uncertain;
 use wakesteer::optimise::{optimise_farm, Budget};
-use wakesteer::plant::{PlantConfig, WindSeries};
-use wakesteer::site::Site;
+use wakesteer::plant::PlantConfig;
+use wakesteer::site::{Site, WindSeries};
 use wakesteer::surrogate::evaluate::YawQualitySettings;
 use wakesteer::surrogate::Surrogate;
 use wakesteer::table::{self, TableSpec, YawTable};
@@ -160,14 +160,10 @@ fn farm_power(args: FarmPowerArgs) -> Result<()> {
 fn aep(args: AepArgs) -> Result<()> {
     check_outputs([&args.plot])?;
     let (layout, turbine) = Layout::load_with_turbine(&args.layout)?;
-    let site = Site::load(&args.site)?;
-    let defaults = FlowCases::of(&site);
-    let cases = FlowCases {
-        wd_step: args.wd_step.unwrap_or(defaults.wd_step),
-        speeds: args.ws.map_or(defaults.speeds, |s| s.0),
-        ti: args.ti,
-        wd_std: args.wd_std,
-    };
+    let series = args.site.extension().is_some_and(|e| e == "csv");
+    if series && (args.wd_step.is_some() || args.ws.is_some()) {
+        bail!("--wd-step and --ws do not apply to a wind time series: its rows are the flow cases");
+    }
     let table = match &args.yaw_table {
         Some(path) => {
             let table = YawTable::load(path)?;
@@ -179,16 +175,34 @@ fn aep(args: AepArgs) -> Result<()> {
         None => None,
     };
     let model = WakeModel::new(turbine, args.variant, args.rotor_average);
+    let xy = layout.positions();
     let started = std::time::Instant::now();
-    let result = aep::aep(&model, &layout.positions(), &site, &cases, table.as_ref())?;
+    let (name, result) = if series {
+        let wind = WindSeries::load(&args.site)?;
+        let name = format!("{} (time series)", args.site.display());
+        let result = aep::aep_series(&model, &xy, &wind, args.ti, args.wd_std, table.as_ref())
+            .with_context(|| format!("in {}", args.site.display()))?;
+        (name, result)
+    } else {
+        let site = Site::load(&args.site)?;
+        let defaults = FlowCases::of(&site);
+        let cases = FlowCases {
+            wd_step: args.wd_step.unwrap_or(defaults.wd_step),
+            speeds: args.ws.map_or(defaults.speeds, |s| s.0),
+            ti: args.ti,
+            wd_std: args.wd_std,
+        };
+        let result = aep::aep(&model, &xy, &site, &cases, table.as_ref())?;
+        (site.name, result)
+    };
     let seconds = started.elapsed().as_secs_f64();
     if args.json {
         println!("{}", serde_json::to_string_pretty(&result)?);
     } else {
-        print!("{}", report::aep_table(&site, &result, seconds));
+        print!("{}", report::aep_table(&name, &result, seconds));
     }
     if let Some(path) = &args.plot {
-        result.plot(&site.name, path)?;
+        result.plot(&name, path)?;
     }
     Ok(())
 }

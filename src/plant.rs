@@ -18,6 +18,7 @@ use crate::farm::layout::Layout;
 use crate::io::msgs::{self, Header, Time};
 use crate::limits;
 use crate::objective::{angle_diff, available_power_batch, WindCondition};
+use crate::site::WindSeries;
 use crate::wake::{RotorAverage, Variant, WakeModel};
 
 const NS: f64 = 1e9;
@@ -293,91 +294,6 @@ fn whole_multiple(field: &str, value: f64, unit: f64, units: &str) -> Result<()>
         ));
     }
     Ok(())
-}
-
-/// A wind time series: (t [s], wind), t non-decreasing.
-#[derive(Debug, Clone, PartialEq)]
-pub struct WindSeries(pub Vec<(f64, WindCondition)>);
-
-#[derive(Deserialize)]
-struct WindRow {
-    t: f64,
-    speed: f64,
-    direction: f64,
-    ti: f64,
-}
-
-impl WindSeries {
-    /// Reads a CSV with the columns t, speed, direction, ti. Rows are kept as they are (the
-    /// controller must see invalid values to refuse them); only t is checked.
-    pub fn load(path: &Path) -> Result<Self> {
-        let bad = |reason: String| Error::Parse {
-            path: path.to_owned(),
-            reason,
-        };
-        let mut reader = csv::ReaderBuilder::new()
-            .trim(csv::Trim::All)
-            .from_path(path)
-            .map_err(|e| bad(e.to_string()))?;
-        let header = reader.headers().map_err(|e| bad(format!("line 1: {e}")))?;
-        if ["t", "speed", "direction", "ti"]
-            .iter()
-            .any(|c| !header.iter().any(|h| h == *c))
-        {
-            return Err(bad(format!(
-                "line 1: expected the header t,speed,direction,ti, found {:?}",
-                header.iter().collect::<Vec<_>>().join(",")
-            )));
-        }
-        let mut rows: Vec<(f64, WindCondition)> = Vec::new();
-        for (i, row) in reader.deserialize::<WindRow>().enumerate() {
-            // Line numbers count the header.
-            let line = i + 2;
-            let row = row.map_err(|e| match e.kind() {
-                csv::ErrorKind::Deserialize { err, .. } => bad(format!(
-                    "line {line}: {} {}",
-                    err.field()
-                        .and_then(|f| ["t", "speed", "direction", "ti"].get(f as usize))
-                        .map_or(String::new(), |c| format!("column {c}:")),
-                    err.kind()
-                )),
-                _ => bad(format!("line {line}: {e}")),
-            })?;
-            limits::SERIES_TIME
-                .check("t", row.t)
-                .map_err(|e| bad(format!("line {line}: {e}")))?;
-            if rows.last().is_some_and(|(t, _)| row.t < *t) {
-                return Err(bad(format!(
-                    "line {line}: t = {} is before the line above's; times must not decrease",
-                    row.t
-                )));
-            }
-            rows.push((row.t, WindCondition::new(row.speed, row.direction, row.ti)));
-        }
-        if rows.is_empty() {
-            return Err(bad("no wind rows".into()));
-        }
-        Ok(WindSeries(rows))
-    }
-
-    /// The wind at `t`, interpolated (direction the short way round), held beyond the ends.
-    pub fn at(&self, t: f64) -> WindCondition {
-        let rows = &self.0;
-        let k = rows.partition_point(|(tk, _)| *tk <= t);
-        if k == 0 {
-            return rows[0].1;
-        }
-        if k == rows.len() {
-            return rows[k - 1].1;
-        }
-        let ((t0, a), (t1, b)) = (rows[k - 1], rows[k]);
-        let f = if t1 > t0 { (t - t0) / (t1 - t0) } else { 0.0 };
-        WindCondition::new(
-            a.ws + f * (b.ws - a.ws),
-            (a.wd + f * angle_diff(a.wd, b.wd)).rem_euclid(360.0),
-            a.ti + f * (b.ti - a.ti),
-        )
-    }
 }
 
 /// The true wind as time goes on.
@@ -933,18 +849,5 @@ mod tests {
             .to_string();
         assert!(e.contains("WT02"), "{e}");
         std::fs::remove_dir_all(dir).unwrap();
-    }
-
-    #[test]
-    fn series_interpolate_the_short_way_round() {
-        let s = WindSeries(vec![
-            (0.0, WindCondition::new(8.0, 350.0, 0.06)),
-            (10.0, WindCondition::new(10.0, 10.0, 0.08)),
-        ]);
-        let w = s.at(5.0);
-        assert!((w.wd - 0.0).abs() < 1e-9 || (w.wd - 360.0).abs() < 1e-9);
-        assert!((w.ws - 9.0).abs() < 1e-12);
-        assert_eq!(s.at(-1.0), s.0[0].1);
-        assert_eq!(s.at(99.0), s.0[1].1);
     }
 }

@@ -17,7 +17,6 @@ use crate::objective::{FarmModel, WindCondition};
 use crate::optimise::{FarmOutcome, Optimiser};
 use crate::simulate::seeds::{Evaluation, SeedsReport};
 use crate::simulate::Summary;
-use crate::site::Site;
 use crate::table::YawTable;
 use crate::wake::{RotorAverage, Variant, WakeModel};
 
@@ -417,15 +416,15 @@ pub fn replay_table(r: &ReplayReport, seconds: f64) -> String {
 }
 
 /// `aep`: each site sector's energy and the total.
-pub fn aep_table(site: &Site, a: &Aep, seconds: f64) -> String {
+pub fn aep_table(name: &str, a: &Aep, seconds: f64) -> String {
     let steered = a.total.aep_steered_gwh.is_some();
     let uncertainty = a
         .wd_std
         .map_or(String::new(), |s| format!(", each over wd σ {s}°"));
     let mut s = format!(
         "{} ({} sectors): {} flow cases{uncertainty} in {seconds:.2} s\n{:>9} {:>10} {:>13} {:>10}",
-        site.name,
-        site.sector_count(),
+        name,
+        a.sectors.len(),
         a.flow_cases,
         "sector",
         "AEP GWh",

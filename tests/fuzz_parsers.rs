@@ -15,7 +15,8 @@ use wakesteer::farm::layout::Layout;
 use wakesteer::farm::turbine::Turbine;
 use wakesteer::io::cases::CaseFile;
 use wakesteer::limits;
-use wakesteer::plant::{PlantConfig, WindSeries};
+use wakesteer::plant::PlantConfig;
+use wakesteer::site::WindSeries;
 
 const CASES: &str = r#"{"format": "pywake-golden-v1", "cases": [{"id": "a", "variant": "niayifar", "rotor_average": "gq4x4", "ws": 8.0, "wd": 270.0, "ti": 0.06, "x": [0, 560, 1120], "y": [0, 0, 0], "yaw": [10, -5, 0]}]}"#;
 const CONTROLLER: &str = "layout: row.yaml\ncontrol_period: 10.0\nsetpoint_period: 1.0\ncontrol: {yaw_min: -25, yaw_max: 25, max_step: 10, filter_seconds: 60, optimiser: {kind: anytime, passes: [9, 4, 4]}, budget_evaluations: 8000}\ntopics: {decision: /wakesteer/decision, depth: 10}\nrecording: {dir: rec, rotate_megabytes: 256}\n";

@@ -13,7 +13,7 @@ from py_wake.deficit_models import BastankhahGaussianDeficit, NiayifarGaussianDe
 from py_wake.deflection_models import JimenezWakeDeflection
 from py_wake.examples.data.hornsrev1 import V80, Hornsrev1Site
 from py_wake.rotor_avg_models import GQGridRotorAvg
-from py_wake.site import UniformWeibullSite
+from py_wake.site import UniformSite, UniformWeibullSite
 from py_wake.superposition_models import SquaredSum
 from py_wake.wind_farm_models import PropagateDownwind
 
@@ -87,6 +87,30 @@ def test_ti_override_matches_pywake(wakesteer):
     sim = pywake(Hornsrev1Site(ti=0.06), "niayifar", "gq4x4")(x, y, wd=np.arange(0, 360, 30),
                                                               ws=np.arange(3, 26), yaw=0, tilt=0)
     compare(mine, sim, 12)
+
+
+def test_a_wind_time_series_matches_pywakes_time_mode(wakesteer, tmp_path):
+    """A CSV site: each row an equal share of the year, each row's TI its own; per sector,
+    the rows nearest each of twelve 30° sectors."""
+    rng = np.random.default_rng(5)
+    n = 40
+    ws, wd, ti = rng.uniform(4, 14, n), rng.uniform(0, 360, n), rng.uniform(0.05, 0.12, n)
+    series = tmp_path / "wind.csv"
+    series.write_text("t,speed,direction,ti\n" + "".join(
+        f"{600 * k},{float(ws[k])!r},{float(wd[k])!r},{float(ti[k])!r}\n" for k in range(n)))
+    mine = ours(wakesteer, "--site", str(series))
+    x, y = hornsrev1_xy()
+    sim = pywake(UniformSite(p_wd=[1], ti=0.1), "niayifar", "gq4x4")(x, y, wd=wd, ws=ws, TI=ti, time=True,
+                                                                     yaw=0, tilt=0)
+    share = 24 * 365 * 1e-9 / n
+    power = sim.Power.values.sum(axis=0)
+    free = V80().power(ws) * len(x)
+    sector = np.floor(wd / 30 + 0.5).astype(int) % 12
+    for key, values in [("aep_gwh", power), ("aep_no_wake_gwh", free)]:
+        np.testing.assert_allclose(mine[key], values.sum() * share, rtol=1e-6, err_msg=key)
+        np.testing.assert_allclose([s[key] for s in mine["sectors"]],
+                                   np.bincount(sector, weights=values * share, minlength=12), rtol=1e-6)
+    assert mine["flow_cases"] == n
 
 
 @pytest.mark.parametrize("args, message", [

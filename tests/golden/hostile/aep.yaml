@@ -200,3 +200,19 @@
     t.json: '{"turbine_ids": ["A", "B"], "spec": {"wd_step": 180.0, "speeds": [8.0], "ti": 0.06, "bounds": [-30.0, 30.0], "wd_std": null, "evaluations": 10, "variant": "niayifar", "rotor_average": "gq4x4"}, "bins": [{"wd": 0.0, "ws": 8.0, "gain": 0.0, "yaw": [0.0, 0.0]}, {"wd": 180.0, "ws": 8.0, "gain": 0.0, "yaw": [0.0, 0.0]}]}'
   args: [yaw-table, --layout, row.yaml, --ti, 0.06, --ws, 8, --wd-step, 180, --wd-std, 3, --seed, t.json, -o, r.json]
   answer: 'wrote r.json'
+- name: a wind time series with a NaN speed
+  files: {w.csv: "t,speed,direction,ti\n0,8,270,0.06\n600,nan,270,0.06\n"}
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, w.csv]
+  refuse: ['w.csv', 'row 2', 'ws']
+- name: a wind time series with flow-case options
+  files: {w.csv: "t,speed,direction,ti\n0,8,270,0.06\n"}
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, w.csv, --wd-step, 10]
+  refuse: ['--wd-step', 'time series']
+- name: a wind time series without its header
+  files: {w.csv: "0,8,270,0.06\n"}
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, w.csv]
+  refuse: ['w.csv', 'header']
+- name: a wind time series of one row
+  files: {w.csv: "t,speed,direction,ti\n0,8,270,0.06\n"}
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, w.csv]
+  answer: '1 flow cases'
