@@ -203,9 +203,19 @@ pub fn aep(
     let per_direction: Vec<Energy> = directions
         .par_iter()
         .map(|&wd| {
-            let ti = cases.ti.unwrap_or_else(|| site.ti(wd));
             let p = site.probabilities(wd, cases.wd_step, speeds);
-            sum.energy(wd, ti, speeds, &p)
+            match cases.ti {
+                Some(ti) => sum.energy(wd, ti, speeds, &p),
+                None if site.ti_varies_with_speed() => {
+                    // One preparation per speed: TI sets the wake's expansion.
+                    let mut e = Energy::default();
+                    for (k, &ws) in speeds.iter().enumerate() {
+                        e.add(sum.energy(wd, site.ti(wd, ws), &[ws], &p[k..=k])?);
+                    }
+                    Ok(e)
+                }
+                None => sum.energy(wd, site.ti(wd, speeds[0]), speeds, &p),
+            }
         })
         .collect::<Result<_>>()?;
     let sectors = (0..site.sector_count()).map(|i| site.sector_centre(i));

@@ -20,18 +20,31 @@ use crate::objective::{angle_diff, WindCondition};
 #[serde(deny_unknown_fields)]
 pub struct Site {
     pub name: String,
-    /// The ambient turbulence intensity: one for every flow case, or one per sector
-    /// (interpolated between sectors, see [`Site::ti`]).
+    /// The ambient turbulence intensity: one for every flow case, one per sector
+    /// (interpolated between sectors), or a curve over speed (see [`Site::ti`]).
     pub ti: SiteTi,
     pub sectors: Sectors,
 }
 
-/// Ambient TI [-], constant or per sector.
+/// Ambient TI [-], constant, per sector, or over speed.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(untagged)]
+#[serde(
+    untagged,
+    expecting = "a TI, one per sector, or {ws: [...], ti: [...]}"
+)]
 pub enum SiteTi {
     Constant(f64),
     PerSector(Vec<f64>),
+    PerSpeed(TiCurve),
+}
+
+/// TI over free-stream speed: linear between the points, held beyond the ends.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TiCurve {
+    /// [m/s], increasing.
+    pub ws: Vec<f64>,
+    pub ti: Vec<f64>,
 }
 
 /// The sectors' columns, one value per sector, the first sector centred on north (0°).
@@ -134,6 +147,26 @@ impl Site {
                 .iter()
                 .enumerate()
                 .try_for_each(|(i, t)| limits::TURBULENCE.check(format!("ti[{i}]"), *t)),
+            SiteTi::PerSpeed(c) => {
+                limits::check_count("ti.ws", c.ws.len() as u64, 1, 1_000)?;
+                if c.ti.len() != c.ws.len() {
+                    return Err(Error::invalid(
+                        "ti.ti",
+                        format!("{} values for {} speeds", c.ti.len(), c.ws.len()),
+                    ));
+                }
+                for (i, (ws, ti)) in c.ws.iter().zip(&c.ti).enumerate() {
+                    limits::WIND_SPEED.check(format!("ti.ws[{i}]"), *ws)?;
+                    limits::TURBULENCE.check(format!("ti.ti[{i}]"), *ti)?;
+                }
+                match c.ws.windows(2).position(|w| w[1] <= w[0]) {
+                    Some(i) => Err(Error::invalid(
+                        format!("ti.ws[{}]", i + 1),
+                        "speeds must increase",
+                    )),
+                    None => Ok(()),
+                }
+            }
         }
     }
 
@@ -157,10 +190,10 @@ impl Site {
         ((wd / self.sector_width() + 0.5).floor() as usize) % self.sector_count()
     }
 
-    /// The ambient TI of wind from `wd`: per-sector values are interpolated linearly
+    /// The ambient TI of wind `ws` from `wd`: per-sector values are interpolated linearly
     /// between sector centres (PyWake reads TI linearly even where it reads the sectors'
-    /// frequency and Weibull nearest).
-    pub fn ti(&self, wd: f64) -> f64 {
+    /// frequency and Weibull nearest), a curve over speed linearly between its points.
+    pub fn ti(&self, wd: f64, ws: f64) -> f64 {
         match &self.ti {
             SiteTi::Constant(ti) => *ti,
             SiteTi::PerSector(ti) => {
@@ -169,7 +202,14 @@ impl Site {
                 let i = i as usize % ti.len();
                 ti[i] * (1.0 - f) + ti[(i + 1) % ti.len()] * f
             }
+            SiteTi::PerSpeed(c) => crate::farm::turbine::interp(ws, &c.ws, &c.ti),
         }
+    }
+
+    /// Whether the TI changes with speed (so the speeds of one direction cannot share a
+    /// preparation).
+    pub fn ti_varies_with_speed(&self) -> bool {
+        matches!(&self.ti, SiteTi::PerSpeed(c) if c.ws.len() > 1)
     }
 
     /// The probability of each bin of `speeds` (see [`speed_bins`]) with the wind in the
@@ -372,9 +412,19 @@ mod tests {
     fn per_sector_ti_is_linear_between_centres_and_wraps() {
         let mut s = site(4);
         s.ti = SiteTi::PerSector(vec![0.1, 0.2, 0.3, 0.4]);
-        assert_eq!(s.ti(90.0), 0.2);
-        assert!((s.ti(45.0) - 0.15).abs() < 1e-15);
-        assert!((s.ti(315.0) - 0.25).abs() < 1e-15);
+        assert_eq!(s.ti(90.0, 8.0), 0.2);
+        assert!((s.ti(45.0, 8.0) - 0.15).abs() < 1e-15);
+        assert!((s.ti(315.0, 8.0) - 0.25).abs() < 1e-15);
+        s.ti = SiteTi::PerSpeed(TiCurve {
+            ws: vec![4.0, 12.0],
+            ti: vec![0.2, 0.1],
+        });
+        assert_eq!(
+            (s.ti(0.0, 3.0), s.ti(90.0, 20.0)),
+            (0.2, 0.1),
+            "held beyond the ends"
+        );
+        assert!((s.ti(0.0, 8.0) - 0.15).abs() < 1e-15);
     }
 
     #[test]

@@ -81,6 +81,24 @@ def test_per_sector_ti_and_part_of_the_speeds_match_pywake(wakesteer, tmp_path):
     compare(mine, sim, 8)
 
 
+def test_ti_over_speed_matches_pywake(wakesteer, tmp_path):
+    """A site whose TI falls with speed: PyWake reads it linearly between the points, and so
+    every speed of a direction is its own flow case for the wake's expansion."""
+    site = tmp_path / "site.yaml"
+    ws_points, ti_points = [3.0, 10.0, 25.0], [0.16, 0.09, 0.07]
+    site.write_text(yaml.safe_dump({
+        "name": "falling TI", "ti": {"ws": ws_points, "ti": ti_points},
+        "sectors": {"frequency": [1.0, 2.0, 3.0, 4.0], "weibull_a": [9.0, 9.5, 10.0, 10.5],
+                    "weibull_k": [2.0, 2.2, 2.4, 2.6]}}))
+    mine = ours(wakesteer, "--site", str(site), "--wd-step", "30", "--ws", "4..14")
+    x, y = hornsrev1_xy()
+    pw_site = UniformWeibullSite(np.array([1.0, 2.0, 3.0, 4.0]) / 10, [9.0, 9.5, 10.0, 10.5], [2.0, 2.2, 2.4, 2.6],
+                                 ti=xr.DataArray(ti_points, coords=[("ws", ws_points)]))
+    sim = pywake(pw_site, "niayifar", "gq4x4")(x, y, wd=np.arange(0, 360, 30), ws=np.arange(4, 15),
+                                               yaw=0, tilt=0)
+    compare(mine, sim, 4)
+
+
 def test_ti_override_matches_pywake(wakesteer):
     mine = ours(wakesteer, "--site", str(SITE), "--wd-step", "30", "--ti", "0.06")
     x, y = hornsrev1_xy()

@@ -216,3 +216,19 @@
   files: {w.csv: "t,speed,direction,ti\n0,8,270,0.06\n"}
   args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, w.csv]
   answer: '1 flow cases'
+- name: a TI curve with more values than speeds
+  files: {s.yaml: "name: s\nti: {ws: [4, 12], ti: [0.1, 0.08, 0.07]}\nsectors: {frequency: [1, 1], weibull_a: [9, 9], weibull_k: [2, 2]}\n"}
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, s.yaml, --wd-step, 90]
+  refuse: ['ti.ti', '3 values for 2 speeds']
+- name: a TI curve whose speeds fall
+  files: {s.yaml: "name: s\nti: {ws: [12, 4], ti: [0.1, 0.08]}\nsectors: {frequency: [1, 1], weibull_a: [9, 9], weibull_k: [2, 2]}\n"}
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, s.yaml, --wd-step, 90]
+  refuse: ['ti.ws[1]', 'increase']
+- name: a TI curve with a NaN
+  files: {s.yaml: "name: s\nti: {ws: [4, 12], ti: [.nan, 0.08]}\nsectors: {frequency: [1, 1], weibull_a: [9, 9], weibull_k: [2, 2]}\n"}
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, s.yaml, --wd-step, 90]
+  refuse: ['ti.ti[0]', 'NaN']
+- name: a TI given as words
+  files: {s.yaml: "name: s\nti: low\nsectors: {frequency: [1, 1], weibull_a: [9, 9], weibull_k: [2, 2]}\n"}
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, s.yaml, --wd-step, 90]
+  refuse: ['s.yaml', 'a TI, one per sector']
