@@ -44,8 +44,18 @@ fn spec() -> TableSpec {
 }
 
 fn make(spec: &TableSpec, progress: &Path) -> YawTable {
+    make_from(spec, None, progress, &|_| {}).unwrap()
+}
+
+/// [`table::make`] for the test farm's V80s.
+fn make_from(
+    spec: &TableSpec,
+    seed: Option<&YawTable>,
+    progress: &Path,
+    done: &(dyn Fn(usize) + Sync),
+) -> wakesteer::Result<YawTable> {
     let (ids, xy) = farm();
-    table::make(&Turbine::v80(), &ids, &xy, spec, None, progress, &|_| {}).unwrap()
+    table::make(&Turbine::v80(), &ids, &xy, spec, seed, progress, done)
 }
 
 #[test]
@@ -84,31 +94,18 @@ fn an_interrupted_table_resumes_to_the_same_bins() {
     let resumed_at = dir.join("resumed.progress");
     std::fs::write(&resumed_at, cut).unwrap();
     let counted = std::sync::Mutex::new(Vec::new());
-    let (ids, xy) = farm();
-    let resumed = table::make(
-        &Turbine::v80(),
-        &ids,
-        &xy,
-        &spec(),
-        None,
-        &resumed_at,
-        &|k| counted.lock().unwrap().push(k),
-    )
+    let resumed = make_from(&spec(), None, &resumed_at, &|k| {
+        counted.lock().unwrap().push(k)
+    })
     .unwrap();
     assert_eq!(resumed, whole);
     // It counted from the seven bins already made, and cut the broken line off before
     // appending: the file now holds every bin, so a third run makes none.
     assert_eq!(counted.lock().unwrap()[0], 7);
     let again = std::sync::Mutex::new(Vec::new());
-    let third = table::make(
-        &Turbine::v80(),
-        &ids,
-        &xy,
-        &spec(),
-        None,
-        &resumed_at,
-        &|k| again.lock().unwrap().push(k),
-    )
+    let third = make_from(&spec(), None, &resumed_at, &|k| {
+        again.lock().unwrap().push(k)
+    })
     .unwrap();
     assert_eq!(third, whole);
     assert_eq!(*again.lock().unwrap(), vec![24]);
@@ -135,9 +132,7 @@ fn a_progress_file_of_another_spec_is_refused() {
     let progress = dir.join("t.progress");
     make(&spec(), &progress);
     let other = TableSpec { ti: 0.08, ..spec() };
-    let (ids, xy) = farm();
-    let err =
-        table::make(&Turbine::v80(), &ids, &xy, &other, None, &progress, &|_| {}).unwrap_err();
+    let err = make_from(&other, None, &progress, &|_| {}).unwrap_err();
     assert!(err.to_string().contains("another farm or spec"), "{err}");
 }
 
@@ -320,16 +315,13 @@ fn direction_uncertainty_takes_the_controllers_expected_power() {
 #[test]
 fn a_robust_table_seeded_from_the_deterministic_one_never_does_worse() {
     let dir = common::temp_dir("table-robust-seed");
-    let (ids, xy) = farm();
+    let (_, xy) = farm();
     let det = make(&spec(), &dir.join("det.progress"));
     let robust_spec = TableSpec {
         wd_std: Some(3.0),
         ..spec()
     };
-    let robust = table::make(
-        &Turbine::v80(),
-        &ids,
-        &xy,
+    let robust = make_from(
         &robust_spec,
         Some(&det),
         &dir.join("robust.progress"),
@@ -362,17 +354,9 @@ fn a_robust_table_seeded_from_the_deterministic_one_never_does_worse() {
         speeds: vec![7.0],
         ..robust_spec.clone()
     };
-    let err = table::make(
-        &Turbine::v80(),
-        &ids,
-        &xy,
-        &other,
-        Some(&det),
-        &dir.join("x"),
-        &|_| {},
-    )
-    .unwrap_err()
-    .to_string();
+    let err = make_from(&other, Some(&det), &dir.join("x"), &|_| {})
+        .unwrap_err()
+        .to_string();
     assert!(
         err.contains("seed table") && err.contains("are not this table's"),
         "{err}"

@@ -287,7 +287,8 @@ impl SurrogateConfig {
                 n.ws_scale,
             ));
             let t = &self.turbine;
-            if (thrust.curve_ws.clone(), thrust.curve_ct.clone()) != t.ct_table() {
+            let (curve_ws, curve_ct) = t.ct_table();
+            if thrust.curve_ws != curve_ws || thrust.curve_ct != curve_ct {
                 return Err(format!(
                     "wake_cone.prior_thrust's ct curve does not match turbine {}'s tables",
                     t.name
