@@ -4,7 +4,10 @@
     scripts/bench_farm_power.py [--cases 5000] [--rotor-average centre|gq4x4] [--repeats 3]
 
 Every case is Horns Rev 1 at 8 m/s from 270°, TI 0.06, niayifar, with its own random yaw
-(seeded). wakesteer's marginal cost is the slope between a file of a fifth of the cases and
+(seeded). wakesteer reads them as a case file (`--cases`: positions and every output per
+case, JSON) and as a CSV table on the layout (`--series`: the farm power per row, and with
+`--per-turbine` each turbine's power, effective speed and ct too).
+Its marginal cost is the slope between a file of a fifth of the cases and
 the whole file (what a case adds once the process, the turbine and the parse are paid for);
 PyWake's is one time-series call on all the cases divided by their number. Both are the
 median of --repeats runs, wall time on every core. It checks that both give the same farm
@@ -40,6 +43,14 @@ def case_file(path, yaw, rotor_average):
         json.dump({"cases": cases}, f)
 
 
+def series_file(path, yaw):
+    ids = [f"WT{i + 1:02d}" for i in range(yaw.shape[1])]
+    with open(path, "w") as f:
+        f.write(",".join(["ws", "wd", "ti"] + ids) + "\n")
+        for row in yaw:
+            f.write(",".join(map(repr, [WS, WD, TI] + list(map(float, row)))) + "\n")
+
+
 def median_seconds(fn, repeats):
     samples = []
     for _ in range(repeats):
@@ -57,36 +68,53 @@ def main():
     options = parser.parse_args()
     n, small = options.cases, options.cases // 5
     yaw = np.random.default_rng(1).uniform(-30, 30, size=(n, len(wt_x)))
+    layout = os.path.join(ROOT, "config", "layouts", "hornsrev1.yaml")
+    series = lambda path, rows, rotor: series_file(path, rows)
+    series_flags = lambda path: ["--series", path, "--layout", layout,
+                                 "--rotor-average", options.rotor_average]
+    formats = {
+        "cases": (case_file, lambda path: ["--cases", path], ".json"),
+        "series": (series, series_flags, ".csv"),
+        "series --per-turbine": (series, lambda path: series_flags(path) + ["--per-turbine"], ".csv"),
+    }
+    marginal, ours = {}, {}
     with tempfile.TemporaryDirectory() as tmp:
-        paths = {}
-        for count in (small, n):
-            paths[count] = os.path.join(tmp, f"cases_{count}.json")
-            case_file(paths[count], yaw[:count], options.rotor_average)
-        out = os.path.join(tmp, "out.json")
-        run = lambda count: subprocess.run([BIN, "farm-power", "--cases", paths[count], "-o", out],
-                                           check=True, capture_output=True)
-        seconds = {count: median_seconds(lambda: run(count), options.repeats) for count in (small, n)}
-        run(n)
-        ours = np.array([c["farm_power"] for c in json.load(open(out))["cases"]])
-    marginal = (seconds[n] - seconds[small]) / (n - small)
+        for name, (write, flags, ext) in formats.items():
+            paths = {}
+            for count in (small, n):
+                paths[count] = os.path.join(tmp, f"{name.split()[0]}_{count}{ext}")
+                write(paths[count], yaw[:count], options.rotor_average)
+            out = os.path.join(tmp, "out" + ext)
+            run = lambda count: subprocess.run([BIN, "farm-power", *flags(paths[count]), "-o", out],
+                                               check=True, capture_output=True)
+            seconds = {count: median_seconds(lambda: run(count), options.repeats)
+                       for count in (small, n)}
+            marginal[name] = ((seconds[n] - seconds[small]) / (n - small), seconds)
+            run(n)
+            if ext == ".json":
+                ours[name] = np.array([c["farm_power"] for c in json.load(open(out))["cases"]])
+            else:
+                ours[name] = np.loadtxt(out, delimiter=",", skiprows=1, usecols=3)
 
     kw = {"rotorAvgModel": GQGridRotorAvg(4, 4)} if options.rotor_average == "gq4x4" else {}
     wfm = PropagateDownwind(UniformSite(p_wd=[1], ti=TI), V80(),
                             wake_deficitModel=NiayifarGaussianDeficit(use_effective_ti=False, **kw),
                             superpositionModel=SquaredSum(), deflectionModel=JimenezWakeDeflection())
-    series = lambda: wfm(wt_x, wt_y, wd=np.full(n, WD), ws=np.full(n, WS), TI=np.full(n, TI),
+    pywake = lambda: wfm(wt_x, wt_y, wd=np.full(n, WD), ws=np.full(n, WS), TI=np.full(n, TI),
                          yaw=yaw.T, tilt=0, time=True)
-    result = series()
-    pywake_s = median_seconds(series, options.repeats)
+    result = pywake()
+    pywake_s = median_seconds(pywake, options.repeats)
     pywake_per_case = pywake_s / n
     theirs = result.Power.values.sum(axis=0)
-    rel = float(np.max(np.abs(ours - theirs) / theirs))
+    rel = max(float(np.max(np.abs(v - theirs) / theirs)) for v in ours.values())
 
     print(f"Horns Rev 1, {n} cases ({options.rotor_average}, random yaw), wall time, median of {options.repeats}:")
-    print(f"  wakesteer farm-power: {small} cases {seconds[small]:.3f} s, {n} cases {seconds[n]:.3f} s; "
-          f"marginal {marginal * 1e6:.1f} us per case")
+    for name, (per_case, seconds) in marginal.items():
+        print(f"  wakesteer farm-power --{name}: {small} cases {seconds[small]:.3f} s, {n} cases "
+              f"{seconds[n]:.3f} s; marginal {per_case * 1e6:.1f} us per case, "
+              f"{pywake_per_case / per_case:.0f}x PyWake")
     print(f"  PyWake time series:   {n} cases {pywake_s:.3f} s; {pywake_per_case * 1e6:.1f} us per case")
-    print(f"  ratio {pywake_per_case / marginal:.0f}x; largest relative farm-power difference {rel:.1e}")
+    print(f"  largest relative farm-power difference {rel:.1e}")
     if rel > 1e-7:
         sys.exit(f"wakesteer and PyWake disagree: {rel:.2e}")
 

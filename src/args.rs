@@ -456,6 +456,23 @@ pub struct FarmPowerArgs {
     /// Case file (docs/wake-model.md §0 schema); `-` reads stdin.
     #[arg(long)]
     pub cases: Option<PathBuf>,
+    /// Cases as a CSV table on one layout, PyWake's time-series mode: columns ws, wd, ti,
+    /// one per turbine id (its yaw) and optionally id; `-` reads stdin. Writes a CSV with
+    /// each row's farm power.
+    #[arg(long, conflicts_with = "cases", requires = "layout")]
+    pub series: Option<PathBuf>,
+    /// The layout of --series (with its turbine type).
+    #[arg(long, requires = "series", conflicts_with = "turbine")]
+    pub layout: Option<PathBuf>,
+    /// The wake model of --series (a case file names each case's).
+    #[arg(long, value_enum, default_value = "niayifar", requires = "series")]
+    pub variant: Variant,
+    #[arg(long, value_enum, default_value = "gq4x4", requires = "series")]
+    pub rotor_average: RotorAverage,
+    /// Write each turbine's power, effective speed and thrust coefficient too, not only the
+    /// farm power (with --series; a case file always has them).
+    #[arg(long, requires = "series")]
+    pub per_turbine: bool,
     /// Output file; stdout when absent.
     #[arg(short, long)]
     pub output: Option<PathBuf>,

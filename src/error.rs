@@ -75,14 +75,39 @@ pub fn ensure_finite(name: &str, values: &[f64]) -> Result<()> {
     }
 }
 
-/// Reads a whole file's bytes, mapping the failure to [`Error::Io`] with its path.
-pub fn read_bytes(path: &std::path::Path) -> Result<Vec<u8>> {
-    std::fs::read(path).map_err(Error::io(path))
-}
-
 /// Reads a whole file, mapping the failure to [`Error::Io`] with its path.
 pub fn read_file(path: &std::path::Path) -> Result<String> {
     std::fs::read_to_string(path).map_err(Error::io(path))
+}
+
+/// Reads a whole file as bytes. A regular file is read in blocks in parallel, so that the
+/// copy and the page faults of a large one are spread over the cores.
+pub fn read_bytes(path: &std::path::Path) -> Result<Vec<u8>> {
+    use rayon::prelude::*;
+    use std::io::{Read, Seek};
+    use std::os::unix::fs::FileExt;
+    const BLOCK: usize = 1 << 20;
+    let mut file = std::fs::File::open(path).map_err(Error::io(path))?;
+    let meta = file.metadata().map_err(Error::io(path))?;
+    let mut bytes = vec![
+        0;
+        if meta.is_file() {
+            meta.len() as usize
+        } else {
+            0
+        }
+    ];
+    bytes
+        .par_chunks_mut(BLOCK)
+        .enumerate()
+        .try_for_each(|(k, block)| file.read_exact_at(block, (k * BLOCK) as u64))
+        .map_err(Error::io(path))?;
+    // Whatever is past the length first seen: the stream of a non-regular file, or a
+    // regular one that grew.
+    file.seek(std::io::SeekFrom::Start(bytes.len() as u64))
+        .and_then(|_| file.read_to_end(&mut bytes))
+        .map_err(Error::io(path))?;
+    Ok(bytes)
 }
 
 /// Reads a YAML file into `T`; a syntax or schema error names the file and quotes its line.

@@ -16,6 +16,7 @@ use wakesteer::dataset;
 use wakesteer::farm::layout::Layout;
 use wakesteer::farm::playgen::{self, Limits, Style, TurbineCount};
 use wakesteer::farm::turbine::Turbine;
+use wakesteer::io::case_series::CaseSeries;
 use wakesteer::io::cases::{CaseFile, CaseModel};
 use wakesteer::objective::uncertainty::Uncertain;
 use wakesteer::optimise::{optimise_farm, Budget};
@@ -119,42 +120,70 @@ fn check_outputs<'a>(paths: impl IntoIterator<Item = &'a Option<PathBuf>>) -> Re
 
 fn farm_power(args: FarmPowerArgs) -> Result<()> {
     check_outputs([&args.output])?;
-    let turbine = load_turbine(&args.turbine)?;
+    let (layout, turbine) = match &args.layout {
+        Some(path) => {
+            let (layout, turbine) = Layout::load_with_turbine(path)?;
+            (Some(layout), turbine)
+        }
+        None => (None, load_turbine(&args.turbine)?),
+    };
+    if args.cases.is_none() && args.series.is_none() {
+        if args.backend == ObjectiveKind::Surrogate {
+            bail!("--backend surrogate needs --cases or --series");
+        }
+        print!("{}", report::hornsrev1_example(&turbine)?);
+        return Ok(());
+    }
     let surrogate = match args.backend {
         ObjectiveKind::WakeModel => None,
         ObjectiveKind::Surrogate => Some(load_surrogate(&args.model)?),
     };
-    let Some(cases_path) = &args.cases else {
-        if surrogate.is_some() {
-            bail!("--backend surrogate needs --cases");
-        }
-        print!("{}", report::hornsrev1_example(&turbine)?);
-        return Ok(());
-    };
-    let text = if cases_path == Path::new("-") {
-        let mut s = String::new();
-        std::io::stdin()
-            .read_to_string(&mut s)
-            .context("reading cases from stdin")?;
-        s
-    } else {
-        std::fs::read_to_string(cases_path)
-            .with_context(|| format!("reading {}", cases_path.display()))?
-    };
-    let file = CaseFile::parse(&text).with_context(|| format!("in {}", cases_path.display()))?;
     let model = match &surrogate {
         Some(s) => CaseModel::Surrogate(s),
         None => CaseModel::Wake(turbine),
     };
-    match &args.output {
-        Some(path) => wakesteer::error::write_file_with(path, |out| file.write(&model, out, path))?,
+    let write = |write: &dyn Fn(&mut dyn Write, &Path) -> wakesteer::error::Result<()>| match &args
+        .output
+    {
+        Some(path) => wakesteer::error::write_file_with(path, |out| write(out, path)),
         None => {
             let mut out = std::io::BufWriter::new(std::io::stdout().lock());
-            file.write(&model, &mut out, Path::new("standard output"))?;
-            out.flush()?;
+            write(&mut out, Path::new("standard output"))?;
+            out.flush()
+                .map_err(wakesteer::error::Error::io("standard output"))
         }
+    };
+    match (&args.cases, &args.series, &layout) {
+        (_, Some(path), Some(layout)) => {
+            let series = CaseSeries::parse(&read_input(path)?, layout)
+                .with_context(|| format!("in {}", path.display()))?;
+            let (variant, rotor_average) = (args.variant, args.rotor_average);
+            write(&|out, dest| {
+                series.write(&model, variant, rotor_average, args.per_turbine, out, dest)
+            })?
+        }
+        (Some(path), ..) => {
+            let text = String::from_utf8(read_input(path)?)
+                .with_context(|| format!("{} is not UTF-8 text", path.display()))?;
+            let file = CaseFile::parse(&text).with_context(|| format!("in {}", path.display()))?;
+            write(&|out, dest| file.write(&model, out, dest))?
+        }
+        _ => unreachable!("clap makes --series require --layout"),
     }
     Ok(())
+}
+
+/// The bytes of `path`, or of standard input for `-`.
+fn read_input(path: &Path) -> Result<Vec<u8>> {
+    if path == Path::new("-") {
+        let mut bytes = Vec::new();
+        std::io::stdin()
+            .read_to_end(&mut bytes)
+            .context("reading standard input")?;
+        Ok(bytes)
+    } else {
+        Ok(wakesteer::error::read_bytes(path)?)
+    }
 }
 
 fn aep(args: AepArgs) -> Result<()> {

@@ -14,7 +14,7 @@ use crate::farm::turbine::Turbine;
 use crate::limits;
 use crate::objective::{FarmModel, WindCondition};
 use crate::surrogate::Surrogate;
-use crate::wake::{RotorAverage, Variant, WakeModel};
+use crate::wake::{FlowBatch, RotorAverage, Variant, WakeModel};
 
 /// What computes a case file's outputs.
 pub enum CaseModel<'a> {
@@ -36,48 +36,50 @@ impl CaseModel<'_> {
 
     /// Whether cases that differ only in free-stream speed share one preparation: the wake
     /// simulator's depends on direction and TI alone; the surrogate's on the whole wind.
-    fn shares_speeds(&self) -> bool {
+    pub(crate) fn shares_speeds(&self) -> bool {
         matches!(self, CaseModel::Wake(_))
     }
 
-    /// The outputs of cases that share a layout, a model and (but for the speed, where
-    /// [`Self::shares_speeds`]) a wind: one preparation, then the batch path.
-    fn evaluate_group(&self, cases: &[&Case]) -> Result<Vec<CaseOutput>> {
-        let first = cases[0];
-        let n = first.xy.len();
-        let yaw: Vec<f64> = cases.iter().flat_map(|c| c.yaw.iter().copied()).collect();
+    /// The outputs of one group's cases: one preparation, then the batch path.
+    pub(crate) fn evaluate_group(&self, group: &Group) -> Result<FlowBatch> {
+        let Group {
+            variant,
+            rotor_average,
+            xy,
+            wind,
+            speeds,
+            yaw,
+        } = group;
         match self {
-            CaseModel::Wake(turbine) => {
-                let model = WakeModel::new(turbine.clone(), first.variant, first.rotor_average);
-                let speeds: Vec<f64> = cases.iter().map(|c| c.wind.ws).collect();
-                let r = model
-                    .prepare(&first.xy, first.wind)?
-                    .evaluate_speeds(&speeds, &yaw)?;
-                Ok((0..cases.len())
-                    .map(|k| CaseOutput {
-                        ws_eff: r.ws_eff[k * n..(k + 1) * n].to_vec(),
-                        power: r.power[k * n..(k + 1) * n].to_vec(),
-                        ct: r.ct[k * n..(k + 1) * n].to_vec(),
-                        farm_power: r.farm_power[k],
-                    })
-                    .collect())
-            }
+            CaseModel::Wake(turbine) => WakeModel::new(turbine.clone(), *variant, *rotor_average)
+                .prepare(xy, *wind)?
+                .evaluate_speeds(speeds, yaw),
             CaseModel::Surrogate(s) => {
                 let mut power = vec![0.0; yaw.len()];
-                s.prepare(&first.xy, first.wind)?
-                    .turbine_power_batch(&yaw, &mut power)?;
-                Ok(power
-                    .chunks(n)
-                    .map(|p| CaseOutput {
-                        ws_eff: vec![f64::NAN; n],
-                        ct: vec![f64::NAN; n],
-                        farm_power: p.iter().sum(),
-                        power: p.to_vec(),
-                    })
-                    .collect())
+                s.prepare(xy, *wind)?.turbine_power_batch(yaw, &mut power)?;
+                Ok(FlowBatch {
+                    n_turbines: xy.len(),
+                    ws_eff: vec![f64::NAN; yaw.len()],
+                    ct: vec![f64::NAN; yaw.len()],
+                    farm_power: power.chunks(xy.len()).map(|p| p.iter().sum()).collect(),
+                    power,
+                })
             }
         }
     }
+}
+
+/// Cases that share a layout, a model and (but for the speed, where
+/// [`CaseModel::shares_speeds`]) a wind, so one preparation serves them all.
+pub(crate) struct Group<'a> {
+    pub variant: Variant,
+    pub rotor_average: RotorAverage,
+    pub xy: &'a [[f64; 2]],
+    /// The wind prepared for; each case blows at its own entry of `speeds`.
+    pub wind: WindCondition,
+    pub speeds: Vec<f64>,
+    /// Yaw, a row of the layout's turbines per case (B×N).
+    pub yaw: Vec<f64>,
 }
 
 /// The inputs of one case; any outputs already in the file are ignored.
@@ -191,8 +193,27 @@ impl CaseFile {
         let evaluated = groups
             .par_iter()
             .map(|members| {
-                let cases: Vec<&Case> = members.iter().map(|&i| &self.cases[i]).collect();
-                model.evaluate_group(&cases)
+                let first = &self.cases[members[0]];
+                let n = first.xy.len();
+                let batch = model.evaluate_group(&Group {
+                    variant: first.variant,
+                    rotor_average: first.rotor_average,
+                    xy: &first.xy,
+                    wind: first.wind,
+                    speeds: members.iter().map(|&i| self.cases[i].wind.ws).collect(),
+                    yaw: members
+                        .iter()
+                        .flat_map(|&i| self.cases[i].yaw.iter().copied())
+                        .collect(),
+                })?;
+                Ok((0..members.len())
+                    .map(|k| CaseOutput {
+                        ws_eff: batch.ws_eff[k * n..(k + 1) * n].to_vec(),
+                        power: batch.power[k * n..(k + 1) * n].to_vec(),
+                        ct: batch.ct[k * n..(k + 1) * n].to_vec(),
+                        farm_power: batch.farm_power[k],
+                    })
+                    .collect::<Vec<_>>())
             })
             .collect::<Result<Vec<_>>>()?;
         let mut outputs: Vec<Option<CaseOutput>> = vec![None; range.len()];

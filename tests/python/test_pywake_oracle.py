@@ -1,6 +1,7 @@
 """`wakesteer farm-power` against PyWake 2.6.20 run live, on random farms the golden files
 do not contain: both variants, both rotor averages, UTM-sized offsets, random yaw."""
 import json
+import pathlib
 import subprocess
 
 import numpy as np
@@ -59,3 +60,41 @@ def test_farm_power_matches_pywake_live(seed, wakesteer):
         np.testing.assert_allclose(mine["power"], power, rtol=1e-7, atol=1e-3, err_msg=case["id"])
         np.testing.assert_allclose(mine["ws_eff"], ws_eff, rtol=1e-7, err_msg=case["id"])
         assert abs(mine["farm_power"] - power.sum()) <= 1e-7 * power.sum()
+
+
+@pytest.mark.parametrize("rotor_average", ["centre", "gq4x4"])
+def test_case_table_matches_pywake_time_series(rotor_average, wakesteer, tmp_path):
+    """`farm-power --series` on Horns Rev 1 against one PyWake time-series call: 40 rows of
+    mixed winds and random yaw, every per-turbine output."""
+    from py_wake.examples.data.hornsrev1 import wt_x, wt_y
+    rng = np.random.default_rng(7)
+    rows = 40
+    ws = rng.choice([6.0, 8.0, 11.0], rows)
+    wd = rng.choice([222.0, 270.0, 271.5], rows)
+    ti = np.where(rng.random(rows) < 0.5, 0.06, 0.1)
+    yaw = rng.uniform(-30, 30, size=(rows, len(wt_x)))
+    ids = [f"WT{i + 1:02d}" for i in range(len(wt_x))]
+    table = tmp_path / "cases.csv"
+    with open(table, "w") as f:
+        f.write(",".join(["id", "ws", "wd", "ti"] + ids) + "\n")
+        for r in range(rows):
+            f.write(",".join([f"r{r}"] + [repr(float(v)) for v in [ws[r], wd[r], ti[r], *yaw[r]]]) + "\n")
+    out = subprocess.run([wakesteer, "farm-power", "--series", str(table), "--layout",
+                          "config/layouts/hornsrev1.yaml", "--rotor-average", rotor_average,
+                          "--per-turbine"], capture_output=True, text=True, check=True,
+                         cwd=pathlib.Path(__file__).resolve().parents[2])
+    header, *lines = out.stdout.splitlines()
+    columns = header.split(",")
+    assert [line.split(",")[0] for line in lines] == [f"r{r}" for r in range(rows)]
+    ours = np.array([[float(v) for v in line.split(",")[1:]] for line in lines])
+    get = lambda name: ours[:, [columns.index(f"{name}_{t}") - 1 for t in ids]]
+    kw = {"rotorAvgModel": GQGridRotorAvg(4, 4)} if rotor_average == "gq4x4" else {}
+    wfm = PropagateDownwind(UniformSite(p_wd=[1], ti=0.1), V80(),
+                            wake_deficitModel=NiayifarGaussianDeficit(use_effective_ti=False, **kw),
+                            superpositionModel=SquaredSum(), deflectionModel=JimenezWakeDeflection())
+    sim = wfm(wt_x, wt_y, wd=wd, ws=ws, TI=ti, yaw=yaw.T, tilt=0, time=True)
+    np.testing.assert_allclose(get("power"), sim.Power.values.T, rtol=1e-7, atol=1e-3)
+    np.testing.assert_allclose(get("ws_eff"), sim.WS_eff.values.T, rtol=1e-7)
+    np.testing.assert_allclose(get("ct"), sim.CT.values.T, rtol=1e-7)
+    farm = ours[:, columns.index("farm_power") - 1]
+    np.testing.assert_allclose(farm, sim.Power.values.sum(axis=0), rtol=1e-7)

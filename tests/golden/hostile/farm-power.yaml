@@ -187,3 +187,81 @@
 - name: an unknown command
   args: [steer-everything]
   refuse: ["unrecognized subcommand 'steer-everything'"]
+# farm-power --series: a CSV case table on a layout. `l.yaml` is two turbines, A and B.
+- name: a case table with a yaw of 200 degrees
+  files:
+    l.yaml: "turbines:\n  - {id: A, x: 0, y: 0}\n  - {id: B, x: 560, y: 0}\n"
+    s.csv: "ws,wd,ti,A,B\n8,270,0.06,0,0\n8,270,0.06,200,0\n"
+  args: [farm-power, --series, s.csv, --layout, l.yaml]
+  refuse: ['line 3', 'A', '200', '(-90, 90)']
+- name: a case table with a NaN yaw
+  files:
+    l.yaml: "turbines:\n  - {id: A, x: 0, y: 0}\n  - {id: B, x: 560, y: 0}\n"
+    s.csv: "ws,wd,ti,A,B\n8,270,0.06,0,NaN\n"
+  args: [farm-power, --series, s.csv, --layout, l.yaml]
+  refuse: ['line 2', 'B', 'NaN', 'not finite']
+- name: a case table with a negative speed
+  files:
+    l.yaml: "turbines:\n  - {id: A, x: 0, y: 0}\n  - {id: B, x: 560, y: 0}\n"
+    s.csv: "ws,wd,ti,A,B\n-8,270,0.06,0,0\n"
+  args: [farm-power, --series, s.csv, --layout, l.yaml]
+  refuse: ['line 2', 'ws', '-8']
+- name: a case table with a direction of 400
+  files:
+    l.yaml: "turbines:\n  - {id: A, x: 0, y: 0}\n  - {id: B, x: 560, y: 0}\n"
+    s.csv: "ws,wd,ti,A,B\n8,400,0.06,0,0\n"
+  args: [farm-power, --series, s.csv, --layout, l.yaml]
+  refuse: ['wd', '400', '[0, 360)']
+- name: a case table with a word for a number
+  files:
+    l.yaml: "turbines:\n  - {id: A, x: 0, y: 0}\n  - {id: B, x: 560, y: 0}\n"
+    s.csv: "ws,wd,ti,A,B\n8,270,0.06,ten,0\n"
+  args: [farm-power, --series, s.csv, --layout, l.yaml]
+  refuse: ['line 2', 'A', '"ten" is not a number']
+- name: a case table missing a turbine's column
+  files:
+    l.yaml: "turbines:\n  - {id: A, x: 0, y: 0}\n  - {id: B, x: 560, y: 0}\n"
+    s.csv: "ws,wd,ti,A\n8,270,0.06,0\n"
+  args: [farm-power, --series, s.csv, --layout, l.yaml]
+  refuse: ['header', 'missing the column "B"']
+- name: a case table with a column the layout lacks
+  files:
+    l.yaml: "turbines:\n  - {id: A, x: 0, y: 0}\n  - {id: B, x: 560, y: 0}\n"
+    s.csv: "ws,wd,ti,A,B,tilt\n8,270,0.06,0,0,5\n"
+  args: [farm-power, --series, s.csv, --layout, l.yaml]
+  refuse: ['"tilt"', 'neither']
+- name: a case table with a column twice
+  files:
+    l.yaml: "turbines:\n  - {id: A, x: 0, y: 0}\n  - {id: B, x: 560, y: 0}\n"
+    s.csv: "ws,wd,ti,A,B,A\n8,270,0.06,0,0,0\n"
+  args: [farm-power, --series, s.csv, --layout, l.yaml]
+  refuse: ['"A" appears twice']
+- name: a case table row with too few fields
+  files:
+    l.yaml: "turbines:\n  - {id: A, x: 0, y: 0}\n  - {id: B, x: 560, y: 0}\n"
+    s.csv: "ws,wd,ti,A,B\n8,270,0.06,0,0\n8,270,0.06\n"
+  args: [farm-power, --series, s.csv, --layout, l.yaml]
+  refuse: ['line 3', 'has 3 fields, the header 5']
+- name: a case table of a header only
+  files:
+    l.yaml: "turbines:\n  - {id: A, x: 0, y: 0}\n  - {id: B, x: 560, y: 0}\n"
+    s.csv: "ws,wd,ti,A,B\n"
+  args: [farm-power, --series, s.csv, --layout, l.yaml]
+  refuse: ['no row']
+- name: a case table without its layout
+  files: {s.csv: "ws,wd,ti,A,B\n8,270,0.06,0,0\n"}
+  args: [farm-power, --series, s.csv]
+  refuse: ['--layout']
+- name: a case table and a case file at once
+  files: {s.csv: "ws,wd,ti,A,B\n8,270,0.06,0,0\n"}
+  args: [farm-power, --series, s.csv, --cases, c.json, --layout, l.yaml]
+  refuse: ['--cases', '--series']
+- name: per-turbine columns for a case file
+  args: [farm-power, --cases, c.json, --per-turbine]
+  refuse: ['--series']
+- name: a good case table
+  files:
+    l.yaml: "turbines:\n  - {id: A, x: 0, y: 0}\n  - {id: B, x: 560, y: 0}\n"
+    s.csv: "id,ws,wd,ti,A,B\nfirst,8,270,0.06,20,0\n"
+  args: [farm-power, --series, s.csv, --layout, l.yaml, --rotor-average, centre]
+  answer: 'first,8.0,270.0,0.06,'
