@@ -136,6 +136,12 @@ pub const DIRECTION_STD: Interval = Interval::closed(0.0, 30.0);
 pub const QUADRATURE_SPACING: Interval = Interval::closed(0.1, 10.0);
 /// Window the direction's spread is estimated over [s]: a second to an hour.
 pub const SPREAD_SECONDS: Interval = Interval::closed(1.0, 3600.0);
+/// A factor on the wake expansion rate k (docs/wake-model.md §11).
+pub const EXPANSION_SCALE: Interval = Interval::closed(0.1, 10.0);
+/// The yaw power loss exponent p (docs/wake-model.md §11): 0 (no loss) to twice the cube.
+pub const YAW_LOSS_EXPONENT: Interval = Interval::closed(0.0, 6.0);
+/// A factor on one turbine's power, for a degraded (or better) turbine.
+pub const POWER_SCALE: Interval = Interval::closed(0.0, 2.0);
 /// Peak learning rate.
 pub const LEARNING_RATE: Interval = Interval::open_closed(0.0, 1.0);
 

@@ -4,7 +4,7 @@
 //! hands back what a SCADA system would publish; the ROS layer (`ros::run_plant`) and the
 //! offline greedy run of `wakesteer demo` both drive it.
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
 use rand::SeedableRng;
@@ -19,7 +19,7 @@ use crate::io::msgs::{self, Header, Time};
 use crate::limits;
 use crate::objective::{angle_diff, available_power_batch, WindCondition};
 use crate::site::WindSeries;
-use crate::wake::{RotorAverage, Variant, WakeModel};
+use crate::wake::{RotorAverage, Tuning, Variant, WakeModel};
 
 const NS: f64 = 1e9;
 
@@ -34,6 +34,8 @@ pub struct PlantConfig {
     /// can be set on purpose.
     pub variant: Variant,
     pub rotor_average: RotorAverage,
+    /// How the farm departs from that model.
+    pub truth: Truth,
     /// Sim seconds per step (yaw drives and `/clock`).
     pub step: f64,
     /// Sim seconds between wind and turbine-state publications (and power samples).
@@ -131,6 +133,57 @@ pub struct Outage {
     pub end: f64,
 }
 
+/// What the plant's farm does that its wake model alone does not; the default is the model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Truth {
+    /// Added turbulence in the wakes.
+    pub turbulence: Turbulence,
+    /// The yaw power loss exponent p (docs/wake-model.md §11).
+    pub yaw_loss_exponent: f64,
+    /// Multiplies the wake expansion rate k.
+    pub expansion_scale: f64,
+    /// A factor on a turbine's power, by id (a degraded turbine: below 1).
+    pub power_scale: BTreeMap<String, f64>,
+}
+
+impl Default for Truth {
+    fn default() -> Self {
+        let tuning = Tuning::default();
+        Truth {
+            turbulence: Turbulence::None,
+            yaw_loss_exponent: tuning.yaw_loss_exponent,
+            expansion_scale: tuning.expansion_scale,
+            power_scale: BTreeMap::new(),
+        }
+    }
+}
+
+/// Added turbulence from upstream wakes: none yet besides the ambient TI.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Turbulence {
+    None,
+}
+
+impl Truth {
+    /// The wake model's share of it.
+    pub fn tuning(&self) -> Tuning {
+        Tuning {
+            expansion_scale: self.expansion_scale,
+            yaw_loss_exponent: self.yaw_loss_exponent,
+        }
+    }
+
+    fn validate(&self) -> Result<()> {
+        self.tuning().validate()?;
+        for (id, factor) in &self.power_scale {
+            limits::POWER_SCALE.check(format!("power_scale.{id}"), *factor)?;
+        }
+        Ok(())
+    }
+}
+
 /// Measurement error of the published wind: a bias plus white noise.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -149,6 +202,7 @@ impl Default for PlantConfig {
             wind: WindSource::Generator(WindGenerator::default()),
             variant: Variant::Niayifar,
             rotor_average: RotorAverage::Gq4x4,
+            truth: Truth::default(),
             step: 0.2,
             publish_period: 1.0,
             yaw_rate: 0.3,
@@ -204,6 +258,7 @@ impl PlantConfig {
     }
 
     pub fn validate(&self) -> Result<()> {
+        self.truth.validate().map_err(|e| e.within("truth"))?;
         limits::PERIOD.check("step", self.step)?;
         limits::PERIOD.check("publish_period", self.publish_period)?;
         limits::POSITIVE.check("yaw_rate", self.yaw_rate)?;
@@ -277,10 +332,9 @@ impl PlantConfig {
     /// The layout and the plant's wake model.
     pub fn load_farm(&self) -> Result<(Layout, WakeModel)> {
         let (layout, turbine) = Layout::load_with_turbine(&self.layout)?;
-        Ok((
-            layout,
-            WakeModel::new(turbine, self.variant, self.rotor_average),
-        ))
+        let model = WakeModel::new(turbine, self.variant, self.rotor_average)
+            .with_tuning(self.truth.tuning())?;
+        Ok((layout, model))
     }
 }
 
@@ -385,6 +439,8 @@ pub struct Plant {
     model: WakeModel,
     config: PlantConfig,
     outages: Vec<(usize, f64, f64)>,
+    /// The truth's factor on each turbine's power, in layout order.
+    power_scale: Vec<f64>,
     wind: Wind,
     true_wind: WindCondition,
     noise_rng: ChaCha8Rng,
@@ -422,6 +478,13 @@ impl Plant {
                 )),
             })
             .collect::<Result<Vec<_>>>()?;
+        let mut power_scale = vec![1.0; ids.len()];
+        for (id, factor) in &config.truth.power_scale {
+            let &i = index.get(id).ok_or_else(|| {
+                Error::invalid(format!("truth.power_scale.{id}"), "unknown turbine id")
+            })?;
+            power_scale[i] = *factor;
+        }
         let mut wind = match &config.wind {
             WindSource::Csv { path } => Wind::Series(WindSeries::load(path)?),
             WindSource::Generator(g) => Wind::Generated {
@@ -442,6 +505,7 @@ impl Plant {
             index,
             model,
             outages,
+            power_scale,
             wind,
             true_wind,
             noise_rng: stream(config.seed, 2),
@@ -537,7 +601,12 @@ impl Plant {
                 }
             })
             .unzip();
-        available_power_batch(&self.model, &self.xy, &standing, self.true_wind, &yaw)
+        let mut powers =
+            available_power_batch(&self.model, &self.xy, &standing, self.true_wind, &yaw)?;
+        for (p, scale) in powers.iter_mut().zip(&self.power_scale) {
+            *p *= scale;
+        }
+        Ok(powers)
     }
 
     fn update_availability(&mut self) {
@@ -684,8 +753,7 @@ mod tests {
     }
 
     fn row_plant(config: PlantConfig) -> Plant {
-        let layout = Layout::from_positions("row", &[[0.0, 0.0], [560.0, 0.0], [1120.0, 0.0]]);
-        Plant::new(&config, &layout, WakeModel::default_v80()).unwrap()
+        Plant::new(&config, &base_layout(), WakeModel::default_v80()).unwrap()
     }
 
     fn steady() -> PlantConfig {
@@ -837,6 +905,20 @@ mod tests {
             ("wind: {kind: csv}\n", "path"),
             ("noise: {speed_std: -1}\n", "noise"),
             ("nope: 1\n", "nope"),
+            (
+                "truth: {turbulence: crespo_hernandez}\n",
+                "crespo_hernandez",
+            ),
+            (
+                "truth: {yaw_loss_exponent: -1}\n",
+                "truth: yaw_loss_exponent",
+            ),
+            ("truth: {expansion_scale: 0}\n", "truth: expansion_scale"),
+            (
+                "truth: {power_scale: {WT01: 3}}\n",
+                "truth: power_scale.WT01",
+            ),
+            ("truth: {tilt: 5}\n", "tilt"),
         ] {
             std::fs::write(&path, text).unwrap();
             let e = PlantConfig::load(&path).unwrap_err().to_string();
@@ -848,6 +930,75 @@ mod tests {
             .unwrap()
             .to_string();
         assert!(e.contains("WT02"), "{e}");
+        let mut truth = Truth::default();
+        truth.power_scale.insert("WT99".into(), 0.9);
+        let config = PlantConfig {
+            truth,
+            ..defaults()
+        };
+        let e = Plant::new(&config, &layout, WakeModel::default_v80())
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(
+            e.contains("truth.power_scale.WT99: unknown turbine id"),
+            "{e}"
+        );
         std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    /// Each truth knob on its own: a power scale scales that turbine's power and nothing
+    /// else; the model's knobs reach the plant's wake model.
+    #[test]
+    fn truth_knobs_change_what_they_name() {
+        let run = |mut plant: Plant| {
+            plant
+                .command(&setpoints(&["T1", "T2", "T3"], &[20.0, 0.0, 0.0]))
+                .unwrap();
+            for _ in 0..500 {
+                plant.advance().unwrap();
+            }
+            plant.powers().unwrap()
+        };
+        let with = |truth: Truth| {
+            let model = WakeModel::default_v80()
+                .with_tuning(truth.tuning())
+                .unwrap();
+            let config = PlantConfig { truth, ..steady() };
+            run(Plant::new(&config, &base_layout(), model).unwrap())
+        };
+        let reference = run(row_plant(steady()));
+        let mut truth = Truth::default();
+        assert_eq!(with(truth.clone()), reference, "the defaults are the model");
+        truth.power_scale.insert("T2".into(), 0.9);
+        let scaled = with(truth);
+        assert_eq!(scaled[1], reference[1] * 0.9);
+        assert_eq!([scaled[0], scaled[2]], [reference[0], reference[2]]);
+        let softer = with(Truth {
+            yaw_loss_exponent: 1.88,
+            ..Truth::default()
+        });
+        assert!(
+            softer[0] > reference[0],
+            "T1 is yawed: {softer:?} {reference:?}"
+        );
+        assert_eq!(
+            softer[1..],
+            reference[1..],
+            "the thrust, so the wakes, are unchanged"
+        );
+        let wider = with(Truth {
+            expansion_scale: 1.5,
+            ..Truth::default()
+        });
+        assert_eq!(wider[0], reference[0]);
+        assert!(
+            wider[1] > reference[1] && wider[2] > reference[2],
+            "{wider:?}"
+        );
+    }
+
+    fn base_layout() -> Layout {
+        Layout::from_positions("row", &[[0.0, 0.0], [560.0, 0.0], [1120.0, 0.0]])
     }
 }

@@ -182,12 +182,42 @@ pub const CT_LIMIT_BETA: f64 = 0.899;
 /// Pairs whose deficit is certainly below exp(-this)·U∞ everywhere on the rotor are skipped.
 const NEGLIGIBLE_EXPONENT: f64 = 60.0;
 
-/// The wake simulator: a turbine type, a deficit variant and a rotor average.
+/// The wake simulator: a turbine type, a deficit variant and a rotor average, and how far
+/// this farm departs from the engineering model.
 #[derive(Debug, Clone)]
 pub struct WakeModel {
     pub turbine: Turbine,
     pub variant: Variant,
     pub rotor_average: RotorAverage,
+    pub tuning: Tuning,
+}
+
+/// Departures of a farm from the engineering model, as a plant's truth or a calibration
+/// sets them (§11). The default changes nothing, bit for bit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Tuning {
+    /// Multiplies the wake expansion rate k (> 1: wakes widen and recover faster).
+    pub expansion_scale: f64,
+    /// p: the power curve is read at ws_eff·cos(γ)^(p/3), the thrust as before. 3 is the
+    /// projection alone (PyWake's); FLORIS's cosine loss defaults to 1.88.
+    pub yaw_loss_exponent: f64,
+}
+
+impl Default for Tuning {
+    fn default() -> Self {
+        Tuning {
+            expansion_scale: 1.0,
+            yaw_loss_exponent: 3.0,
+        }
+    }
+}
+
+impl Tuning {
+    pub fn validate(&self) -> Result<()> {
+        limits::EXPANSION_SCALE.check("expansion_scale", self.expansion_scale)?;
+        limits::YAW_LOSS_EXPONENT.check("yaw_loss_exponent", self.yaw_loss_exponent)
+    }
 }
 
 /// Full per-turbine results for a batch of B configurations (each B×N, row-major).
@@ -260,6 +290,23 @@ impl WakeModel {
             turbine,
             variant,
             rotor_average,
+            tuning: Tuning::default(),
+        }
+    }
+
+    /// The same model with `tuning` (validated).
+    pub fn with_tuning(self, tuning: Tuning) -> Result<Self> {
+        tuning.validate()?;
+        Ok(WakeModel { tuning, ..self })
+    }
+
+    /// The wake expansion rate for ambient turbulence `ti`, tuned.
+    fn expansion_rate(&self, ti: f64) -> f64 {
+        let k = self.variant.expansion_rate(ti);
+        if self.tuning.expansion_scale == 1.0 {
+            k
+        } else {
+            k * self.tuning.expansion_scale
         }
     }
 
@@ -273,7 +320,7 @@ impl WakeModel {
         wind.validate()?;
         validate_positions(xy)?;
         let d = self.turbine.diameter;
-        let k = self.variant.expansion_rate(wind.ti);
+        let k = self.expansion_rate(wind.ti);
 
         // §2.1: project absolute coordinates, as PyWake does.
         let frame = WindFrame::new(wind.wd);
@@ -401,7 +448,7 @@ pub struct DeficitBound {
 impl WakeModel {
     /// The bound for ambient turbulence `ti` (which sets Niayifar's k).
     pub fn deficit_bound(&self, ti: f64) -> DeficitBound {
-        let k = self.variant.expansion_rate(ti);
+        let k = self.expansion_rate(ti);
         DeficitBound {
             bounds: PairBounds::new(&self.turbine, self.variant, self.rotor_average, k),
             variant: self.variant,
@@ -638,6 +685,7 @@ impl FarmFlow<'_> {
         power: &mut [f64],
     ) -> [f64; L] {
         let turbine = &self.model.turbine;
+        let tuning = &self.model.tuning;
         let n = self.order.len();
         let d = turbine.diameter;
         let radius = d / 2.0;
@@ -698,7 +746,11 @@ impl FarmFlow<'_> {
                 let gamma = yaw[l * n + t] * PI / 180.0;
                 let (sin_g, cos_g) = gamma.sin_cos();
                 let co = cos_g.abs(); // = cos(asin|sin γ|), §3.2
-                let op = turbine.operating_point(u, co);
+                let mut op = turbine.operating_point(u, co);
+                // p = 3 is the projection itself: the default stays bit for bit PyWake's.
+                if tuning.yaw_loss_exponent != 3.0 {
+                    op.power = turbine.power(u * co.powf(tuning.yaw_loss_exponent / 3.0));
+                }
                 let alpha0 = co * co * sin_g.abs() * op.ct / 2.0;
                 as_source.ct[l] = op.ct;
                 as_source.eps_d[l] = if IEA {
@@ -1187,5 +1239,62 @@ mod tests {
             190,
             "in a line along the wind every pair is kept"
         );
+    }
+
+    /// The yaw loss exponent reads the power curve at ws_eff·cos(γ)^(p/3) and leaves the
+    /// thrust alone; the expansion scale is Niayifar's k scaled, the same as the TI that
+    /// gives that k.
+    #[test]
+    fn tuning_moves_what_it_names() {
+        let turbine = Turbine::v80();
+        let wind = WindCondition::new(8.0, 270.0, 0.06);
+        let yaw = [20.0, -10.0];
+        let plain = WakeModel::new(turbine.clone(), Variant::Niayifar, RotorAverage::Gq4x4);
+        let flow =
+            |m: &WakeModel, wind| m.prepare(&row(5.0), wind).unwrap().evaluate(&yaw).unwrap();
+        let reference = flow(&plain, wind);
+        let tuned = |t: Tuning| plain.clone().with_tuning(t).unwrap();
+        assert_eq!(flow(&tuned(Tuning::default()), wind), reference);
+
+        let p = 1.88;
+        let soft = flow(
+            &tuned(Tuning {
+                yaw_loss_exponent: p,
+                ..Tuning::default()
+            }),
+            wind,
+        );
+        assert_eq!(soft.ct, reference.ct);
+        assert_eq!(soft.ws_eff, reference.ws_eff);
+        for (t, y) in yaw.iter().enumerate() {
+            let co = (y * PI / 180.0).cos();
+            assert_eq!(
+                soft.power[t],
+                turbine.power(reference.ws_eff[t] * co.powf(p / 3.0))
+            );
+            assert!(soft.power[t] > reference.power[t]);
+        }
+
+        let s = 1.7;
+        let wide = flow(
+            &tuned(Tuning {
+                expansion_scale: s,
+                ..Tuning::default()
+            }),
+            wind,
+        );
+        let [a, b] = NIAYIFAR_K;
+        let same_k = WindCondition::new(8.0, 270.0, (s * (a * 0.06 + b) - b) / a);
+        let by_ti = flow(&plain, same_k);
+        for t in 0..2 {
+            assert!((wide.power[t] - by_ti.power[t]).abs() <= 1e-9 * by_ti.power[t]);
+        }
+        assert!(wide.power[1] > reference.power[1]);
+
+        let bad = plain.clone().with_tuning(Tuning {
+            expansion_scale: f64::NAN,
+            ..Tuning::default()
+        });
+        assert!(bad.unwrap_err().to_string().contains("expansion_scale"));
     }
 }

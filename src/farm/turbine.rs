@@ -225,13 +225,21 @@ impl Turbine {
     /// the curves are read at the speed projected on the rotor axis, and ct is scaled by cos².
     pub fn operating_point(&self, ws_eff: f64, cos_yaw: f64) -> OperatingPoint {
         let u = ws_eff * cos_yaw;
-        let (power, ct) = match &self.curves {
-            Curves::Table(t) => (interp(u, &t.ws, &t.power), interp(u, &t.ws, &t.ct)),
-            Curves::Cubic(c) => (c.power(u), c.ct),
+        let ct = match &self.curves {
+            Curves::Table(t) => interp(u, &t.ws, &t.ct),
+            Curves::Cubic(c) => c.ct,
         };
         OperatingPoint {
-            power,
+            power: self.power(u),
             ct: ct * cos_yaw * cos_yaw,
+        }
+    }
+
+    /// The power curve [W] at `u` [m/s] on the rotor axis.
+    pub fn power(&self, u: f64) -> f64 {
+        match &self.curves {
+            Curves::Table(t) => interp(u, &t.ws, &t.power),
+            Curves::Cubic(c) => c.power(u),
         }
     }
 

@@ -22,6 +22,26 @@
   files: {<<: *plant, p.yaml: "layout: row.yaml\noutages: []\nwind: {kind: generator, speed: 1.0e6}\n"}
   args: [plant, --config, p.yaml]
   refuse: ['speed', '(0, 70]']
+- name: plant truth with a NaN yaw loss exponent
+  files: {<<: *plant, p.yaml: "layout: row.yaml\noutages: []\ntruth: {yaw_loss_exponent: .nan}\n"}
+  args: [plant, --config, p.yaml]
+  refuse: ['truth: yaw_loss_exponent', 'NaN']
+- name: plant truth with wakes that never grow
+  files: {<<: *plant, p.yaml: "layout: row.yaml\noutages: []\ntruth: {expansion_scale: 0}\n"}
+  args: [plant, --config, p.yaml]
+  refuse: ['truth: expansion_scale', '[0.1, 10]']
+- name: plant truth scaling an unknown turbine's power
+  files: {<<: *plant, p.yaml: "layout: row.yaml\noutages: []\ntruth: {power_scale: {Z: 0.9}}\n"}
+  args: [plant, --config, p.yaml]
+  refuse: ['truth.power_scale.Z', 'unknown turbine id']
+- name: plant truth with a negative power factor
+  files: {<<: *plant, p.yaml: "layout: row.yaml\noutages: []\ntruth: {power_scale: {A: -1}}\n"}
+  args: [plant, --config, p.yaml]
+  refuse: ['truth: power_scale.A', '-1']
+- name: plant truth with an added turbulence it lacks
+  files: {<<: *plant, p.yaml: "layout: row.yaml\noutages: []\ntruth: {turbulence: crespo_hernandez}\n"}
+  args: [plant, --config, p.yaml]
+  refuse: ['crespo_hernandez', 'none']
 - name: plant outage of an unknown turbine
   files: {<<: *plant, p.yaml: "layout: row.yaml\noutages: [{turbine: NOPE, start: 0, end: 10}]\n"}
   args: [plant, --config, p.yaml]
