@@ -1,5 +1,5 @@
 //! Farm-power throughput on Horns Rev 1: the wake simulator (one evaluation, and one GA
-//! generation of 200) and the surrogates (one GA generation of 200): the shipped residual
+//! generation of 200; with added turbulence too) and the surrogates (one GA generation of 200): the shipped residual
 //! model, the graph transformer shipped before it (`models/wakesteer-cpu`, mirror average
 //! and all), the `residual` and `residual-dense` presets (what the sparse neighbourhoods
 //! save), and the graph transformer's `cpu` family without the mirror average, for what each
@@ -54,6 +54,20 @@ fn bench(c: &mut Criterion) {
         });
         group.finish();
     }
+    // Crespo-Hernández's added turbulence: a wider set of pairs and an overlap per pair.
+    let model = WakeModel::default_v80()
+        .with_turbulence(wakesteer::wake::Turbulence::CrespoHernandez)
+        .unwrap();
+    let mut group = c.benchmark_group("hornsrev1_gq4x4_crespo_hernandez");
+    group.bench_function("prepare", |b| b.iter(|| model.prepare(&xy, wind).unwrap()));
+    let flow = model.prepare(&xy, wind).unwrap();
+    group.throughput(Throughput::Elements(200));
+    let yaw: Vec<f64> = (0..200 * n).map(|_| rng.gen_range(-30.0..30.0)).collect();
+    let mut farm = vec![0.0; 200];
+    group.bench_function("batch_200", |b| {
+        b.iter(|| flow.farm_power_batch(&yaw, &mut farm).unwrap())
+    });
+    group.finish();
 
     let yaw: Vec<f64> = (0..200 * n).map(|_| rng.gen_range(-30.0..30.0)).collect();
     let mut farm = vec![0.0; 200];

@@ -26,6 +26,7 @@ objective:
   model: null             # surrogate directory, relative to this file (null: models/wakesteer-residual)
   variant: niayifar       # niayifar | bastankhah (the wake model's; replay scores with it too)
   rotor_average: gq4x4    # gq4x4 | centre
+  turbulence: none        # none | crespo_hernandez (added turbulence, with niayifar)
   # Maximise the expected power over the wind direction's uncertainty, wd ~ N(filtered, σ²),
   # offsets held relative to the filtered direction (null: for the filtered direction
   # exactly, the deterministic objective).

@@ -25,7 +25,7 @@ rotor_average: gq4x4      # gq4x4 | centre
 
 # How the farm departs from that model (docs/wake-model.md §11); these defaults are the model.
 truth:
-  turbulence: none        # added turbulence in the wakes: none (the ambient TI only)
+  turbulence: none        # added turbulence: none | crespo_hernandez (PyWake's, with niayifar)
   yaw_loss_exponent: 3.0  # p: power read at ws_eff·cos(yaw)^(p/3); FLORIS's default 1.88
   expansion_scale: 1.0    # multiplies the wake expansion rate k
   power_scale: {}         # turbine id -> factor on its power, e.g. {WT15: 0.95}

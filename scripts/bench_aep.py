@@ -3,8 +3,10 @@ defaults (every degree, 3-25 m/s: 8,280 flow cases), niayifar with GQGridRotorAv
 Jiménez deflection, squared sum, on Hornsrev1Site (config/sites/hornsrev1.yaml). Prints
 both AEPs (with and without wakes), their relative difference and both wall times (the
 median of --repeat runs each, alternating; wakesteer's includes starting the process).
+With --turbulence, both add Crespo-Hernández's turbulence (PyWake's CrespoHernandez() and
+Niayifar's expansion from the effective TI).
 
-    scripts/bench_aep.py [--wd-step DEG] [--repeat 3]
+    scripts/bench_aep.py [--wd-step DEG] [--repeat 3] [--turbulence]
 
 It needs a release build (`cargo build --release`)."""
 import argparse
@@ -20,6 +22,7 @@ from py_wake.deflection_models import JimenezWakeDeflection
 from py_wake.examples.data.hornsrev1 import V80, Hornsrev1Site
 from py_wake.rotor_avg_models import GQGridRotorAvg
 from py_wake.superposition_models import SquaredSum
+from py_wake.turbulence_models import CrespoHernandez
 from py_wake.wind_farm_models import PropagateDownwind
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -31,18 +34,22 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--wd-step", type=float, default=1.0)
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--turbulence", action="store_true")
     options = parser.parse_args()
 
     turbines = yaml.safe_load(open(LAYOUT))["turbines"]
     x, y = [t["x"] for t in turbines], [t["y"] for t in turbines]
     wfm = PropagateDownwind(Hornsrev1Site(), V80(),
-                            wake_deficitModel=NiayifarGaussianDeficit(use_effective_ti=False,
+                            wake_deficitModel=NiayifarGaussianDeficit(use_effective_ti=options.turbulence,
                                                                       rotorAvgModel=GQGridRotorAvg(4, 4)),
-                            superpositionModel=SquaredSum(), deflectionModel=JimenezWakeDeflection())
+                            superpositionModel=SquaredSum(), deflectionModel=JimenezWakeDeflection(),
+                            turbulenceModel=CrespoHernandez() if options.turbulence else None)
+    turbulence = ["--turbulence", "crespo-hernandez"] if options.turbulence else []
     ours_times, pywake_times = [], []
     for _ in range(options.repeat):
         started = time.perf_counter()
-        out = subprocess.run([BIN, "aep", "--layout", LAYOUT, "--wd-step", str(options.wd_step), "--json"],
+        out = subprocess.run([BIN, "aep", "--layout", LAYOUT, "--wd-step", str(options.wd_step), "--json",
+                              *turbulence],
                              capture_output=True, text=True, check=True)
         ours_times.append(time.perf_counter() - started)
         ours = json.loads(out.stdout)
@@ -54,7 +61,7 @@ def main():
     ours_s, pywake_s = float(np.median(ours_times)), float(np.median(pywake_times))
 
     print(f"Horns Rev 1 on Hornsrev1Site, {ours['flow_cases']} flow cases (wd step {options.wd_step:g}°, "
-          "3-25 m/s), niayifar gq4x4:\n")
+          f"3-25 m/s), niayifar gq4x4{', Crespo-Hernández' if options.turbulence else ''}:\n")
     print("| | wakesteer | PyWake 2.6.20 | relative difference |\n|---|---|---|---|")
     for key, label in [("aep_gwh", "AEP, GWh"), ("aep_no_wake_gwh", "AEP without wakes, GWh")]:
         print(f"| {label} | {ours[key]:.6f} | {theirs[key]:.6f} | {abs(ours[key] / theirs[key] - 1):.1e} |")

@@ -15,6 +15,7 @@ use wakesteer::optimise::{
 use wakesteer::surrogate::evaluate::YawQualitySettings;
 use wakesteer::surrogate::train::TrainSettings;
 use wakesteer::surrogate::DeviceKind;
+use wakesteer::wake::Turbulence;
 use wakesteer::{RotorAverage, Variant};
 
 /// The default log filter. rustdds warns on every send to a peer that is still being
@@ -469,6 +470,9 @@ pub struct FarmPowerArgs {
     pub variant: Variant,
     #[arg(long, value_enum, default_value = "gq4x4", requires = "series")]
     pub rotor_average: RotorAverage,
+    /// Added turbulence of --series (a case file names each case's).
+    #[arg(long, value_enum, default_value = "none", requires = "series")]
+    pub turbulence: Turbulence,
     /// Write each turbine's power, effective speed and thrust coefficient too, not only the
     /// farm power (with --series; a case file always has them).
     #[arg(long, requires = "series")]
@@ -515,6 +519,9 @@ pub struct AepArgs {
     pub variant: Variant,
     #[arg(long, value_enum, default_value = "gq4x4")]
     pub rotor_average: RotorAverage,
+    /// Added turbulence in the wakes (crespo-hernandez: with niayifar).
+    #[arg(long, value_enum, default_value = "none")]
+    pub turbulence: Turbulence,
     /// Also the AEP steered by this yaw table (`wakesteer yaw-table`), and the uplift.
     #[arg(long)]
     pub yaw_table: Option<PathBuf>,
@@ -556,6 +563,9 @@ pub struct YawTableArgs {
     pub variant: Variant,
     #[arg(long, value_enum, default_value = "gq4x4")]
     pub rotor_average: RotorAverage,
+    /// Added turbulence in the wakes (crespo-hernandez: with niayifar).
+    #[arg(long, value_enum, default_value = "none")]
+    pub turbulence: Turbulence,
     /// Start each bin's search from this table's offsets at the same bin (e.g. a robust
     /// table from the deterministic one) instead of from the bin before it.
     #[arg(long)]
@@ -624,6 +634,9 @@ pub struct OptimiseArgs {
     pub variant: Variant,
     #[arg(long, value_enum, default_value = "gq4x4")]
     pub rotor_average: RotorAverage,
+    /// Added turbulence in the wakes (crespo-hernandez: with niayifar and the wake backend).
+    #[arg(long, value_enum, default_value = "none")]
+    pub turbulence: Turbulence,
     #[arg(long, value_enum, default_value = "wake")]
     pub backend: ObjectiveKind,
     /// Surrogate model directory (with `--backend surrogate`).

@@ -89,14 +89,12 @@ pub fn read_bytes(path: &std::path::Path) -> Result<Vec<u8>> {
     const BLOCK: usize = 1 << 20;
     let mut file = std::fs::File::open(path).map_err(Error::io(path))?;
     let meta = file.metadata().map_err(Error::io(path))?;
-    let mut bytes = vec![
-        0;
-        if meta.is_file() {
-            meta.len() as usize
-        } else {
-            0
-        }
-    ];
+    let len = if meta.is_file() {
+        meta.len() as usize
+    } else {
+        0
+    };
+    let mut bytes = vec![0; len];
     bytes
         .par_chunks_mut(BLOCK)
         .enumerate()

@@ -17,7 +17,7 @@ use wakesteer::farm::layout::Layout;
 use wakesteer::farm::playgen::{self, Limits, Style, TurbineCount};
 use wakesteer::farm::turbine::Turbine;
 use wakesteer::io::case_series::CaseSeries;
-use wakesteer::io::cases::{CaseFile, CaseModel};
+use wakesteer::io::cases::{CaseFile, CaseModel, ModelChoice};
 use wakesteer::objective::uncertainty::Uncertain;
 use wakesteer::optimise::{optimise_farm, Budget};
 use wakesteer::plant::PlantConfig;
@@ -157,10 +157,12 @@ fn farm_power(args: FarmPowerArgs) -> Result<()> {
         (_, Some(path), Some(layout)) => {
             let series = CaseSeries::parse(&read_input(path)?, layout)
                 .with_context(|| format!("in {}", path.display()))?;
-            let (variant, rotor_average) = (args.variant, args.rotor_average);
-            write(&|out, dest| {
-                series.write(&model, variant, rotor_average, args.per_turbine, out, dest)
-            })?
+            let choice = ModelChoice {
+                variant: args.variant,
+                rotor_average: args.rotor_average,
+                turbulence: args.turbulence,
+            };
+            write(&|out, dest| series.write(&model, choice, args.per_turbine, out, dest))?
         }
         (Some(path), ..) => {
             let text = String::from_utf8(read_input(path)?)
@@ -203,7 +205,8 @@ fn aep(args: AepArgs) -> Result<()> {
         }
         None => None,
     };
-    let model = WakeModel::new(turbine, args.variant, args.rotor_average);
+    let model = WakeModel::new(turbine, args.variant, args.rotor_average)
+        .with_turbulence(args.turbulence)?;
     let xy = layout.positions();
     let started = std::time::Instant::now();
     let (name, result) = if series {
@@ -249,6 +252,7 @@ fn yaw_table(args: YawTableArgs) -> Result<()> {
         evaluations: args.evaluations,
         variant: args.variant,
         rotor_average: args.rotor_average,
+        turbulence: args.turbulence,
     };
     spec.validate()?;
     let seed = args.seed.as_deref().map(YawTable::load).transpose()?;
@@ -308,6 +312,7 @@ fn optimise(args: OptimiseArgs) -> Result<()> {
         model: args.model.clone(),
         variant: args.variant,
         rotor_average: args.rotor_average,
+        turbulence: args.turbulence,
         uncertainty: None,
     };
     let base = objective.load(&turbine)?;

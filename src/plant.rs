@@ -19,7 +19,7 @@ use crate::io::msgs::{self, Header, Time};
 use crate::limits;
 use crate::objective::{angle_diff, available_power_batch, WindCondition};
 use crate::site::WindSeries;
-use crate::wake::{RotorAverage, Tuning, Variant, WakeModel};
+use crate::wake::{RotorAverage, Tuning, Turbulence, Variant, WakeModel};
 
 const NS: f64 = 1e9;
 
@@ -159,13 +159,6 @@ impl Default for Truth {
     }
 }
 
-/// Added turbulence from upstream wakes: none yet besides the ambient TI.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Turbulence {
-    None,
-}
-
 impl Truth {
     /// The wake model's share of it.
     pub fn tuning(&self) -> Tuning {
@@ -259,6 +252,12 @@ impl PlantConfig {
 
     pub fn validate(&self) -> Result<()> {
         self.truth.validate().map_err(|e| e.within("truth"))?;
+        if self.truth.turbulence != Turbulence::None && self.variant != Variant::Niayifar {
+            return Err(Error::invalid(
+                "truth: turbulence",
+                "added turbulence acts through niayifar's TI-dependent expansion: set variant: niayifar",
+            ));
+        }
         limits::PERIOD.check("step", self.step)?;
         limits::PERIOD.check("publish_period", self.publish_period)?;
         limits::POSITIVE.check("yaw_rate", self.yaw_rate)?;
@@ -333,6 +332,8 @@ impl PlantConfig {
     pub fn load_farm(&self) -> Result<(Layout, WakeModel)> {
         let (layout, turbine) = Layout::load_with_turbine(&self.layout)?;
         let model = WakeModel::new(turbine, self.variant, self.rotor_average)
+            .with_turbulence(self.truth.turbulence)
+            .map_err(|e| e.within("truth"))?
             .with_tuning(self.truth.tuning())?;
         Ok((layout, model))
     }
@@ -905,9 +906,10 @@ mod tests {
             ("wind: {kind: csv}\n", "path"),
             ("noise: {speed_std: -1}\n", "noise"),
             ("nope: 1\n", "nope"),
+            ("truth: {turbulence: jensen}\n", "jensen"),
             (
-                "truth: {turbulence: crespo_hernandez}\n",
-                "crespo_hernandez",
+                "variant: bastankhah\ntruth: {turbulence: crespo_hernandez}\n",
+                "truth: turbulence",
             ),
             (
                 "truth: {yaw_loss_exponent: -1}\n",

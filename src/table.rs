@@ -19,7 +19,7 @@ use crate::limits;
 use crate::objective::uncertainty::Uncertain;
 use crate::objective::{FarmModel, WindCondition};
 use crate::optimise::{self, AnytimeSettings, Budget, Optimiser, Problem};
-use crate::wake::{RotorAverage, Variant, WakeModel};
+use crate::wake::{RotorAverage, Turbulence, Variant, WakeModel};
 
 /// The first search window's half-width from the neighbouring bin's offsets [deg]. On Horns
 /// Rev 1 at 12 m/s (2,000 evaluations a bin, every degree), the worst of 36 bins reached
@@ -46,6 +46,9 @@ pub struct TableSpec {
     /// The wake model the bins are optimised on.
     pub variant: Variant,
     pub rotor_average: RotorAverage,
+    /// Left out when none, so that tables made before it read and write as they did.
+    #[serde(default, skip_serializing_if = "Turbulence::is_none")]
+    pub turbulence: Turbulence,
 }
 
 /// One bin's offsets.
@@ -141,7 +144,8 @@ pub fn make(
     if let Some(seed) = seed {
         seed.check_seed_for(spec, ids)?;
     }
-    let model = &WakeModel::new(turbine.clone(), spec.variant, spec.rotor_average);
+    let model = &WakeModel::new(turbine.clone(), spec.variant, spec.rotor_average)
+        .with_turbulence(spec.turbulence)?;
     let header = ProgressHeader {
         turbine_ids: ids.to_vec(),
         spec: spec.clone(),

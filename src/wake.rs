@@ -1,6 +1,7 @@
 //! The wake simulator: PyWake 2.6.20's `PropagateDownwind` with the Bastankhah or Niayifar
-//! Gaussian deficit (or IEA Wind Task 37's simple Bastankhah Gaussian), Jiménez deflection
-//! and squared-sum superposition, reproduced to round-off (docs/wake-model.md describes the
+//! Gaussian deficit (or IEA Wind Task 37's simple Bastankhah Gaussian), Jiménez deflection,
+//! squared-sum superposition and optionally Crespo-Hernández added turbulence, reproduced to
+//! round-off (docs/wake-model.md describes the
 //! model; section numbers below refer to it). It is the ground truth for data, tests, replay and the simulated plant.
 //!
 //! Speed comes from splitting the work by what it depends on. [`WakeModel::prepare`] takes a
@@ -189,8 +190,38 @@ pub struct WakeModel {
     pub turbine: Turbine,
     pub variant: Variant,
     pub rotor_average: RotorAverage,
+    pub turbulence: Turbulence,
     pub tuning: Tuning,
 }
+
+/// Turbulence added by the wakes (§12).
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, clap::ValueEnum,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum Turbulence {
+    /// Every rotor sees the ambient TI.
+    #[default]
+    None,
+    /// PyWake's `CrespoHernandez()`; Niayifar's k then follows each source's effective TI.
+    CrespoHernandez,
+}
+
+impl Turbulence {
+    pub fn is_none(&self) -> bool {
+        *self == Turbulence::None
+    }
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Turbulence::None => "none",
+            Turbulence::CrespoHernandez => "crespo_hernandez",
+        }
+    }
+}
+
+/// Crespo-Hernández's constants: ΔI = c₀·a^c₁·TI^c₂·(dw/D)^c₃ (§12).
+pub const CRESPO_HERNANDEZ_C: [f64; 4] = [0.73, 0.8325, -0.0325, -0.32];
 
 /// Departures of a farm from the engineering model, as a plant's truth or a calibration
 /// sets them (§11). The default changes nothing, bit for bit.
@@ -245,12 +276,18 @@ struct Pair {
     hcw: f64,
     /// c_k · Σ_n w_n g_n^(2k+1): the yaw-independent part of the deflection integral.
     deflection: [f64; 8],
+    /// (dw/D)^c₃ of the added turbulence, 0 where there is none (no model, or dw = 0).
+    turbulence_decay: f64,
 }
 
 /// What the processed turbines contribute as sources, one lane per configuration.
 #[derive(Debug, Clone, Copy)]
 struct Sources<const L: usize> {
     ct: [f64; L],
+    /// The expansion rate k of this source's wake.
+    k: [f64; L],
+    /// c₀·a^c₁·TI^c₂: the added turbulence at dw = D before the overlap (§12).
+    turbulence: [f64; L],
     /// ε·D [m], the wake width at dw = 0.
     eps_d: [f64; L],
     /// sign(yaw)·α0 [rad], the signed initial skew angle (§5).
@@ -262,6 +299,8 @@ impl<const L: usize> Default for Sources<L> {
     fn default() -> Self {
         Sources {
             ct: [0.0; L],
+            k: [0.0; L],
+            turbulence: [0.0; L],
             eps_d: [0.0; L],
             signed_alpha0: [0.0; L],
             alpha0_sq: [0.0; L],
@@ -274,7 +313,10 @@ impl<const L: usize> Default for Sources<L> {
 pub struct FarmFlow<'m> {
     model: &'m WakeModel,
     ws: f64,
+    /// The expansion rate at the ambient TI.
     k: f64,
+    /// The ambient TI, and TI^c₂, where turbulence is added.
+    added_turbulence: Option<(f64, f64)>,
     /// Turbine index at each position of the processing order.
     order: Vec<usize>,
     /// Pairs grouped by destination: those of order position b are `pairs[starts[b]..starts[b+1]]`.
@@ -290,8 +332,26 @@ impl WakeModel {
             turbine,
             variant,
             rotor_average,
+            turbulence: Turbulence::None,
             tuning: Tuning::default(),
         }
+    }
+
+    /// The same model with added turbulence `turbulence`. It acts through Niayifar's
+    /// TI-dependent expansion only, so the other variants refuse it.
+    pub fn with_turbulence(self, turbulence: Turbulence) -> Result<Self> {
+        if turbulence != Turbulence::None && self.variant != Variant::Niayifar {
+            return Err(Error::invalid(
+                "turbulence",
+                format!(
+                    "{} acts through niayifar's TI-dependent wake expansion; the {:?} \
+                     variant's k does not depend on TI",
+                    turbulence.as_str(),
+                    self.variant
+                ),
+            ));
+        }
+        Ok(WakeModel { turbulence, ..self })
     }
 
     /// The same model with `tuning` (validated).
@@ -330,7 +390,14 @@ impl WakeModel {
         let mut order: Vec<usize> = (0..xy.len()).collect();
         order.sort_by(|&a, &b| downwind[a].total_cmp(&downwind[b]));
 
-        let bounds = PairBounds::new(&self.turbine, self.variant, self.rotor_average, k);
+        let added_turbulence = (self.turbulence == Turbulence::CrespoHernandez)
+            .then(|| (wind.ti, wind.ti.powf(CRESPO_HERNANDEZ_C[2])));
+        // With added turbulence a source's k grows past the ambient one: prune with a bound.
+        let k_reach = match added_turbulence {
+            Some(_) => self.turbulent_k_bound(&order, &downwind, &crosswind, wind.ti),
+            None => k,
+        };
+        let bounds = PairBounds::new(&self.turbine, self.variant, self.rotor_average, k_reach);
         let mut starts = Vec::with_capacity(order.len() + 1);
         let mut pairs = Vec::new();
         for (b, &dst) in order.iter().enumerate() {
@@ -346,11 +413,18 @@ impl WakeModel {
                 }
                 let g = decays(dw, d);
                 if !bounds.negligible(dw, hcw, deflection_g0(&g)) {
+                    // PyWake's mask dw > 0, and its floor of 1e-10 m.
+                    let turbulence_decay = if added_turbulence.is_some() && dw > 0.0 {
+                        (dw.max(1e-10) / d).powf(CRESPO_HERNANDEZ_C[3])
+                    } else {
+                        0.0
+                    };
                     pairs.push(Pair {
                         src: a,
                         dw,
                         hcw,
                         deflection: deflection_integrals(&g),
+                        turbulence_decay,
                     });
                 }
             }
@@ -360,11 +434,54 @@ impl WakeModel {
             model: self,
             ws: wind.ws,
             k,
+            added_turbulence,
             order,
             starts,
             pairs,
             series_valid: bounds.alpha_max <= SERIES_MAX_ALPHA,
         })
+    }
+}
+
+impl WakeModel {
+    /// An upper bound on any source's expansion rate under added turbulence, for pruning.
+    /// A pair can add turbulence only where its top-hat wake (2σ) reaches the rotor, well
+    /// inside the reach that keeps a pair; so the closest kept pair with dw > 0, at the
+    /// largest ct, bounds ΔI and with it the effective TI and k. Which pairs are kept depends
+    /// on the bound itself: from the k of TI 1, raise it until it holds.
+    fn turbulent_k_bound(
+        &self,
+        order: &[usize],
+        downwind: &[f64],
+        crosswind: &[f64],
+        ti: f64,
+    ) -> f64 {
+        let [c0, c1, c2, c3] = CRESPO_HERNANDEZ_C;
+        let d = self.turbine.diameter;
+        let most = c0 * madsen_a(self.turbine.max_ct()).max(1e-10).powf(c1) * ti.powf(c2);
+        let mut k_bound = self.expansion_rate(1.0);
+        loop {
+            let bounds = PairBounds::new(&self.turbine, self.variant, self.rotor_average, k_bound);
+            let mut dw_min = f64::INFINITY;
+            for (b, &dst) in order.iter().enumerate() {
+                for &src in &order[..b] {
+                    let dw = downwind[dst] - downwind[src];
+                    if dw > 0.0 && !bounds.negligible(dw, crosswind[dst] - crosswind[src], G0_MAX) {
+                        dw_min = dw_min.min(dw);
+                    }
+                }
+            }
+            let added = if dw_min.is_finite() {
+                most * (dw_min.max(1e-10) / d).powf(c3)
+            } else {
+                0.0
+            };
+            let k = self.expansion_rate((ti * ti + added * added).sqrt());
+            if k <= k_bound {
+                return k;
+            }
+            k_bound = k;
+        }
     }
 }
 
@@ -497,6 +614,44 @@ pub const MADSEN_A: [f64; 3] = [0.2460, 0.0586, 0.0883];
 fn madsen_a(x: f64) -> f64 {
     let [c1, c2, c3] = MADSEN_A;
     x * (c1 + x * (c2 + x * c3))
+}
+
+/// The turbulence source `src` adds at the pair's destination in lane `l`, whose rotor of
+/// `radius` sits `h` across from the deflected wake centre: ΔI at the pair's distance times
+/// the share of the rotor inside the wake's top hat of radius 2σ (§12).
+#[inline(always)]
+fn added_turbulence<const L: usize>(
+    pair: &Pair,
+    src: &Sources<L>,
+    l: usize,
+    h: f64,
+    radius: f64,
+) -> f64 {
+    let sigma = src.k[l] * pair.dw + src.eps_d[l];
+    src.turbulence[l] * pair.turbulence_decay * overlap_fraction(2.0 * sigma, radius, h.abs())
+}
+
+/// The share of a rotor of radius `rotor` inside a circle of radius `wake` whose centre is
+/// `d` away, as PyWake's `AreaOverlapAvgModel` computes it (its triangle term takes the
+/// wake's radius whichever circle is larger).
+fn overlap_fraction(wake: f64, rotor: f64, d: f64) -> f64 {
+    let (big, small) = if wake < rotor {
+        (rotor, wake)
+    } else {
+        (wake, rotor)
+    };
+    if d <= big - small {
+        return 1.0;
+    }
+    if d >= small + big {
+        return 0.0;
+    }
+    let eps = 2.0 * f64::EPSILON;
+    let arccos = |x: f64| x.clamp(-1.0 + eps, 1.0 - eps).acos();
+    let alpha = arccos((big * big + d * d - small * small) / (2.0 * (big * d).max(eps)));
+    let beta = arccos((small * small + d * d - big * big) / (2.0 * (small * d).max(eps)));
+    let triangle = alpha.sin() * wake * d;
+    ((alpha * (big * big) + beta * (small * small) - triangle) / (rotor * rotor * PI)).max(0.0)
 }
 
 /// The Jiménez trapezoid weights on the fractions s_n: δ = dw · Σ_n w_n · rate(dw·s_n).
@@ -693,6 +848,8 @@ impl FarmFlow<'_> {
         let mut farm = [0.0; L];
         for (b, &t) in self.order.iter().enumerate() {
             let mut sum_sq = [0.0; L];
+            // The largest turbulence any source adds here (§12 SqrMaxSum).
+            let mut most_added = [0.0; L];
             for pair in &self.pairs[self.starts[b]..self.starts[b + 1]] {
                 let src = &sources[pair.src];
                 if GQ {
@@ -731,16 +888,35 @@ impl FarmFlow<'_> {
                         let du = amplitude[l] * shape[l];
                         sum_sq[l] += du * du; // §6 squared sum
                     }
+                    if self.added_turbulence.is_some() {
+                        for l in 0..L {
+                            let added = added_turbulence(pair, src, l, h[l], radius);
+                            most_added[l] = f64::max(most_added[l], added);
+                        }
+                    }
                 } else {
                     for l in 0..L {
                         let (amplitude, h, e) =
                             self.deficit_terms::<SERIES, IEA, L>(pair, src, l, ws[l]);
                         let du = amplitude * exp_nonpositive(e * h * h);
                         sum_sq[l] += du * du; // §6 squared sum
+                        if self.added_turbulence.is_some() {
+                            let added = added_turbulence(pair, src, l, h, radius);
+                            most_added[l] = f64::max(most_added[l], added);
+                        }
                     }
                 }
             }
             let mut as_source = Sources::<L>::default();
+            for l in 0..L {
+                as_source.k[l] = match self.added_turbulence {
+                    Some((ti, _)) => {
+                        let m = most_added[l];
+                        self.model.expansion_rate((ti * ti + m * m).sqrt())
+                    }
+                    None => self.k,
+                };
+            }
             for l in 0..L {
                 let u = ws[l] - sum_sq[l].sqrt();
                 let gamma = yaw[l * n + t] * PI / 180.0;
@@ -753,6 +929,10 @@ impl FarmFlow<'_> {
                 }
                 let alpha0 = co * co * sin_g.abs() * op.ct / 2.0;
                 as_source.ct[l] = op.ct;
+                if let Some((_, ti_term)) = self.added_turbulence {
+                    let [c0, c1, ..] = CRESPO_HERNANDEZ_C;
+                    as_source.turbulence[l] = c0 * madsen_a(op.ct).max(1e-10).powf(c1) * ti_term;
+                }
                 as_source.eps_d[l] = if IEA {
                     d / IEA37_SQRT_8
                 } else {
@@ -783,7 +963,7 @@ impl FarmFlow<'_> {
     ) -> (f64, f64, f64) {
         let d = self.model.turbine.diameter;
         // §4: Gaussian deficit (ct = 0 gives 0).
-        let sigma = self.k * pair.dw + src.eps_d[l];
+        let sigma = src.k[l] * pair.dw + src.eps_d[l];
         let inv_s2 = 1.0 / (sigma * sigma);
         let amplitude = ws * deficit_amplitude::<IEA>(src.ct[l] * (d * d / 8.0) * inv_s2);
         // §5: positive yaw moves the wake to -hcw, i.e. the rotor sits at hcw + δ.
@@ -1152,6 +1332,7 @@ mod tests {
             dw,
             hcw: 0.0,
             deflection: deflection_integrals(&decays(dw, 80.0)),
+            turbulence_decay: 0.0,
         }
     }
 
@@ -1296,5 +1477,52 @@ mod tests {
             ..Tuning::default()
         });
         assert!(bad.unwrap_err().to_string().contains("expansion_scale"));
+    }
+
+    /// PyWake's `AreaOverlapAvgModel._cal_overlapping_area_factor` on the same circles
+    /// (values printed by PyWake 2.6.20): a lens, a wake smaller than the rotor (whose
+    /// triangle term PyWake takes with the wake's radius), a partial and a full overlap.
+    #[test]
+    fn overlap_is_pywakes() {
+        for (wake, rotor, d, expected) in [
+            (40.0, 40.0, 40.0, 0.39100221895577064),
+            (20.0, 40.0, 35.0, 0.22059707728067857),
+            (100.0, 40.0, 90.0, 0.6156242662362184),
+            (100.0, 40.0, 50.0, 1.0),
+            (100.0, 40.0, 140.0, 0.0),
+        ] {
+            let got = overlap_fraction(wake, rotor, d);
+            assert!((got - expected).abs() <= 1e-15, "{wake} {rotor} {d}: {got}");
+        }
+    }
+
+    /// Added turbulence makes wakes recover faster (Horns Rev 1 greedy at 270°: efficiency
+    /// from 0.46 to about 0.7, as docs/wake-model.md §12 says), needs niayifar, and leaves an
+    /// unwaked turbine alone.
+    #[test]
+    fn crespo_hernandez_speeds_the_recovery() {
+        let layout = crate::farm::layout::Layout::load(std::path::Path::new(
+            "config/layouts/hornsrev1.yaml",
+        ))
+        .unwrap();
+        let xy = layout.positions();
+        let wind = WindCondition::new(8.0, 270.0, 0.06);
+        let plain = WakeModel::default_v80();
+        let added = plain
+            .clone()
+            .with_turbulence(Turbulence::CrespoHernandez)
+            .unwrap();
+        let zero = vec![0.0; xy.len()];
+        let farm = |m: &WakeModel| m.prepare(&xy, wind).unwrap().evaluate(&zero).unwrap();
+        let free = 80.0 * Turbine::v80().power(8.0);
+        let (a, b) = (farm(&plain), farm(&added));
+        let (ea, eb) = (a.farm_power[0] / free, b.farm_power[0] / free);
+        assert!(
+            (0.45..0.47).contains(&ea) && (0.68..0.72).contains(&eb),
+            "{ea} {eb}"
+        );
+        assert_eq!(a.power[0], b.power[0], "WT01 sees the free stream");
+        let e = model(Variant::Bastankhah).with_turbulence(Turbulence::CrespoHernandez);
+        assert!(e.unwrap_err().to_string().contains("niayifar"));
     }
 }

@@ -40,6 +40,7 @@ fn spec() -> TableSpec {
         evaluations: 200,
         variant: Variant::Niayifar,
         rotor_average: RotorAverage::Centre,
+        turbulence: wakesteer::wake::Turbulence::None,
     }
 }
 

@@ -142,6 +142,7 @@ fn row_table() -> YawTable {
         evaluations: 1,
         variant: wakesteer::Variant::Niayifar,
         rotor_average: wakesteer::RotorAverage::Gq4x4,
+        turbulence: wakesteer::wake::Turbulence::None,
     };
     let bins = (0..4)
         .flat_map(|d| {

@@ -13,7 +13,7 @@ use crate::io::record::{Qos, Rotation, Topic};
 use crate::limits;
 use crate::objective::uncertainty::Uncertainty;
 use crate::table::YawTable;
-use crate::wake::{RotorAverage, Variant};
+use crate::wake::{RotorAverage, Turbulence, Variant};
 
 /// The session metadata key of the yaw table a session looks offsets up in (JSON).
 pub const YAW_TABLE_METADATA: &str = "yaw_table";
@@ -89,6 +89,10 @@ pub struct ObjectiveConfig {
     pub model: Option<PathBuf>,
     pub variant: Variant,
     pub rotor_average: RotorAverage,
+    /// Added turbulence of the wake model (left out of recordings when none, so that their
+    /// configuration reads as before).
+    #[serde(skip_serializing_if = "Turbulence::is_none")]
+    pub turbulence: Turbulence,
     /// Maximise the expected power over the wind direction's uncertainty (null: for the
     /// filtered direction exactly).
     pub uncertainty: Option<Uncertainty>,
@@ -177,6 +181,7 @@ impl Default for ObjectiveConfig {
             model: None,
             variant: Variant::Niayifar,
             rotor_average: RotorAverage::Gq4x4,
+            turbulence: Turbulence::None,
             uncertainty: Some(Uncertainty::default()),
         }
     }
@@ -190,11 +195,17 @@ impl ObjectiveConfig {
         turbine: &crate::farm::turbine::Turbine,
     ) -> Result<Box<dyn crate::objective::FarmModel>> {
         Ok(match self.kind {
-            ObjectiveKind::WakeModel => Box::new(crate::wake::WakeModel::new(
-                turbine.clone(),
-                self.variant,
-                self.rotor_average,
-            )),
+            ObjectiveKind::WakeModel => Box::new(
+                crate::wake::WakeModel::new(turbine.clone(), self.variant, self.rotor_average)
+                    .with_turbulence(self.turbulence)
+                    .map_err(|e| e.within("objective"))?,
+            ),
+            ObjectiveKind::Surrogate if self.turbulence != Turbulence::None => {
+                return Err(Error::invalid(
+                    "objective.turbulence",
+                    "the surrogate's prior has no added turbulence: use kind: wake_model",
+                ))
+            }
             ObjectiveKind::Surrogate => {
                 let surrogate = crate::surrogate::Surrogate::load_or_shipped(self.model.as_deref())
                     .map_err(|e| e.within("objective.model"))?;

@@ -11,10 +11,9 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::farm::layout::Layout;
-use crate::io::cases::{CaseModel, Group};
+use crate::io::cases::{CaseModel, Group, ModelChoice};
 use crate::limits;
 use crate::objective::WindCondition;
-use crate::wake::{RotorAverage, Variant};
 
 /// The columns besides the turbines' yaw, in the order they are written back.
 const WIND_COLUMNS: [&str; 3] = ["ws", "wd", "ti"];
@@ -138,7 +137,7 @@ impl CaseSeries {
         self.winds.is_empty()
     }
 
-    /// Evaluates every row with `model` and writes a CSV to `out`: the row's id (when the
+    /// Evaluates every row with `model` (the simulator as `choice` says) and writes a CSV to `out`: the row's id (when the
     /// table has them), wind and `farm_power` [W], and with `per_turbine` each turbine's
     /// `power_<id>` [W], `ws_eff_<id>` [m/s] and `ct_<id>`. Rows go a chunk at a time: those
     /// of a chunk that share a wind (but for the speed, where the model allows) are prepared
@@ -147,8 +146,7 @@ impl CaseSeries {
     pub fn write(
         &self,
         model: &CaseModel,
-        variant: Variant,
-        rotor_average: RotorAverage,
+        choice: ModelChoice,
         per_turbine: bool,
         out: &mut dyn Write,
         dest: &Path,
@@ -184,8 +182,7 @@ impl CaseSeries {
                 .par_iter()
                 .map(|members| {
                     model.evaluate_group(&Group {
-                        variant,
-                        rotor_average,
+                        choice,
                         xy: &self.xy,
                         wind: self.winds[members[0]],
                         speeds: members.iter().map(|&i| self.winds[i].ws).collect(),
@@ -359,7 +356,7 @@ fn csv_field(text: &str) -> std::borrow::Cow<'_, str> {
 mod tests {
     use super::*;
     use crate::farm::turbine::Turbine;
-    use crate::wake::WakeModel;
+    use crate::wake::{RotorAverage, Turbulence, Variant, WakeModel};
 
     const XY: [[f64; 2]; 3] = [[0.0, 0.0], [560.0, 0.0], [1120.0, 30.0]];
 
@@ -457,8 +454,11 @@ mod tests {
             series
                 .write(
                     &wake,
-                    Variant::Niayifar,
-                    RotorAverage::Centre,
+                    ModelChoice {
+                        variant: Variant::Niayifar,
+                        rotor_average: RotorAverage::Centre,
+                        turbulence: Turbulence::None,
+                    },
                     per_turbine,
                     &mut out,
                     Path::new("out"),

@@ -14,7 +14,7 @@ use crate::farm::turbine::Turbine;
 use crate::limits;
 use crate::objective::{FarmModel, WindCondition};
 use crate::surrogate::Surrogate;
-use crate::wake::{FlowBatch, RotorAverage, Variant, WakeModel};
+use crate::wake::{FlowBatch, RotorAverage, Turbulence, Variant, WakeModel};
 
 /// What computes a case file's outputs.
 pub enum CaseModel<'a> {
@@ -43,17 +43,19 @@ impl CaseModel<'_> {
     /// The outputs of one group's cases: one preparation, then the batch path.
     pub(crate) fn evaluate_group(&self, group: &Group) -> Result<FlowBatch> {
         let Group {
-            variant,
-            rotor_average,
+            choice,
             xy,
             wind,
             speeds,
             yaw,
         } = group;
         match self {
-            CaseModel::Wake(turbine) => WakeModel::new(turbine.clone(), *variant, *rotor_average)
-                .prepare(xy, *wind)?
-                .evaluate_speeds(speeds, yaw),
+            CaseModel::Wake(turbine) => {
+                WakeModel::new(turbine.clone(), choice.variant, choice.rotor_average)
+                    .with_turbulence(choice.turbulence)?
+                    .prepare(xy, *wind)?
+                    .evaluate_speeds(speeds, yaw)
+            }
             CaseModel::Surrogate(s) => {
                 let mut power = vec![0.0; yaw.len()];
                 s.prepare(xy, *wind)?.turbine_power_batch(yaw, &mut power)?;
@@ -72,8 +74,7 @@ impl CaseModel<'_> {
 /// Cases that share a layout, a model and (but for the speed, where
 /// [`CaseModel::shares_speeds`]) a wind, so one preparation serves them all.
 pub(crate) struct Group<'a> {
-    pub variant: Variant,
-    pub rotor_average: RotorAverage,
+    pub choice: ModelChoice,
     pub xy: &'a [[f64; 2]],
     /// The wind prepared for; each case blows at its own entry of `speeds`.
     pub wind: WindCondition,
@@ -88,10 +89,29 @@ pub struct Case {
     pub id: String,
     pub variant: Variant,
     pub rotor_average: RotorAverage,
+    pub turbulence: Turbulence,
     pub wind: WindCondition,
     pub xy: Vec<[f64; 2]>,
     /// Yaw misalignment per turbine [deg], PyWake's sign.
     pub yaw: Vec<f64>,
+}
+
+impl Case {
+    pub fn choice(&self) -> ModelChoice {
+        ModelChoice {
+            variant: self.variant,
+            rotor_average: self.rotor_average,
+            turbulence: self.turbulence,
+        }
+    }
+}
+
+/// The wake model a case asks for of the simulator (the surrogate is its own).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ModelChoice {
+    pub variant: Variant,
+    pub rotor_average: RotorAverage,
+    pub turbulence: Turbulence,
 }
 
 /// The outputs written for one case.
@@ -196,8 +216,7 @@ impl CaseFile {
                 let first = &self.cases[members[0]];
                 let n = first.xy.len();
                 let batch = model.evaluate_group(&Group {
-                    variant: first.variant,
-                    rotor_average: first.rotor_average,
+                    choice: first.choice(),
                     xy: &first.xy,
                     wind: first.wind,
                     speeds: members.iter().map(|&i| self.cases[i].wind.ws).collect(),
@@ -275,8 +294,7 @@ const WRITE_CHUNK: usize = 4096;
 /// where the model allows), compared bit for bit.
 #[derive(PartialEq, Eq, Hash)]
 struct GroupKey {
-    variant: Variant,
-    rotor_average: RotorAverage,
+    choice: ModelChoice,
     wind: [u64; 3],
     xy: Vec<[u64; 2]>,
 }
@@ -285,8 +303,7 @@ impl GroupKey {
     fn of(case: &Case, shares_speeds: bool) -> Self {
         let w = &case.wind;
         GroupKey {
-            variant: case.variant,
-            rotor_average: case.rotor_average,
+            choice: case.choice(),
             wind: [
                 if shares_speeds { 0 } else { w.ws.to_bits() },
                 w.wd.to_bits(),
@@ -345,6 +362,26 @@ fn parse_case(index: usize, obj: &Map<String, Value>) -> Result<Case> {
         },
         Some(_) => return Err(ctx(Error::invalid("rotor_average", "must be a string"))),
     };
+    let turbulence = match obj.get("turbulence") {
+        None | Some(Value::Null) => Turbulence::None,
+        Some(Value::String(s)) => match s.as_str() {
+            "none" => Turbulence::None,
+            "crespo_hernandez" => Turbulence::CrespoHernandez,
+            other => {
+                return Err(ctx(Error::invalid(
+                    "turbulence",
+                    format!("unknown turbulence {other:?} (expected none or crespo_hernandez)"),
+                )))
+            }
+        },
+        Some(_) => return Err(ctx(Error::invalid("turbulence", "must be a string"))),
+    };
+    if turbulence != Turbulence::None && variant != Variant::Niayifar {
+        return Err(ctx(Error::invalid(
+            "turbulence",
+            "added turbulence acts through niayifar's TI-dependent expansion: use variant niayifar",
+        )));
+    }
     let wind = WindCondition::new(
         number(obj, "ws").map_err(ctx)?,
         number(obj, "wd").map_err(ctx)?,
@@ -377,6 +414,7 @@ fn parse_case(index: usize, obj: &Map<String, Value>) -> Result<Case> {
         id,
         variant,
         rotor_average,
+        turbulence,
         wind,
         xy,
         yaw,
@@ -423,11 +461,12 @@ fn numbers(obj: &Map<String, Value>, key: &str) -> Result<Vec<f64>> {
 const FORMAT: &str = "pywake-golden-v1";
 
 /// A case's fields: the inputs, `group`, and the outputs (ignored on input).
-const CASE_FIELDS: [&str; 14] = [
+const CASE_FIELDS: [&str; 15] = [
     "id",
     "group",
     "variant",
     "rotor_average",
+    "turbulence",
     "ws",
     "wd",
     "ti",

@@ -1,7 +1,8 @@
 """`wakesteer aep` against PyWake 2.6.20's `aep()` run live: Horns Rev 1 on its site file
 (PyWake's Hornsrev1Site), total and per sector, with and without wakes; a site of our own
 with a TI per sector (PyWake reads it linearly between sectors) and a part of the speed range. Directions every 10° keep PyWake's
-share of CI short; `scripts/bench_aep.py` compares every degree."""
+share of CI short; `scripts/bench_aep.py` compares every degree. Also Crespo-Hernández's added
+turbulence."""
 import json
 import subprocess
 
@@ -62,6 +63,22 @@ def test_hornsrev1_aep_matches_pywake(wakesteer):
     compare(mine, sim, 12)
     assert mine["flow_cases"] == 36 * 23
     assert 0 < mine["aep_gwh"] < mine["aep_no_wake_gwh"]
+
+
+def test_hornsrev1_aep_with_added_turbulence_matches_pywake(wakesteer):
+    """--turbulence crespo-hernandez against PyWake's CrespoHernandez() with Niayifar's
+    expansion from the effective TI."""
+    from py_wake.turbulence_models import CrespoHernandez
+    mine = ours(wakesteer, "--site", str(SITE), "--wd-step", "10", "--turbulence", "crespo-hernandez")
+    x, y = hornsrev1_xy()
+    wfm = PropagateDownwind(Hornsrev1Site(), V80(),
+                            wake_deficitModel=NiayifarGaussianDeficit(rotorAvgModel=GQGridRotorAvg(4, 4)),
+                            superpositionModel=SquaredSum(), deflectionModel=JimenezWakeDeflection(),
+                            turbulenceModel=CrespoHernandez())
+    sim = wfm(x, y, wd=np.arange(0, 360, 10), ws=np.arange(3, 26), yaw=0, tilt=0)
+    compare(mine, sim, 12)
+    plain = ours(wakesteer, "--site", str(SITE), "--wd-step", "10")
+    assert mine["aep_gwh"] > plain["aep_gwh"] * 1.01, "wakes recover faster in added turbulence"
 
 
 def test_per_sector_ti_and_part_of_the_speeds_match_pywake(wakesteer, tmp_path):

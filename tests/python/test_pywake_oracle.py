@@ -98,3 +98,37 @@ def test_case_table_matches_pywake_time_series(rotor_average, wakesteer, tmp_pat
     np.testing.assert_allclose(get("ct"), sim.CT.values.T, rtol=1e-7)
     farm = ours[:, columns.index("farm_power") - 1]
     np.testing.assert_allclose(farm, sim.Power.values.sum(axis=0), rtol=1e-7)
+
+
+@pytest.mark.parametrize("seed", [21, 22])
+def test_crespo_hernandez_matches_pywake_live(seed, wakesteer):
+    """Added turbulence: `"turbulence": "crespo_hernandez"` against PyWake's
+    `CrespoHernandez()` with Niayifar's expansion from the effective TI, on 12 random yawed
+    farms per seed (both rotor averages, UTM-sized offsets) and Horns Rev 1 randomly yawed
+    along two of its rows."""
+    from py_wake.examples.data.hornsrev1 import wt_x, wt_y
+    from py_wake.turbulence_models import CrespoHernandez
+    rng = np.random.default_rng(seed)
+    # Random farms are sparse; Horns Rev 1 in its rows' directions is where wakes pile up.
+    cases = random_cases(seed, 12) + [
+        {"id": f"hr1_{wd}_{ra}", "rotor_average": ra, "ws": 8.0, "wd": wd, "ti": 0.06,
+         "x": list(map(float, wt_x)), "y": list(map(float, wt_y)),
+         "yaw": rng.uniform(-30, 30, len(wt_x)).tolist()}
+        for wd in (270.0, 222.0) for ra in ("centre", "gq4x4")]
+    for case in cases:
+        case["variant"], case["turbulence"] = "niayifar", "crespo_hernandez"
+    out = subprocess.run([wakesteer, "farm-power", "--cases", "-"], input=json.dumps({"cases": cases}),
+                         capture_output=True, text=True, check=True)
+    ours = json.loads(out.stdout)["cases"]
+    for case, mine in zip(cases, ours):
+        kw = {"rotorAvgModel": GQGridRotorAvg(4, 4)} if case["rotor_average"] == "gq4x4" else {}
+        wfm = PropagateDownwind(UniformSite(p_wd=[1], ti=0.1), V80(),
+                                wake_deficitModel=NiayifarGaussianDeficit(use_effective_ti=True, **kw),
+                                superpositionModel=SquaredSum(), deflectionModel=JimenezWakeDeflection(),
+                                turbulenceModel=CrespoHernandez())
+        sim = wfm(case["x"], case["y"], wd=case["wd"], ws=case["ws"], TI=case["ti"], yaw=case["yaw"], tilt=0)
+        power = sim.Power.values.ravel()
+        np.testing.assert_allclose(mine["power"], power, rtol=1e-7, atol=1e-3, err_msg=case["id"])
+        np.testing.assert_allclose(mine["ws_eff"], sim.WS_eff.values.ravel(), rtol=1e-7, err_msg=case["id"])
+        np.testing.assert_allclose(mine["ct"], sim.CT.values.ravel(), rtol=1e-7, err_msg=case["id"])
+        assert abs(mine["farm_power"] - power.sum()) <= 1e-7 * power.sum()

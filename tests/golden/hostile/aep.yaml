@@ -232,3 +232,9 @@
   files: {s.yaml: "name: s\nti: low\nsectors: {frequency: [1, 1], weibull_a: [9, 9], weibull_k: [2, 2]}\n"}
   args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --site, s.yaml, --wd-step, 90]
   refuse: ['s.yaml', 'a TI, one per sector']
+- name: added turbulence on the IEA 37 variant
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --variant, iea37, --turbulence, crespo-hernandez, --wd-step, 90]
+  refuse: ['turbulence', 'niayifar']
+- name: an added turbulence it lacks
+  args: [aep, --layout, '{root}/config/layouts/hornsrev1.yaml', --turbulence, jensen]
+  refuse: ['--turbulence', 'jensen', 'crespo-hernandez']

@@ -187,6 +187,18 @@
 - name: an unknown command
   args: [steer-everything]
   refuse: ["unrecognized subcommand 'steer-everything'"]
+- name: an unknown added turbulence
+  files: {c.json: '{"cases": [{"id": "c", "variant": "niayifar", "turbulence": "jensen", "ws": 8, "wd": 270, "ti": 0.06, "x": [0, 560], "y": [0, 0], "yaw": [0, 0]}]}'}
+  args: [farm-power, --cases, c.json]
+  refuse: ['turbulence', 'jensen', 'crespo_hernandez']
+- name: added turbulence on bastankhah
+  files: {c.json: '{"cases": [{"id": "c", "variant": "bastankhah", "turbulence": "crespo_hernandez", "ws": 8, "wd": 270, "ti": 0.06, "x": [0, 560], "y": [0, 0], "yaw": [0, 0]}]}'}
+  args: [farm-power, --cases, c.json]
+  refuse: ['"c"', 'turbulence', 'niayifar']
+- name: added turbulence answered
+  files: {c.json: '{"cases": [{"id": "c", "variant": "niayifar", "turbulence": "crespo_hernandez", "ws": 8, "wd": 270, "ti": 0.06, "x": [0, 560], "y": [0, 0], "yaw": [0, 0]}]}'}
+  args: [farm-power, --cases, c.json]
+  answer: '"farm_power":'
 # farm-power --series: a CSV case table on a layout. `l.yaml` is two turbines, A and B.
 - name: a case table with a yaw of 200 degrees
   files:

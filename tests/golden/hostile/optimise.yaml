@@ -206,3 +206,11 @@
   files: *row
   args: [optimise, --layout, row.yaml, --ws, 8, --wd, 270, --ti, 0.06, --wd-std, 30, --wd-spacing, 0.1, --optimiser, anytime, --budget-evaluations, 5000]
   answer: 'gain'
+- name: added turbulence on the surrogate
+  files: *row
+  args: [optimise, --layout, row.yaml, --ws, 8, --wd, 270, --ti, 0.06, --backend, surrogate, --turbulence, crespo-hernandez]
+  refuse: ['objective.turbulence', 'surrogate']
+- name: added turbulence on bastankhah
+  files: *row
+  args: [optimise, --layout, row.yaml, --ws, 8, --wd, 270, --ti, 0.06, --variant, bastankhah, --turbulence, crespo-hernandez]
+  refuse: ['turbulence', 'niayifar']

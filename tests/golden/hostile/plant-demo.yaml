@@ -39,9 +39,13 @@
   args: [plant, --config, p.yaml]
   refuse: ['truth: power_scale.A', '-1']
 - name: plant truth with an added turbulence it lacks
-  files: {<<: *plant, p.yaml: "layout: row.yaml\noutages: []\ntruth: {turbulence: crespo_hernandez}\n"}
+  files: {<<: *plant, p.yaml: "layout: row.yaml\noutages: []\ntruth: {turbulence: jensen}\n"}
   args: [plant, --config, p.yaml]
-  refuse: ['crespo_hernandez', 'none']
+  refuse: ['jensen', 'crespo_hernandez']
+- name: plant truth with added turbulence on a variant of fixed k
+  files: {<<: *plant, p.yaml: "layout: row.yaml\noutages: []\nvariant: bastankhah\ntruth: {turbulence: crespo_hernandez}\n"}
+  args: [plant, --config, p.yaml]
+  refuse: ['truth: turbulence', 'niayifar']
 - name: plant outage of an unknown turbine
   files: {<<: *plant, p.yaml: "layout: row.yaml\noutages: [{turbine: NOPE, start: 0, end: 10}]\n"}
   args: [plant, --config, p.yaml]
