@@ -1,8 +1,8 @@
 //! The wake simulator: PyWake 2.6.20's `PropagateDownwind` with the Bastankhah or Niayifar
 //! Gaussian deficit (or IEA Wind Task 37's simple Bastankhah Gaussian), Jiménez deflection,
 //! squared-sum superposition and optionally Crespo-Hernández added turbulence, reproduced to
-//! round-off (docs/wake-model.md describes the
-//! model; section numbers below refer to it). It is the ground truth for data, tests, replay and the simulated plant.
+//! round-off (docs/wake-model.md describes the model; section numbers below refer to it). It
+//! is the ground truth for data, tests, replay and the simulated plant.
 //!
 //! Speed comes from splitting the work by what it depends on. [`WakeModel::prepare`] takes a
 //! farm and a wind condition and does everything that does not depend on yaw: the wind-frame
@@ -620,7 +620,7 @@ fn madsen_a(x: f64) -> f64 {
 /// `radius` sits `h` across from the deflected wake centre: ΔI at the pair's distance times
 /// the share of the rotor inside the wake's top hat of radius 2σ (§12).
 #[inline(always)]
-fn added_turbulence<const L: usize>(
+fn pair_turbulence<const L: usize>(
     pair: &Pair,
     src: &Sources<L>,
     l: usize,
@@ -890,7 +890,7 @@ impl FarmFlow<'_> {
                     }
                     if self.added_turbulence.is_some() {
                         for l in 0..L {
-                            let added = added_turbulence(pair, src, l, h[l], radius);
+                            let added = pair_turbulence(pair, src, l, h[l], radius);
                             most_added[l] = f64::max(most_added[l], added);
                         }
                     }
@@ -901,7 +901,7 @@ impl FarmFlow<'_> {
                         let du = amplitude * exp_nonpositive(e * h * h);
                         sum_sq[l] += du * du; // §6 squared sum
                         if self.added_turbulence.is_some() {
-                            let added = added_turbulence(pair, src, l, h, radius);
+                            let added = pair_turbulence(pair, src, l, h, radius);
                             most_added[l] = f64::max(most_added[l], added);
                         }
                     }
