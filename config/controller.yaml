@@ -81,6 +81,14 @@ control:
   # depend on machine speed).
   budget_evaluations: 8000
   budget_seconds: null
+  # A campaign, inside the bounds, ramp and step limit (null: steer all the time). Each
+  # decision's `optimiser` names the mode that produced it.
+  #   {kind: toggle, block_seconds: 1800}: steering on and off in alternating blocks of sim
+  #     time from t = 0, the first on ("toggle on: anytime" / "toggle off"), to measure the
+  #     gain by comparing paired blocks;
+  #   {kind: random, seed: 1, dwell_seconds: 600, amplitude: 20}: seeded random offsets
+  #     within ±amplitude deg, new every dwell ("random"), for learning from operation.
+  exploration: null
 
 seed: 1                   # recorded with the configuration
 

@@ -4,7 +4,7 @@
 mod common;
 
 use proptest::prelude::*;
-use wakesteer::control::{ControlConfig, Controller, Steering, TableFile};
+use wakesteer::control::{ControlConfig, Controller, Exploration, Steering, TableFile};
 use wakesteer::io::msgs::{Header, TurbineState, TurbineStates, WindCondition};
 use wakesteer::objective::travel::TravelPenalty;
 use wakesteer::optimise::{GeometricSettings, Optimiser};
@@ -441,6 +441,99 @@ fn same_inputs_same_decisions() {
         out
     };
     assert_eq!(run(), run());
+}
+
+/// Decisions of a controller with `exploration`, fed steady aligned wind at 8 m/s before
+/// each one, at the given seconds.
+fn exploring(exploration: Exploration, at: &[i64]) -> Vec<wakesteer::io::msgs::Decision> {
+    let m = model();
+    let config = ControlConfig {
+        max_step: 30.0,
+        exploration: Some(exploration),
+        ..Default::default()
+    };
+    let mut c = controller(&m, config);
+    at.iter()
+        .map(|&t| {
+            c.on_wind(t * S, &wind(8.0, 270.0)).unwrap();
+            c.on_turbines(t * S, &states(&[true, true, true])).unwrap();
+            let mut d = c.decide(t * S + S / 2).decision;
+            d.compute_seconds = 0.0; // wall-clock time is measured, not decided
+            d
+        })
+        .collect()
+}
+
+#[test]
+fn a_toggle_steers_in_alternate_blocks_and_says_which() {
+    let d = exploring(
+        Exploration::Toggle {
+            block_seconds: 60.0,
+        },
+        &[1, 30, 61, 90, 121],
+    );
+    let labels: Vec<&str> = d.iter().map(|d| d.optimiser.as_str()).collect();
+    assert_eq!(
+        labels,
+        [
+            "toggle on: anytime",
+            "toggle on: anytime",
+            "toggle off",
+            "toggle off",
+            "toggle on: anytime"
+        ]
+    );
+    assert!(
+        d[0].yaw_offset.iter().any(|y| y.abs() > 1.0),
+        "{:?}",
+        d[0].yaw_offset
+    );
+    assert_eq!(
+        d[2].yaw_offset, [0.0; 3],
+        "an off block is greedy (within the 30° step)"
+    );
+    assert_eq!(
+        d[4].yaw_offset, d[0].yaw_offset,
+        "the same wind, the same steering"
+    );
+    assert!(d.iter().all(|d| d.fallback.is_empty()));
+}
+
+#[test]
+fn random_offsets_hold_for_a_dwell_stay_in_bounds_and_repeat_for_a_seed() {
+    let random = |seed| Exploration::Random {
+        seed,
+        dwell_seconds: 60.0,
+        amplitude: 10.0,
+    };
+    let d = exploring(random(3), &[1, 30, 61]);
+    assert!(d
+        .iter()
+        .all(|d| d.optimiser == "random" && d.fallback.is_empty()));
+    assert_eq!(
+        d[0].yaw_offset, d[1].yaw_offset,
+        "held within a dwell period"
+    );
+    assert_ne!(d[1].yaw_offset, d[2].yaw_offset, "new offsets in the next");
+    assert!(d
+        .iter()
+        .flat_map(|d| &d.yaw_offset)
+        .all(|y| y.abs() <= 10.0));
+    assert_eq!(exploring(random(3), &[1, 30, 61]), d);
+    assert_ne!(exploring(random(4), &[1])[0].yaw_offset, d[0].yaw_offset);
+    let bad = ControlConfig {
+        exploration: Some(Exploration::Random {
+            seed: 1,
+            dwell_seconds: 60.0,
+            amplitude: 120.0,
+        }),
+        ..Default::default()
+    };
+    let e = bad.validate().unwrap_err().to_string();
+    assert!(
+        e.contains("exploration.amplitude") && e.contains("120"),
+        "{e}"
+    );
 }
 
 /// One random input: a wind message, a turbine-states message or a decision, at a time step.

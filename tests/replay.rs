@@ -268,6 +268,85 @@ fn table_decisions_repeat_byte_for_byte_and_replay_from_the_recording_alone() {
     std::fs::remove_dir_all(dir).unwrap();
 }
 
+/// Campaigns decide from the time and the seed alone: a toggle and a random exploration
+/// repeat byte for byte, replay from the recording, and every decision names its mode.
+#[test]
+fn exploration_decisions_repeat_and_replay_byte_for_byte() {
+    let dir = temp_dir("exploration");
+    let root = env!("CARGO_MANIFEST_DIR");
+    std::fs::write(
+        dir.join("row.yaml"),
+        format!(
+            "turbine: {root}/config/turbines/v80.yaml\nturbines:\n  - {{id: A, x: 0, y: 0}}\n  - {{id: B, x: 560, y: 0}}\n  - {{id: C, x: 1120, y: 0}}\n"
+        ),
+    )
+    .unwrap();
+    wind_csv(&dir.join("wind.csv"));
+    let at = |name: &str| dir.join(name).to_str().unwrap().to_owned();
+    for (name, exploration, modes) in [
+        (
+            "toggle",
+            "{kind: toggle, block_seconds: 60}",
+            &["toggle on: anytime", "toggle off"][..],
+        ),
+        (
+            "random",
+            "{kind: random, seed: 5, dwell_seconds: 60, amplitude: 15}",
+            &["random"][..],
+        ),
+    ] {
+        std::fs::write(
+            dir.join("c.yaml"),
+            format!(
+                "layout: row.yaml\nobjective: {{uncertainty: null}}\ncontrol: {{exploration: {exploration}}}\n"
+            ),
+        )
+        .unwrap();
+        let record = |out: &str| {
+            common::wakesteer_ok([
+                "dry-run",
+                "--config",
+                &at("c.yaml"),
+                "--wind",
+                &at("wind.csv"),
+                "-o",
+                &at(out),
+            ]);
+            Recording::read(&dir.join(out).join("dry_run_000.mcap")).unwrap()
+        };
+        let (a, b) = (record(&format!("{name}_a")), record(&format!("{name}_b")));
+        assert!(
+            decision_records(&a) == decision_records(&b),
+            "{name}: A equals B"
+        );
+        let seen: std::collections::BTreeSet<String> = a
+            .messages
+            .iter()
+            .filter(|m| m.topic == a.config.topics.decision)
+            .map(|m| from_cdr::<Decision>(&m.data).unwrap())
+            .filter(|d| d.fallback.is_empty())
+            .map(|d| d.optimiser)
+            .collect();
+        assert_eq!(
+            seen,
+            modes.iter().map(|m| m.to_string()).collect(),
+            "{name}"
+        );
+        let report = replay(
+            &[a],
+            ScoreOptions {
+                bound_evaluations: 0,
+            },
+        )
+        .unwrap();
+        assert!(
+            report.reproduced(),
+            "{name}: replay(A) equals A: {report:?}"
+        );
+    }
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
 #[test]
 fn a_truncated_recording_replays_as_far_as_it_goes() {
     let bytes = std::fs::read("recordings/hornsrev1_veer_outage.mcap").unwrap();

@@ -193,6 +193,78 @@ pub struct ControlConfig {
     /// bounds the work whatever σ.
     pub budget_evaluations: u64,
     pub budget_seconds: Option<f64>,
+    /// A campaign (none: steer all the time). Left out of recordings when none, so that
+    /// their configuration reads as before.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub exploration: Option<Exploration>,
+}
+
+/// A campaign: steering varied on purpose, to measure its gain or to learn from. It stays
+/// inside the bounds, the ramp and the step limit like any other offsets.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Exploration {
+    /// Steering on and off in alternating blocks of sim time counted from t = 0, the first
+    /// on: the gain is then measured as field campaigns do, by comparing paired blocks.
+    Toggle { block_seconds: f64 },
+    /// Seeded random offsets, each turbine's uniform within ±amplitude (and the bounds), new
+    /// every dwell_seconds of sim time and held in between so that the drives settle.
+    Random {
+        seed: u64,
+        dwell_seconds: f64,
+        amplitude: f64,
+    },
+}
+
+/// What an exploration asks of the decision at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Mode {
+    /// Steer as configured.
+    Steer,
+    /// Zero offsets: the off block of a toggle.
+    Greedy,
+    /// The random offsets of dwell period `period`.
+    Random {
+        period: u64,
+        seed: u64,
+        amplitude: f64,
+    },
+}
+
+impl Exploration {
+    fn validate(&self) -> crate::Result<()> {
+        match *self {
+            Exploration::Toggle { block_seconds } => {
+                limits::PERIOD.check("exploration.block_seconds", block_seconds)
+            }
+            Exploration::Random {
+                dwell_seconds,
+                amplitude,
+                ..
+            } => {
+                limits::PERIOD.check("exploration.dwell_seconds", dwell_seconds)?;
+                limits::YAW_RANGE.check("exploration.amplitude", amplitude)
+            }
+        }
+    }
+
+    /// The mode at `now` [ns]: a pure function of time, so replay decides the same.
+    fn mode(&self, now: i64) -> Mode {
+        let period = |seconds: f64| (now as f64 / NS / seconds).floor().max(0.0) as u64;
+        match *self {
+            Exploration::Toggle { block_seconds } if period(block_seconds) % 2 == 1 => Mode::Greedy,
+            Exploration::Toggle { .. } => Mode::Steer,
+            Exploration::Random {
+                seed,
+                dwell_seconds,
+                amplitude,
+            } => Mode::Random {
+                period: period(dwell_seconds),
+                seed,
+                amplitude,
+            },
+        }
+    }
 }
 
 impl Default for ControlConfig {
@@ -214,6 +286,7 @@ impl Default for ControlConfig {
             optimiser: Steering::Search(Optimiser::Anytime(AnytimeSettings::default())),
             budget_evaluations: 8_000,
             budget_seconds: None,
+            exploration: None,
         }
     }
 }
@@ -274,6 +347,9 @@ impl ControlConfig {
                 "charges a search for travel; a yaw table's offsets are fixed (set it null)",
             ));
         }
+        if let Some(e) = &self.exploration {
+            e.validate()?;
+        }
         crate::optimise::Budget {
             evaluations: Some(self.budget_evaluations),
             seconds: self.budget_seconds,
@@ -313,6 +389,7 @@ struct Optimised {
     at: i64,
     wind: WindCondition,
     available: Vec<bool>,
+    mode: Mode,
     /// The optimiser's offsets before ramp, hysteresis and step limits.
     raw: Vec<f64>,
 }
@@ -575,12 +652,18 @@ impl<'m> Controller<'m> {
         Ok(available.clone())
     }
 
-    fn needs_optimising(&self, now: i64, wind: &WindCondition, available: &[bool]) -> bool {
+    fn needs_optimising(
+        &self,
+        now: i64,
+        wind: &WindCondition,
+        available: &[bool],
+        mode: Mode,
+    ) -> bool {
         let Some(prev) = &self.optimised else {
             return true;
         };
         let c = &self.config;
-        if prev.available != available {
+        if prev.available != available || prev.mode != mode {
             return true;
         }
         ((now - prev.at) as f64 / NS >= c.min_dwell)
@@ -604,18 +687,27 @@ impl<'m> Controller<'m> {
             }
         };
         let n = self.ids.len();
-        let (yaw, predicted, evaluations, objective, fallback) = match result {
+        let (yaw, predicted, evaluations, objective, optimiser, fallback) = match result {
             Ok(s) => (
                 s.yaw,
                 Some(s.predicted),
                 s.evaluations,
                 s.objective,
+                s.optimiser,
                 String::new(),
             ),
             Err(reason) => {
                 self.counters.fallbacks += 1;
                 self.optimised = None;
-                (vec![0.0; n], None, 0, self.model.name().to_owned(), reason)
+                let optimiser = self.config.optimiser.name().to_owned();
+                (
+                    vec![0.0; n],
+                    None,
+                    0,
+                    self.model.name().to_owned(),
+                    optimiser,
+                    reason,
+                )
             }
         };
         // The last guard: whatever happened above, nothing outside the bounds leaves here.
@@ -649,7 +741,7 @@ impl<'m> Controller<'m> {
                 turbulence_intensity: wind.map_or(0.0, |w| w.ti),
             },
             objective,
-            optimiser: self.config.optimiser.name().to_owned(),
+            optimiser,
             turbine_ids: self.ids.clone(),
             available,
             yaw_offset: yaw,
@@ -708,17 +800,27 @@ impl<'m> Controller<'m> {
         };
         let mut evaluations = 0;
         let factor = c.ramp.factor(wind.ws);
-        if self.needs_optimising(now, wind, available) {
-            let raw = match &c.optimiser {
+        let mode = c.exploration.map_or(Mode::Steer, |e| e.mode(now));
+        if self.needs_optimising(now, wind, available, mode) {
+            let raw = match (&c.optimiser, mode) {
                 _ if factor == 0.0 => vec![0.0; n],
-                Steering::Table(_) => {
+                (_, Mode::Greedy) => vec![0.0; n],
+                (
+                    _,
+                    Mode::Random {
+                        period,
+                        seed,
+                        amplitude,
+                    },
+                ) => random_offsets(seed, period, amplitude, (c.yaw_min, c.yaw_max), available),
+                (Steering::Table(_), Mode::Steer) => {
                     let table = self.table.as_ref().ok_or("no yaw table loaded")?;
                     let offsets = table.offsets(wind.wd, wind.ws);
                     (0..n)
                         .map(|i| if available[i] { offsets[i] } else { 0.0 })
                         .collect()
                 }
-                Steering::Search(optimiser) => {
+                (Steering::Search(optimiser), Mode::Steer) => {
                     // The optimiser's offsets are ramped by `factor` before they are commanded,
                     // so the travel it asks for is `factor` times its own.
                     let from: Vec<f64> = self.commanded.iter().map(|y| y / factor).collect();
@@ -754,6 +856,7 @@ impl<'m> Controller<'m> {
                 at: now,
                 wind: *wind,
                 available: available.to_vec(),
+                mode,
                 raw,
             });
         }
@@ -766,11 +869,19 @@ impl<'m> Controller<'m> {
                 (prev + (target - prev).clamp(-c.max_step, c.max_step)).clamp(c.yaw_min, c.yaw_max);
         }
         let predicted = self.predict(model, wind, available, &yaw)?;
+        let name = c.optimiser.name();
+        let optimiser = match (c.exploration, mode) {
+            (None, _) => name.to_owned(),
+            (Some(_), Mode::Steer) => format!("toggle on: {name}"),
+            (Some(_), Mode::Greedy) => "toggle off".to_owned(),
+            (Some(_), Mode::Random { .. }) => "random".to_owned(),
+        };
         Ok(Steered {
             yaw,
             predicted,
             evaluations: evaluations + 2,
             objective: model.name().to_owned(),
+            optimiser,
         })
     }
 
@@ -848,6 +959,35 @@ struct Steered {
     evaluations: u64,
     /// The objective's name (with its uncertainty).
     objective: String,
+    /// What produced the offsets: the optimiser, or the exploration's mode.
+    optimiser: String,
+}
+
+/// Each available turbine's offset for dwell period `period` of a random exploration:
+/// uniform within ±`amplitude` and `bounds`, from a stream of its own per period, so that
+/// the offsets depend on the seed and the time alone.
+fn random_offsets(
+    seed: u64,
+    period: u64,
+    amplitude: f64,
+    bounds: (f64, f64),
+    available: &[bool],
+) -> Vec<f64> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(period);
+    let (lo, hi) = ((-amplitude).max(bounds.0), amplitude.min(bounds.1));
+    available
+        .iter()
+        .map(|&a| {
+            let y = rng.gen_range(lo..=hi);
+            if a {
+                y
+            } else {
+                0.0
+            }
+        })
+        .collect()
 }
 
 /// The filtered wind and the direction's spread over the spread window [deg].

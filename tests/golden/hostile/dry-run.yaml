@@ -301,3 +301,19 @@
   files: {<<: *farm, c.yaml: "layout: row.yaml\nobjective: {uncertainty: null}\ncontrol: {travel_penalty: {energy_per_degree: 50, horizon: 600}, optimiser: {kind: table, path: t.json}}\n", t.json: "{\"turbine_ids\":[\"A\",\"B\",\"C\"],\"spec\":{\"wd_step\":180.0,\"speeds\":[8.0],\"ti\":0.06,\"bounds\":[-25,25],\"wd_std\":null,\"evaluations\":100,\"variant\":\"niayifar\",\"rotor_average\":\"gq4x4\"},\"bins\":[{\"wd\":0.0,\"ws\":8.0,\"gain\":0.0,\"yaw\":[0.0,0.0,0.0]},{\"wd\":180.0,\"ws\":8.0,\"gain\":0.01,\"yaw\":[5.0,5.0,0.0]}]}"}
   args: [dry-run, --config, c.yaml, --wind, w.csv]
   refuse: ['travel_penalty']
+- name: a random campaign of 120 degrees
+  files: {<<: *farm, c.yaml: "layout: row.yaml\ncontrol: {exploration: {kind: random, seed: 1, dwell_seconds: 600, amplitude: 120}}\n"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['exploration.amplitude', '120', '(0, 90]']
+- name: a toggle of NaN-long blocks
+  files: {<<: *farm, c.yaml: "layout: row.yaml\ncontrol: {exploration: {kind: toggle, block_seconds: .nan}}\n"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['exploration.block_seconds', 'NaN']
+- name: a campaign of an unknown kind
+  files: {<<: *farm, c.yaml: "layout: row.yaml\ncontrol: {exploration: {kind: sweep}}\n"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['sweep', 'toggle', 'random']
+- name: a random campaign without a seed
+  files: {<<: *farm, c.yaml: "layout: row.yaml\ncontrol: {exploration: {kind: random, dwell_seconds: 600, amplitude: 10}}\n"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['seed']
