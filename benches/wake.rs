@@ -27,10 +27,21 @@ fn bench(c: &mut Criterion) {
     let n = xy.len();
     let wind = WindCondition::new(8.0, 270.0, 0.06);
     let mut rng = ChaCha8Rng::seed_from_u64(7);
-    for ra in [RotorAverage::Centre, RotorAverage::Gq4x4] {
-        let model = WakeModel::new(turbine.clone(), Variant::Niayifar, ra);
+    let niayifar = |ra| WakeModel::new(turbine.clone(), Variant::Niayifar, ra);
+    let models = [
+        ("hornsrev1_centre", niayifar(RotorAverage::Centre)),
+        ("hornsrev1_gq4x4", niayifar(RotorAverage::Gq4x4)),
+        // Added turbulence: a wider set of pairs, and an overlap for each.
+        (
+            "hornsrev1_gq4x4_crespo_hernandez",
+            niayifar(RotorAverage::Gq4x4)
+                .with_turbulence(wakesteer::wake::Turbulence::CrespoHernandez)
+                .unwrap(),
+        ),
+    ];
+    for (name, model) in &models {
         let flow = model.prepare(&xy, wind).unwrap();
-        let mut group = c.benchmark_group(format!("hornsrev1_{}", ra.as_str()));
+        let mut group = c.benchmark_group(*name);
         group.bench_function("prepare", |b| b.iter(|| model.prepare(&xy, wind).unwrap()));
         group.throughput(Throughput::Elements(1));
         group.bench_function("evaluate_1_random_yaw", |b| {
@@ -54,20 +65,6 @@ fn bench(c: &mut Criterion) {
         });
         group.finish();
     }
-    // Crespo-Hernández's added turbulence: a wider set of pairs and an overlap per pair.
-    let model = WakeModel::default_v80()
-        .with_turbulence(wakesteer::wake::Turbulence::CrespoHernandez)
-        .unwrap();
-    let mut group = c.benchmark_group("hornsrev1_gq4x4_crespo_hernandez");
-    group.bench_function("prepare", |b| b.iter(|| model.prepare(&xy, wind).unwrap()));
-    let flow = model.prepare(&xy, wind).unwrap();
-    group.throughput(Throughput::Elements(200));
-    let yaw: Vec<f64> = (0..200 * n).map(|_| rng.gen_range(-30.0..30.0)).collect();
-    let mut farm = vec![0.0; 200];
-    group.bench_function("batch_200", |b| {
-        b.iter(|| flow.farm_power_batch(&yaw, &mut farm).unwrap())
-    });
-    group.finish();
 
     let yaw: Vec<f64> = (0..200 * n).map(|_| rng.gen_range(-30.0..30.0)).collect();
     let mut farm = vec![0.0; 200];

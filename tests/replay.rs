@@ -107,6 +107,33 @@ fn dry_run(wind: &Path, out: &Path) -> PathBuf {
     out.join("dry_run_000.mcap")
 }
 
+/// Three V80s in a row, as `dir/row.yaml`.
+fn row_layout(dir: &Path) {
+    let root = env!("CARGO_MANIFEST_DIR");
+    std::fs::write(
+        dir.join("row.yaml"),
+        format!(
+            "turbine: {root}/config/turbines/v80.yaml\nturbines:\n  - {{id: A, x: 0, y: 0}}\n  - {{id: B, x: 560, y: 0}}\n  - {{id: C, x: 1120, y: 0}}\n"
+        ),
+    )
+    .unwrap();
+}
+
+/// A dry run of `dir/c.yaml` on `dir/wind.csv`, recorded in `dir/out`.
+fn dry_run_in(dir: &Path, out: &str) -> Recording {
+    let at = |name: &str| dir.join(name).to_str().unwrap().to_owned();
+    common::wakesteer_ok([
+        "dry-run",
+        "--config",
+        &at("c.yaml"),
+        "--wind",
+        &at("wind.csv"),
+        "-o",
+        &at(out),
+    ]);
+    Recording::read(&dir.join(out).join("dry_run_000.mcap")).unwrap()
+}
+
 /// The decision records with the one wall-clock field, compute_seconds, zeroed.
 fn decision_records(rec: &Recording) -> Vec<(u64, Vec<u8>)> {
     rec.messages
@@ -178,14 +205,7 @@ fn same_inputs_and_seed_give_identical_records_and_replay_reproduces_them() {
 #[test]
 fn table_decisions_repeat_byte_for_byte_and_replay_from_the_recording_alone() {
     let dir = temp_dir("table");
-    let root = env!("CARGO_MANIFEST_DIR");
-    std::fs::write(
-        dir.join("row.yaml"),
-        format!(
-            "turbine: {root}/config/turbines/v80.yaml\nturbines:\n  - {{id: A, x: 0, y: 0}}\n  - {{id: B, x: 560, y: 0}}\n  - {{id: C, x: 1120, y: 0}}\n"
-        ),
-    )
-    .unwrap();
+    row_layout(&dir);
     let at = |name: &str| dir.join(name).to_str().unwrap().to_owned();
     common::wakesteer_ok([
         "yaw-table",
@@ -212,19 +232,7 @@ fn table_decisions_repeat_byte_for_byte_and_replay_from_the_recording_alone() {
     )
     .unwrap();
     wind_csv(&dir.join("wind.csv"));
-    let record = |out: &str| {
-        common::wakesteer_ok([
-            "dry-run",
-            "--config",
-            &at("c.yaml"),
-            "--wind",
-            &at("wind.csv"),
-            "-o",
-            &at(out),
-        ]);
-        Recording::read(&dir.join(out).join("dry_run_000.mcap")).unwrap()
-    };
-    let (a, b) = (record("a"), record("b"));
+    let (a, b) = (dry_run_in(&dir, "a"), dry_run_in(&dir, "b"));
     assert!(
         decision_records(&a) == decision_records(&b),
         "record A equals record B"
@@ -273,16 +281,8 @@ fn table_decisions_repeat_byte_for_byte_and_replay_from_the_recording_alone() {
 #[test]
 fn exploration_decisions_repeat_and_replay_byte_for_byte() {
     let dir = temp_dir("exploration");
-    let root = env!("CARGO_MANIFEST_DIR");
-    std::fs::write(
-        dir.join("row.yaml"),
-        format!(
-            "turbine: {root}/config/turbines/v80.yaml\nturbines:\n  - {{id: A, x: 0, y: 0}}\n  - {{id: B, x: 560, y: 0}}\n  - {{id: C, x: 1120, y: 0}}\n"
-        ),
-    )
-    .unwrap();
+    row_layout(&dir);
     wind_csv(&dir.join("wind.csv"));
-    let at = |name: &str| dir.join(name).to_str().unwrap().to_owned();
     for (name, exploration, modes) in [
         (
             "toggle",
@@ -302,19 +302,10 @@ fn exploration_decisions_repeat_and_replay_byte_for_byte() {
             ),
         )
         .unwrap();
-        let record = |out: &str| {
-            common::wakesteer_ok([
-                "dry-run",
-                "--config",
-                &at("c.yaml"),
-                "--wind",
-                &at("wind.csv"),
-                "-o",
-                &at(out),
-            ]);
-            Recording::read(&dir.join(out).join("dry_run_000.mcap")).unwrap()
-        };
-        let (a, b) = (record(&format!("{name}_a")), record(&format!("{name}_b")));
+        let (a, b) = (
+            dry_run_in(&dir, &format!("{name}_a")),
+            dry_run_in(&dir, &format!("{name}_b")),
+        );
         assert!(
             decision_records(&a) == decision_records(&b),
             "{name}: A equals B"
