@@ -252,12 +252,10 @@ impl PlantConfig {
 
     pub fn validate(&self) -> Result<()> {
         self.truth.validate().map_err(|e| e.within("truth"))?;
-        if self.truth.turbulence != Turbulence::None && self.variant != Variant::Niayifar {
-            return Err(Error::invalid(
-                "truth: turbulence",
-                "added turbulence acts through niayifar's TI-dependent expansion: set variant: niayifar",
-            ));
-        }
+        self.truth
+            .turbulence
+            .check_variant(self.variant)
+            .map_err(|e| e.within("truth"))?;
         limits::PERIOD.check("step", self.step)?;
         limits::PERIOD.check("publish_period", self.publish_period)?;
         limits::POSITIVE.check("yaw_rate", self.yaw_rate)?;

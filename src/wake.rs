@@ -218,6 +218,23 @@ impl Turbulence {
             Turbulence::CrespoHernandez => "crespo_hernandez",
         }
     }
+
+    /// Refuses added turbulence on a variant whose k does not depend on TI: it acts through
+    /// Niayifar's TI-dependent expansion alone.
+    pub fn check_variant(self, variant: Variant) -> Result<()> {
+        if self == Turbulence::None || variant == Variant::Niayifar {
+            return Ok(());
+        }
+        Err(Error::invalid(
+            "turbulence",
+            format!(
+                "{} acts through niayifar's TI-dependent wake expansion; the {:?} variant's \
+                 k does not depend on TI (use niayifar)",
+                self.as_str(),
+                variant
+            ),
+        ))
+    }
 }
 
 /// Crespo-Hernández's constants: ΔI = c₀·a^c₁·TI^c₂·(dw/D)^c₃ (§12).
@@ -340,17 +357,7 @@ impl WakeModel {
     /// The same model with added turbulence `turbulence`. It acts through Niayifar's
     /// TI-dependent expansion only, so the other variants refuse it.
     pub fn with_turbulence(self, turbulence: Turbulence) -> Result<Self> {
-        if turbulence != Turbulence::None && self.variant != Variant::Niayifar {
-            return Err(Error::invalid(
-                "turbulence",
-                format!(
-                    "{} acts through niayifar's TI-dependent wake expansion; the {:?} \
-                     variant's k does not depend on TI",
-                    turbulence.as_str(),
-                    self.variant
-                ),
-            ));
-        }
+        turbulence.check_variant(self.variant)?;
         Ok(WakeModel { turbulence, ..self })
     }
 
@@ -362,12 +369,8 @@ impl WakeModel {
 
     /// The wake expansion rate for ambient turbulence `ti`, tuned.
     fn expansion_rate(&self, ti: f64) -> f64 {
-        let k = self.variant.expansion_rate(ti);
-        if self.tuning.expansion_scale == 1.0 {
-            k
-        } else {
-            k * self.tuning.expansion_scale
-        }
+        // A scale of 1 is exact: the default keeps every bit.
+        self.variant.expansion_rate(ti) * self.tuning.expansion_scale
     }
 
     /// The default for anything modelling a real farm: V80, niayifar, gq4x4.

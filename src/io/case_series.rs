@@ -11,7 +11,7 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::farm::layout::Layout;
-use crate::io::cases::{CaseModel, Group, ModelChoice};
+use crate::io::cases::{wind_key, CaseModel, Group, Grouped, ModelChoice};
 use crate::limits;
 use crate::objective::WindCondition;
 
@@ -164,42 +164,20 @@ impl CaseSeries {
         writeln!(out, "{}", header.join(",")).map_err(io)?;
         for start in (0..self.len()).step_by(CHUNK) {
             let range = start..(start + CHUNK).min(self.len());
-            let mut groups: HashMap<[u64; 3], Vec<usize>> = HashMap::new();
-            for i in range.clone() {
-                let w = &self.winds[i];
-                let ws = if model.shares_speeds() {
-                    0
-                } else {
-                    w.ws.to_bits()
-                };
-                groups
-                    .entry([ws, w.wd.to_bits(), w.ti.to_bits()])
-                    .or_default()
-                    .push(i);
-            }
-            let groups: Vec<Vec<usize>> = groups.into_values().collect();
-            let batches = groups
-                .par_iter()
-                .map(|members| {
-                    model.evaluate_group(&Group {
-                        choice,
-                        xy: &self.xy,
-                        wind: self.winds[members[0]],
-                        speeds: members.iter().map(|&i| self.winds[i].ws).collect(),
-                        yaw: members
-                            .iter()
-                            .flat_map(|&i| self.yaw[i * n..(i + 1) * n].iter().copied())
-                            .collect(),
-                    })
-                })
-                .collect::<Result<Vec<_>>>()?;
-            // Where each row's result is: (group, row within it).
-            let mut at = vec![(0, 0); range.len()];
-            for (g, members) in groups.iter().enumerate() {
-                for (k, &i) in members.iter().enumerate() {
-                    at[i - start] = (g, k);
-                }
-            }
+            let Grouped { batches, at } = model.evaluate_grouped(
+                range,
+                |i| wind_key(&self.winds[i], model.shares_speeds()),
+                |members| Group {
+                    choice,
+                    xy: &self.xy,
+                    wind: self.winds[members[0]],
+                    speeds: members.iter().map(|&i| self.winds[i].ws).collect(),
+                    yaw: members
+                        .iter()
+                        .flat_map(|&i| self.yaw[i * n..(i + 1) * n].iter().copied())
+                        .collect(),
+                },
+            )?;
             // Formatted in blocks of rows, so that each block is one large write.
             let blocks: Vec<String> = at
                 .par_chunks(WRITE_BLOCK)

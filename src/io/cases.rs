@@ -2,6 +2,7 @@
 //! name the case and the field, and writing the same schema back with computed outputs.
 
 use std::collections::HashMap;
+use std::hash::Hash;
 use std::io::Write;
 use std::path::Path;
 
@@ -69,6 +70,51 @@ impl CaseModel<'_> {
             }
         }
     }
+}
+
+impl CaseModel<'_> {
+    /// Cases `range` split by `key` (equal keys share a preparation), each group made by
+    /// `group` from its members and evaluated on the batch path, the groups in parallel.
+    pub(crate) fn evaluate_grouped<'g, K: Hash + Eq>(
+        &self,
+        range: std::ops::Range<usize>,
+        key: impl Fn(usize) -> K,
+        group: impl Fn(&[usize]) -> Group<'g> + Sync,
+    ) -> Result<Grouped> {
+        let mut groups: HashMap<K, Vec<usize>> = HashMap::new();
+        for i in range.clone() {
+            groups.entry(key(i)).or_default().push(i);
+        }
+        let groups: Vec<Vec<usize>> = groups.into_values().collect();
+        let batches = groups
+            .par_iter()
+            .map(|members| self.evaluate_group(&group(members)))
+            .collect::<Result<Vec<_>>>()?;
+        let mut at = vec![(0, 0); range.len()];
+        for (g, members) in groups.iter().enumerate() {
+            for (k, &i) in members.iter().enumerate() {
+                at[i - range.start] = (g, k);
+            }
+        }
+        Ok(Grouped { batches, at })
+    }
+}
+
+/// What [`CaseModel::evaluate_grouped`] returns.
+pub(crate) struct Grouped {
+    pub batches: Vec<FlowBatch>,
+    /// In range order, where each case's result is: (batch, row within it).
+    pub at: Vec<(usize, usize)>,
+}
+
+/// The bits of `wind` that decide whether cases share a preparation: the speed only where
+/// the model cannot share one across speeds.
+pub(crate) fn wind_key(wind: &WindCondition, shares_speeds: bool) -> [u64; 3] {
+    [
+        if shares_speeds { 0 } else { wind.ws.to_bits() },
+        wind.wd.to_bits(),
+        wind.ti.to_bits(),
+    ]
 }
 
 /// Cases that share a layout, a model and (but for the speed, where
@@ -204,18 +250,12 @@ impl CaseFile {
         model: &CaseModel,
         range: std::ops::Range<usize>,
     ) -> Result<Vec<CaseOutput>> {
-        let mut groups: HashMap<GroupKey, Vec<usize>> = HashMap::new();
-        for i in range.clone() {
-            let key = GroupKey::of(&self.cases[i], model.shares_speeds());
-            groups.entry(key).or_default().push(i);
-        }
-        let groups: Vec<Vec<usize>> = groups.into_values().collect();
-        let evaluated = groups
-            .par_iter()
-            .map(|members| {
+        let Grouped { batches, at } = model.evaluate_grouped(
+            range,
+            |i| GroupKey::of(&self.cases[i], model.shares_speeds()),
+            |members| {
                 let first = &self.cases[members[0]];
-                let n = first.xy.len();
-                let batch = model.evaluate_group(&Group {
+                Group {
                     choice: first.choice(),
                     xy: &first.xy,
                     wind: first.wind,
@@ -224,26 +264,21 @@ impl CaseFile {
                         .iter()
                         .flat_map(|&i| self.cases[i].yaw.iter().copied())
                         .collect(),
-                })?;
-                Ok((0..members.len())
-                    .map(|k| CaseOutput {
-                        ws_eff: batch.ws_eff[k * n..(k + 1) * n].to_vec(),
-                        power: batch.power[k * n..(k + 1) * n].to_vec(),
-                        ct: batch.ct[k * n..(k + 1) * n].to_vec(),
-                        farm_power: batch.farm_power[k],
-                    })
-                    .collect::<Vec<_>>())
-            })
-            .collect::<Result<Vec<_>>>()?;
-        let mut outputs: Vec<Option<CaseOutput>> = vec![None; range.len()];
-        for (members, results) in groups.iter().zip(evaluated) {
-            for (&i, out) in members.iter().zip(results) {
-                outputs[i - range.start] = Some(out);
-            }
-        }
-        Ok(outputs
+                }
+            },
+        )?;
+        Ok(at
             .into_iter()
-            .map(|o| o.expect("every case is in a group"))
+            .map(|(g, k)| {
+                let batch = &batches[g];
+                let n = batch.n_turbines;
+                CaseOutput {
+                    ws_eff: batch.ws_eff[k * n..(k + 1) * n].to_vec(),
+                    power: batch.power[k * n..(k + 1) * n].to_vec(),
+                    ct: batch.ct[k * n..(k + 1) * n].to_vec(),
+                    farm_power: batch.farm_power[k],
+                }
+            })
             .collect())
     }
 
@@ -301,14 +336,9 @@ struct GroupKey {
 
 impl GroupKey {
     fn of(case: &Case, shares_speeds: bool) -> Self {
-        let w = &case.wind;
         GroupKey {
             choice: case.choice(),
-            wind: [
-                if shares_speeds { 0 } else { w.ws.to_bits() },
-                w.wd.to_bits(),
-                w.ti.to_bits(),
-            ],
+            wind: wind_key(&case.wind, shares_speeds),
             xy: case.xy.iter().map(|p| p.map(f64::to_bits)).collect(),
         }
     }
@@ -333,55 +363,42 @@ fn parse_case(index: usize, obj: &Map<String, Value>) -> Result<Case> {
             format!("unknown field (known: {})", CASE_FIELDS.join(", ")),
         )));
     }
-    let variant = match obj.get("variant") {
-        Some(Value::String(s)) => match s.as_str() {
-            "bastankhah" => Variant::Bastankhah,
-            "niayifar" => Variant::Niayifar,
-            "iea37" => Variant::Iea37,
-            other => {
-                return Err(ctx(Error::invalid(
-                    "variant",
-                    format!("unknown variant {other:?} (expected bastankhah, niayifar or iea37)"),
-                )))
-            }
-        },
-        Some(_) => return Err(ctx(Error::invalid("variant", "must be a string"))),
-        None => return Err(ctx(Error::invalid("variant", "missing"))),
-    };
-    let rotor_average = match obj.get("rotor_average") {
-        None | Some(Value::Null) => RotorAverage::Centre,
-        Some(Value::String(s)) => match s.as_str() {
-            "centre" | "center" => RotorAverage::Centre,
-            "gq4x4" => RotorAverage::Gq4x4,
-            other => {
-                return Err(ctx(Error::invalid(
-                    "rotor_average",
-                    format!("unknown rotor average {other:?} (expected centre or gq4x4)"),
-                )))
-            }
-        },
-        Some(_) => return Err(ctx(Error::invalid("rotor_average", "must be a string"))),
-    };
-    let turbulence = match obj.get("turbulence") {
-        None | Some(Value::Null) => Turbulence::None,
-        Some(Value::String(s)) => match s.as_str() {
-            "none" => Turbulence::None,
-            "crespo_hernandez" => Turbulence::CrespoHernandez,
-            other => {
-                return Err(ctx(Error::invalid(
-                    "turbulence",
-                    format!("unknown turbulence {other:?} (expected none or crespo_hernandez)"),
-                )))
-            }
-        },
-        Some(_) => return Err(ctx(Error::invalid("turbulence", "must be a string"))),
-    };
-    if turbulence != Turbulence::None && variant != Variant::Niayifar {
-        return Err(ctx(Error::invalid(
-            "turbulence",
-            "added turbulence acts through niayifar's TI-dependent expansion: use variant niayifar",
-        )));
-    }
+    let variant = one_of(
+        obj,
+        "variant",
+        &[
+            ("bastankhah", Variant::Bastankhah),
+            ("niayifar", Variant::Niayifar),
+            ("iea37", Variant::Iea37),
+        ],
+        "bastankhah, niayifar or iea37",
+        None,
+    )
+    .map_err(ctx)?;
+    let rotor_average = one_of(
+        obj,
+        "rotor_average",
+        &[
+            ("centre", RotorAverage::Centre),
+            ("center", RotorAverage::Centre),
+            ("gq4x4", RotorAverage::Gq4x4),
+        ],
+        "centre or gq4x4",
+        Some(RotorAverage::Centre),
+    )
+    .map_err(ctx)?;
+    let turbulence = one_of(
+        obj,
+        "turbulence",
+        &[
+            ("none", Turbulence::None),
+            ("crespo_hernandez", Turbulence::CrespoHernandez),
+        ],
+        "none or crespo_hernandez",
+        Some(Turbulence::None),
+    )
+    .map_err(ctx)?;
+    turbulence.check_variant(variant).map_err(ctx)?;
     let wind = WindCondition::new(
         number(obj, "ws").map_err(ctx)?,
         number(obj, "wd").map_err(ctx)?,
@@ -419,6 +436,29 @@ fn parse_case(index: usize, obj: &Map<String, Value>) -> Result<Case> {
         xy,
         yaw,
     })
+}
+
+/// String field `key`, one of `options` (`expected` lists them for the error); `absent` where
+/// it is missing or null, which `None` refuses.
+fn one_of<T: Copy>(
+    obj: &Map<String, Value>,
+    key: &str,
+    options: &[(&str, T)],
+    expected: &str,
+    absent: Option<T>,
+) -> Result<T> {
+    match obj.get(key) {
+        None | Some(Value::Null) => absent.ok_or_else(|| Error::invalid(key, "missing")),
+        Some(Value::String(s)) => options
+            .iter()
+            .find(|(name, _)| name == s)
+            .map(|&(_, value)| value)
+            .ok_or_else(|| {
+                let what = key.replace('_', " ");
+                Error::invalid(key, format!("unknown {what} {s:?} (expected {expected})"))
+            }),
+        Some(_) => Err(Error::invalid(key, "must be a string")),
+    }
 }
 
 fn as_number(value: &Value) -> Option<f64> {
