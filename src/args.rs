@@ -104,6 +104,50 @@ pub enum Command {
     /// The paper's metrics of a trained surrogate: test-split accuracy, direction sweeps,
     /// attention maps (JSON and PNG).
     Evaluate(EvaluateArgs),
+    /// Fit the wake model's expansion scale, yaw loss exponent and the wind direction's bias
+    /// to operation datasets by least squares; write the calibrated objective.
+    Calibrate(CalibrateArgs),
+    /// How well an objective predicts the held-out (test) windows of operation datasets.
+    Predict(PredictArgs),
+}
+
+#[derive(Args)]
+pub struct CalibrateArgs {
+    /// Datasets (`dataset from-recordings` or `from-scada`): fitted on their train splits,
+    /// scored on their test splits.
+    #[arg(long, required = true, num_args = 1..)]
+    pub data: Vec<PathBuf>,
+    #[arg(long, value_enum, default_value = "niayifar")]
+    pub variant: Variant,
+    #[arg(long, value_enum, default_value = "gq4x4")]
+    pub rotor_average: RotorAverage,
+    /// The model's added turbulence: none, the engineering model's own, or crespo-hernandez.
+    #[arg(long, value_enum, default_value = "none")]
+    pub turbulence: Turbulence,
+    /// The calibrated objective, an `objective:` section of controller.yaml (YAML).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Also write the fit and its scores as JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+}
+
+#[derive(Args)]
+pub struct PredictArgs {
+    /// Operation datasets; their test splits are scored.
+    #[arg(long, required = true, num_args = 1..)]
+    pub data: Vec<PathBuf>,
+    /// Score every window, not only the test split's (data held out whole, e.g. another
+    /// campaign).
+    #[arg(long)]
+    pub all: bool,
+    /// An `objective:` section as `calibrate` writes it (default: the uncalibrated wake
+    /// model).
+    #[arg(long)]
+    pub objective: Option<PathBuf>,
+    /// Also write the score as JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -150,6 +194,11 @@ pub struct TrainArgs {
     /// inputs, a message path, deflected wake cones), starting from the model's outputs.
     #[arg(long, requires = "init")]
     pub grow: bool,
+    /// A residual model's prior from a calibrated objective (`calibrate`'s file): its
+    /// variant, rotor average, turbulence and tuning, direction bias included, so that the
+    /// network learns what the calibration misses.
+    #[arg(long, requires = "init")]
+    pub prior: Option<PathBuf>,
     /// Model directory; an existing checkpoint there is resumed.
     #[arg(short, long)]
     pub output: PathBuf,
@@ -220,6 +269,15 @@ pub struct LoopArgs {
     pub config: PathBuf,
     #[arg(long, default_value = "config/plant.yaml")]
     pub plant_config: PathBuf,
+    /// Replace the controller's `objective:` section with this file's (as `calibrate`
+    /// writes it).
+    #[arg(long)]
+    pub objective: Option<PathBuf>,
+    /// Steer with the plant's own truth (its variant, rotor average, turbulence, expansion
+    /// scale and yaw loss exponent), reading the measured direction less the vane's bias:
+    /// the oracle a learned model is measured against. Simulation only.
+    #[arg(long, conflicts_with = "objective")]
+    pub oracle: bool,
     /// The wind generator's direction fluctuation [deg] (default: the plant configuration's).
     #[arg(long)]
     pub direction_std: Option<f64>,
@@ -260,6 +318,10 @@ pub struct SimulateArgs {
     /// The plant's seed (default: the plant configuration's).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// The random campaign's seed (default: the controller configuration's
+    /// `control.exploration.seed`; needs `kind: random`).
+    #[arg(long)]
+    pub exploration_seed: Option<u64>,
     /// Record the controller's inputs and decisions to MCAP files here (default: none).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
@@ -409,6 +471,73 @@ pub enum DatasetCommand {
         #[arg(long)]
         force: bool,
     },
+    /// A dataset from the controller's recordings (MCAP files of its sessions on one farm):
+    /// averaged windows of what it measured, dropped while drives move or turbines are down.
+    #[command(allow_negative_numbers = true)]
+    FromRecordings {
+        #[arg(required = true)]
+        recordings: Vec<PathBuf>,
+        #[command(flatten)]
+        windows: WindowArgs,
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Replace the dataset already in `--output`.
+        #[arg(long)]
+        force: bool,
+    },
+    /// A dataset from an operator's SCADA export: one row per turbine and time (usually
+    /// 10-minute means), columns in docs/datasets.md; rows flagged down, curtailed or yawing
+    /// drop their window.
+    #[command(allow_negative_numbers = true)]
+    FromScada {
+        table: PathBuf,
+        /// The farm's layout (YAML or CSV); its turbine ids are the table's.
+        #[arg(long)]
+        layout: PathBuf,
+        /// Ambient turbulence intensity of every window, when the table has no `ti` column.
+        #[arg(long)]
+        ti: Option<f64>,
+        #[command(flatten)]
+        windows: WindowArgs,
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Replace the dataset already in `--output`.
+        #[arg(long)]
+        force: bool,
+    },
+}
+
+/// How operation is cut into samples and splits.
+#[derive(Args)]
+pub struct WindowArgs {
+    /// Length of an averaging window of a recording [s] (a SCADA table's rows are its own).
+    #[arg(long, default_value_t = 60.0)]
+    pub average_seconds: f64,
+    /// Length of a time block [min]: blocks, not windows, are split into train, validation
+    /// and test (8, 1, 1 of every 10).
+    #[arg(long, default_value_t = 30.0)]
+    pub block_minutes: f64,
+    /// The yaw drives' rate [deg/s]: with the commanded offsets, it tells when drives move.
+    #[arg(long, default_value_t = 0.3)]
+    pub yaw_rate: f64,
+    /// Drop a window unless the drives stood still from this long before it [s].
+    #[arg(long, default_value_t = 30.0)]
+    pub settle_seconds: f64,
+    /// The layout's style, for reports by style.
+    #[arg(long, value_enum, default_value = "grid")]
+    pub style: Style,
+}
+
+impl WindowArgs {
+    pub fn windowing(&self) -> wakesteer::dataset::operation::Windowing {
+        wakesteer::dataset::operation::Windowing {
+            average_seconds: self.average_seconds,
+            block_seconds: self.block_minutes * 60.0,
+            yaw_rate: self.yaw_rate,
+            settle_seconds: self.settle_seconds,
+            style: self.style,
+        }
+    }
 }
 
 #[derive(Args)]

@@ -4,6 +4,7 @@
 //! [`objective`] trait is the seam every optimiser and controller works through.
 
 pub mod aep;
+pub mod calibrate;
 pub mod control;
 pub mod dataset;
 pub mod error;

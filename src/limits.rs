@@ -140,6 +140,8 @@ pub const SPREAD_SECONDS: Interval = Interval::closed(1.0, 3600.0);
 pub const EXPANSION_SCALE: Interval = Interval::closed(0.1, 10.0);
 /// The yaw power loss exponent p (docs/wake-model.md §11): 0 (no loss) to twice the cube.
 pub const YAW_LOSS_EXPONENT: Interval = Interval::closed(0.0, 6.0);
+/// A wind direction measurement's bias [deg].
+pub const DIRECTION_BIAS: Interval = Interval::closed(-45.0, 45.0);
 /// A factor on one turbine's power, for a degraded (or better) turbine.
 pub const POWER_SCALE: Interval = Interval::closed(0.0, 2.0);
 /// Peak learning rate.

@@ -12,6 +12,7 @@ use clap::Parser;
 use args::*;
 use wakesteer::aep::{self, FlowCases};
 use wakesteer::control::config::{NodeConfig, ObjectiveConfig, ObjectiveKind};
+use wakesteer::control::Exploration;
 use wakesteer::dataset;
 use wakesteer::farm::layout::Layout;
 use wakesteer::farm::playgen::{self, Limits, Style, TurbineCount};
@@ -74,6 +75,8 @@ fn run(command: Command) -> Result<()> {
         Command::Replay(args) => replay(args),
         Command::Train(args) => train(args),
         Command::Evaluate(args) => evaluate(args),
+        Command::Calibrate(args) => calibrate(args),
+        Command::Predict(args) => predict(args),
         Command::Dataset(DatasetCommand::Verify { dir }) => {
             let m =
                 dataset::verify(&dir).with_context(|| format!("verifying {}", dir.display()))?;
@@ -92,7 +95,39 @@ fn run(command: Command) -> Result<()> {
             println!("{}", report::dataset_merged(&output, &m));
             Ok(())
         }
+        Command::Dataset(DatasetCommand::FromRecordings {
+            recordings,
+            windows,
+            output,
+            force,
+        }) => operation_dataset(&output, force, || {
+            dataset::operation::from_recordings(&recordings, &windows.windowing(), &output)
+        }),
+        Command::Dataset(DatasetCommand::FromScada {
+            table,
+            layout,
+            ti,
+            windows,
+            output,
+            force,
+        }) => operation_dataset(&output, force, || {
+            dataset::operation::from_scada(&table, &layout, ti, &windows.windowing(), &output)
+        }),
     }
+}
+
+/// Builds an operation dataset in `output` (replacing the one there with `force`) and prints
+/// what was kept.
+fn operation_dataset(
+    output: &Path,
+    force: bool,
+    build: impl FnOnce() -> wakesteer::Result<dataset::operation::Built>,
+) -> Result<()> {
+    if force {
+        dataset::remove(output)?;
+    }
+    println!("{}", report::operation_dataset(output, &build()?));
+    Ok(())
 }
 
 fn load_turbine(path: &Option<PathBuf>) -> Result<Turbine> {
@@ -313,6 +348,7 @@ fn optimise(args: OptimiseArgs) -> Result<()> {
         variant: args.variant,
         rotor_average: args.rotor_average,
         turbulence: args.turbulence,
+        tuning: Default::default(),
         uncertainty: None,
     };
     let base = objective.load(&turbine)?;
@@ -486,8 +522,19 @@ fn loop_configs(
 ) -> Result<(NodeConfig, PlantConfig)> {
     use wakesteer::limits::{Interval, SIM_SECONDS};
     check_outputs([&args.plot, &args.json])?;
-    let node = NodeConfig::load(&args.config)?;
+    let mut node = NodeConfig::load(&args.config)?;
+    if let Some(path) = &args.objective {
+        node.objective = ObjectiveConfig::load_file(path)?;
+        node.validate()
+            .with_context(|| format!("{} with --objective", args.config.display()))?;
+    }
     let mut plant = PlantConfig::load(&args.plant_config)?;
+    if args.oracle {
+        node.objective = ObjectiveConfig {
+            uncertainty: node.objective.uncertainty,
+            ..plant.oracle()
+        };
+    }
     if let Some(minutes) = args.minutes.or(default_minutes) {
         Interval::open_closed(0.0, SIM_SECONDS.hi / 60.0).check("minutes", minutes)?;
         plant.duration = minutes * 60.0;
@@ -535,9 +582,15 @@ fn demo(args: DemoArgs) -> Result<()> {
 }
 
 fn simulate(args: SimulateArgs) -> Result<()> {
-    let (node, mut plant) = loop_configs(&args.run, None)?;
+    let (mut node, mut plant) = loop_configs(&args.run, None)?;
     if let Some(seed) = args.seed {
         plant.seed = seed;
+    }
+    if let Some(new) = args.exploration_seed {
+        let Some(Exploration::Random { seed, .. }) = &mut node.control.exploration else {
+            bail!("--exploration-seed needs a random campaign (control.exploration kind: random)");
+        };
+        *seed = new;
     }
     let r = wakesteer::simulate::simulate(&node, &plant, args.output.as_deref())?;
     closed_loop_outputs(&r, &args.run, None)
@@ -620,9 +673,26 @@ fn train(args: TrainArgs) -> Result<()> {
     let architecture = Architecture::preset(&args.preset)?;
     let settings = args.settings();
     let config = SurrogateConfig::v80(Some(args.preset.clone()), architecture);
+    let prior = args
+        .prior
+        .as_deref()
+        .map(|path| -> Result<_> {
+            let o = ObjectiveConfig::load_file(path)?;
+            if o.kind != ObjectiveKind::WakeModel {
+                bail!("--prior {}: not a wake-model objective", path.display());
+            }
+            Ok(wakesteer::surrogate::residual::PriorModel {
+                variant: o.variant,
+                rotor_average: o.rotor_average,
+                turbulence: o.turbulence,
+                calibration: o.tuning,
+            })
+        })
+        .transpose()?;
     let init = args.init.as_deref().map(|model| InitFrom {
         model,
         grow: args.grow,
+        prior,
     });
     let device = args.device.device()?;
     let m = wakesteer::surrogate::train::train(
@@ -658,4 +728,66 @@ fn evaluate(args: EvaluateArgs) -> Result<()> {
         wakesteer::surrogate::evaluate::evaluate(&surrogate, &args.data, &yaw, &args.plots)?;
     println!("{}", serde_json::to_string_pretty(&report)?);
     Ok(())
+}
+
+/// The train and test windows of operation datasets (with `all`, every window as test),
+/// and their turbine.
+fn operation_data(
+    dirs: &[PathBuf],
+    all: bool,
+) -> Result<(Turbine, Vec<dataset::Sample>, Vec<dataset::Sample>)> {
+    let mut turbine: Option<Turbine> = None;
+    let (mut train, mut test) = (Vec::new(), Vec::new());
+    for dir in dirs {
+        let m = dataset::verify(dir).with_context(|| format!("verifying {}", dir.display()))?;
+        let t = m.spec.turbine();
+        match &turbine {
+            Some(first) if first != t => {
+                bail!(
+                    "{} is of another turbine than the first dataset",
+                    dir.display()
+                )
+            }
+            _ => turbine = Some(t.clone()),
+        }
+        train.extend(dataset::load_split(dir, 0)?);
+        for split in if all { 0..3 } else { 2..3 } {
+            test.extend(dataset::load_split(dir, split)?);
+        }
+    }
+    Ok((turbine.context("no dataset given")?, train, test))
+}
+
+fn calibrate(args: CalibrateArgs) -> Result<()> {
+    use wakesteer::calibrate::{fit, FitOptions};
+    check_outputs([&Some(args.output.clone()), &args.json])?;
+    let (turbine, train, test) = operation_data(&args.data, false)?;
+    let opts = FitOptions {
+        variant: args.variant,
+        rotor_average: args.rotor_average,
+        turbulence: args.turbulence,
+    };
+    let bar = indicatif::ProgressBar::new_spinner().with_message("calibrating");
+    let f = fit(&turbine, &train, &test, opts, &|n| {
+        bar.set_message(format!("{n} evaluations of {} windows", train.len()))
+    })?;
+    bar.finish_and_clear();
+    let text = report::calibration_yaml(&f, &args.data)?;
+    wakesteer::error::write_file(&args.output, text)?;
+    print!("{}", report::calibration(&f));
+    println!("objective {}", args.output.display());
+    write_json(&args.json, &f)
+}
+
+fn predict(args: PredictArgs) -> Result<()> {
+    check_outputs([&args.json])?;
+    let (turbine, _, test) = operation_data(&args.data, args.all)?;
+    let objective = match &args.objective {
+        Some(path) => ObjectiveConfig::load_file(path)?,
+        None => ObjectiveConfig::default(),
+    };
+    let model = objective.load(&turbine)?;
+    let score = wakesteer::calibrate::score(model.as_ref(), &test, turbine.rated_power())?;
+    println!("{}", report::prediction(&score));
+    write_json(&args.json, &score)
 }

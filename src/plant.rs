@@ -12,7 +12,8 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
-use crate::control::config::Topics;
+use crate::calibrate::Calibration;
+use crate::control::config::{ObjectiveConfig, ObjectiveKind, Topics};
 use crate::error::{read_yaml, Error, Result};
 use crate::farm::layout::Layout;
 use crate::io::msgs::{self, Header, Time};
@@ -327,6 +328,26 @@ impl PlantConfig {
     }
 
     /// The layout and the plant's wake model.
+    /// The controller objective that knows this plant's truth: its wake model and knobs, and
+    /// the vane's bias to take out of the measured direction (the per-turbine power scale,
+    /// which no objective takes, aside).
+    pub fn oracle(&self) -> ObjectiveConfig {
+        let t = &self.truth;
+        ObjectiveConfig {
+            kind: ObjectiveKind::WakeModel,
+            model: None,
+            variant: self.variant,
+            rotor_average: self.rotor_average,
+            turbulence: t.turbulence,
+            tuning: Calibration {
+                expansion_scale: t.expansion_scale,
+                yaw_loss_exponent: t.yaw_loss_exponent,
+                direction_bias: self.noise.direction_bias,
+            },
+            uncertainty: None,
+        }
+    }
+
     pub fn load_farm(&self) -> Result<(Layout, WakeModel)> {
         let (layout, turbine) = Layout::load_with_turbine(&self.layout)?;
         let model = WakeModel::new(turbine, self.variant, self.rotor_average)
@@ -388,6 +409,8 @@ impl Wind {
 pub struct Measurements {
     pub wind: msgs::WindCondition,
     pub states: msgs::TurbineStates,
+    /// The wind without measurement error: simulation only, never published to a controller.
+    pub true_wind: msgs::WindCondition,
 }
 
 /// The plant's history, one row per publication: what a person plots.
@@ -707,6 +730,12 @@ impl Plant {
         let rng = &mut self.noise_rng;
         let mut z = || -> f64 { StandardNormal.sample(rng) };
         let w = self.true_wind;
+        let true_wind = msgs::WindCondition {
+            header: header.clone(),
+            speed: w.ws,
+            direction: w.wd,
+            turbulence_intensity: w.ti,
+        };
         let wind = msgs::WindCondition {
             header: header.clone(),
             speed: (w.ws + n.speed_bias + n.speed_std * z()).max(0.1),
@@ -728,7 +757,11 @@ impl Plant {
                 })
                 .collect(),
         };
-        Ok(Measurements { wind, states })
+        Ok(Measurements {
+            wind,
+            states,
+            true_wind,
+        })
     }
 }
 

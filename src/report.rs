@@ -210,6 +210,77 @@ pub fn dataset_verified(dir: &Path, m: &Manifest) -> String {
     )
 }
 
+/// `dataset from-recordings` and `from-scada`'s closing lines.
+pub fn operation_dataset(output: &Path, b: &crate::dataset::operation::Built) -> String {
+    let spec = &b.spec;
+    let c = spec.windows;
+    let splits: Vec<String> = b
+        .split_samples
+        .iter()
+        .map(|(k, v)| format!("{k} {v}"))
+        .collect();
+    format!(
+        "{} windows of {} s kept of {} ({:.1} h of operation): dropped {} with gaps, {} with a turbine down, {} flagged, {} with drives moving\n{} time blocks ({}) -> {}",
+        c.kept,
+        spec.windowing.average_seconds,
+        c.total,
+        b.hours,
+        c.gaps,
+        c.down,
+        c.flagged,
+        c.moving,
+        spec.blocks,
+        splits.join(", "),
+        output.display()
+    )
+}
+
+/// `calibrate`'s summary.
+pub fn calibration(f: &crate::calibrate::Fit) -> String {
+    let c = &f.calibration;
+    format!(
+        "fitted on {} windows ({} evaluations): turbulence {}, expansion_scale {:.3}, yaw_loss_exponent {:.2}, direction_bias {:+.2} deg\n\
+         held-out windows ({}): farm RMSE {:.2} % uncalibrated -> {:.2} % calibrated (turbine RMSE {:.2} -> {:.2} % of rated)\n",
+        f.train_after.windows,
+        f.evaluations,
+        f.turbulence.as_str(),
+        c.expansion_scale,
+        c.yaw_loss_exponent,
+        c.direction_bias,
+        f.test_after.windows,
+        f.test_before.farm_rmse_pct,
+        f.test_after.farm_rmse_pct,
+        f.test_before.turbine_rmse_pct,
+        f.test_after.turbine_rmse_pct,
+    )
+}
+
+/// The calibrated objective as a file: what was fitted, then the `objective:` section.
+pub fn calibration_yaml(
+    f: &crate::calibrate::Fit,
+    data: &[std::path::PathBuf],
+) -> crate::Result<String> {
+    let body = serde_norway::to_string(&f.objective())
+        .map_err(|e| crate::Error::invalid("objective", e.to_string()))?;
+    let data: Vec<String> = data.iter().map(|d| d.display().to_string()).collect();
+    Ok(format!(
+        "# wakesteer calibrate on {}: {} training windows; held-out farm RMSE {:.2} % -> {:.2} %.\n\
+         # An `objective:` section of controller.yaml (or `--objective` of simulate and demo).\n{body}",
+        data.join(", "),
+        f.train_after.windows,
+        f.test_before.farm_rmse_pct,
+        f.test_after.farm_rmse_pct,
+    ))
+}
+
+/// `predict`'s line.
+pub fn prediction(s: &crate::calibrate::Score) -> String {
+    format!(
+        "{} held-out windows: farm RMSE {:.2} % of mean farm power, turbine RMSE {:.2} % of rated",
+        s.windows, s.farm_rmse_pct, s.turbine_rmse_pct
+    )
+}
+
 pub fn dataset_merged(output: &Path, m: &Manifest) -> String {
     format!(
         "merged {} files ({} scenarios, {} samples) into {}{}",

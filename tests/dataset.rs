@@ -254,7 +254,8 @@ fn the_papers_settings_are_not_written_so_older_manifests_read_the_same() {
     for key in ["\"wind\"", "\"styles\"", "\"ga_objective\"", "\"spacing\""] {
         assert!(!text.contains(key), "{key} in {text}");
     }
-    let spec = dataset::verify(&dir).unwrap().spec;
+    let m = dataset::verify(&dir).unwrap();
+    let spec = m.spec.simulated().unwrap();
     assert_eq!(spec.wind, WindRanges::PAPER);
     assert_eq!(spec.styles, Style::PLAYGEN);
     assert_eq!(spec.spacing, PLAYGEN_SPACING);
@@ -280,7 +281,8 @@ fn styles_choose_the_layouts_and_are_recorded() {
     // A dataset records its styles (and style codes) and reads them back.
     let dir = tmp("styles");
     dataset::generate(&spec, Shard { index: 0, count: 1 }, &dir, None, &|_| {}).unwrap();
-    assert_eq!(dataset::verify(&dir).unwrap().spec.styles, spec.styles);
+    let m = dataset::verify(&dir).unwrap();
+    assert_eq!(m.spec.simulated().unwrap().styles, spec.styles);
     let samples = dataset::load_split(&dir, 0).unwrap();
     assert!(samples.iter().any(|s| s.style == Style::Grid));
     std::fs::remove_dir_all(&dir).unwrap();
@@ -297,7 +299,8 @@ fn the_spacing_range_sets_the_layouts_and_is_recorded() {
     spec.spacing = [9.0, 10.0];
     let dir = tmp("spacing");
     dataset::generate(&spec, Shard { index: 0, count: 1 }, &dir, None, &|_| {}).unwrap();
-    assert_eq!(dataset::verify(&dir).unwrap().spec.spacing, [9.0, 10.0]);
+    let m = dataset::verify(&dir).unwrap();
+    assert_eq!(m.spec.simulated().unwrap().spacing, [9.0, 10.0]);
     let samples = dataset::load_split(&dir, 0).unwrap();
     assert!(!samples.is_empty());
     for s in samples {
@@ -322,7 +325,7 @@ fn a_manifest_from_before_sampling_existed_reads_as_the_papers() {
     assert_ne!(old, text, "the manifest records its sampling");
     std::fs::write(&path, old).unwrap();
     let m = dataset::verify(&dir).unwrap();
-    assert_eq!(m.spec.sampling, Sampling::Paper);
+    assert_eq!(m.spec.simulated().unwrap().sampling, Sampling::Paper);
     std::fs::remove_dir_all(dir).unwrap();
 }
 

@@ -1011,7 +1011,14 @@ fn enhanced_data(s: &Surrogate) {
     let dir = temp_dir("surrogate-enhanced");
     let all = Shard { index: 0, count: 1 };
     dataset::generate(&spec, all, &dir, Some(s), &|_| {}).unwrap();
-    let named = dataset::verify(&dir).unwrap().spec.ga_objective.unwrap();
+    let named = dataset::verify(&dir)
+        .unwrap()
+        .spec
+        .simulated()
+        .unwrap()
+        .ga_objective
+        .clone()
+        .unwrap();
     assert!(named.starts_with("surrogate sha256:"), "{named}");
     let e = dataset::generate(&spec, all, &dir, None, &|_| {}).unwrap_err();
     assert!(e.to_string().contains("ga_objective"), "{e}");
@@ -1050,6 +1057,7 @@ fn fine_tuning(data: &Path, init: &Path, at_init: &Accuracy, settings: TrainSett
         Some(InitFrom {
             model: init,
             grow: false,
+            prior: None,
         }),
         one,
         &Device::Cpu,
@@ -1111,6 +1119,7 @@ fn growing(data: &Path, config: &SurrogateConfig, settings: TrainSettings) {
     let from = Some(InitFrom {
         model: &before,
         grow: true,
+        prior: None,
     });
     let grown = temp_dir("surrogate-grown");
     let m1 = train(
@@ -1157,6 +1166,7 @@ fn growing(data: &Path, config: &SurrogateConfig, settings: TrainSettings) {
         Some(InitFrom {
             model: &grown,
             grow: true,
+            prior: None,
         }),
         still.clone(),
         &Device::Cpu,

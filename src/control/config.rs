@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::calibrate::Calibration;
 use crate::control::{ControlConfig, Steering};
 use crate::error::{read_yaml, Error, Result};
 use crate::farm::layout::Layout;
@@ -93,6 +94,10 @@ pub struct ObjectiveConfig {
     /// configuration reads as before).
     #[serde(skip_serializing_if = "Turbulence::is_none")]
     pub turbulence: Turbulence,
+    /// The wake model's parameters and the direction bias as `wakesteer calibrate` fits them
+    /// (left out of recordings when default, as `turbulence` is).
+    #[serde(skip_serializing_if = "Calibration::is_default")]
+    pub tuning: Calibration,
     /// Maximise the expected power over the wind direction's uncertainty (null: for the
     /// filtered direction exactly).
     pub uncertainty: Option<Uncertainty>,
@@ -182,22 +187,40 @@ impl Default for ObjectiveConfig {
             variant: Variant::Niayifar,
             rotor_average: RotorAverage::Gq4x4,
             turbulence: Turbulence::None,
+            tuning: Calibration::default(),
             uncertainty: Some(Uncertainty::default()),
         }
     }
 }
 
 impl ObjectiveConfig {
+    /// Reads an `objective:` section from its own file (as `calibrate` writes it); a
+    /// relative `model` path is resolved against the file's folder.
+    pub fn load_file(path: &Path) -> Result<Self> {
+        let mut o: ObjectiveConfig = read_yaml(path)?;
+        if let Some(model) = &mut o.model {
+            *model = path.parent().unwrap_or(Path::new(".")).join(&*model);
+        }
+        if let Some(u) = &o.uncertainty {
+            u.validate().map_err(|e| e.within(path.display()))?;
+        }
+        o.tuning
+            .validate()
+            .map_err(|e| e.within(format!("{}: tuning", path.display())))?;
+        Ok(o)
+    }
+
     /// The model the optimiser maximises: the wake simulator, or the surrogate in `model`
     /// (the shipped one when not named).
     pub fn load(
         &self,
         turbine: &crate::farm::turbine::Turbine,
     ) -> Result<Box<dyn crate::objective::FarmModel>> {
-        Ok(match self.kind {
+        let model: Box<dyn crate::objective::FarmModel> = match self.kind {
             ObjectiveKind::WakeModel => Box::new(
                 crate::wake::WakeModel::new(turbine.clone(), self.variant, self.rotor_average)
                     .with_turbulence(self.turbulence)
+                    .and_then(|m| m.with_tuning(self.tuning.tuning()))
                     .map_err(|e| e.within("objective"))?,
             ),
             ObjectiveKind::Surrogate if self.turbulence != Turbulence::None => {
@@ -206,13 +229,21 @@ impl ObjectiveConfig {
                     "the surrogate's prior has no added turbulence: use kind: wake_model",
                 ))
             }
+            ObjectiveKind::Surrogate if self.tuning.tuning() != crate::wake::Tuning::default() => {
+                return Err(Error::invalid(
+                    "objective.tuning",
+                    "the surrogate's prior is the untuned wake model: a surrogate takes only \
+                     direction_bias (fine-tune it to learn the farm)",
+                ))
+            }
             ObjectiveKind::Surrogate => {
                 let surrogate = crate::surrogate::Surrogate::load_or_shipped(self.model.as_deref())
                     .map_err(|e| e.within("objective.model"))?;
                 surrogate.check_prior(self.variant, self.rotor_average)?;
                 Box::new(surrogate)
             }
-        })
+        };
+        Ok(self.tuning.correct_direction(model))
     }
 }
 
@@ -256,6 +287,10 @@ impl NodeConfig {
         }
         self.topics.validate()?;
         self.control.validate().map_err(|e| e.within("control"))?;
+        self.objective
+            .tuning
+            .validate()
+            .map_err(|e| e.within("objective.tuning"))?;
         if let Some(u) = &self.objective.uncertainty {
             u.validate().map_err(|e| e.within("objective"))?;
             // The objective then only predicts a decision's power, and averaging it over
@@ -313,11 +348,13 @@ impl NodeConfig {
                 name: t.wind_condition.clone(),
                 type_name: "wakesteer_msgs/msg/WindCondition",
                 qos: volatile,
+                simulation_only: false,
             },
             Topic {
                 name: t.turbine_states.clone(),
                 type_name: "wakesteer_msgs/msg/TurbineStates",
                 qos: volatile,
+                simulation_only: false,
             },
             Topic {
                 name: t.yaw_setpoints.clone(),
@@ -326,11 +363,13 @@ impl NodeConfig {
                     depth: 1,
                     transient_local: true,
                 },
+                simulation_only: false,
             },
             Topic {
                 name: t.decision.clone(),
                 type_name: "wakesteer_msgs/msg/Decision",
                 qos: volatile,
+                simulation_only: false,
             },
         ]
     }

@@ -165,6 +165,15 @@ impl<'m> Session<'m> {
         Ok(self.controller.on_turbines(now, msg))
     }
 
+    /// Records a message the core does not take (a simulation's truth) at `now`, if
+    /// recording.
+    pub fn record<T: serde::Serialize>(&mut self, topic: &str, now: i64, msg: &T) -> Result<()> {
+        match &mut self.recorder {
+            Some(rec) => rec.write(topic, log_time(now), log_time(now), msg),
+            None => Ok(()),
+        }
+    }
+
     /// What the schedule says is due at `now`: a decision, setpoints, or nothing.
     pub fn tick(&mut self, now: i64) -> Result<Tick> {
         Ok(match self.schedule.due(now) {

@@ -298,7 +298,7 @@ pub fn nearest_neighbour(xy: &[[f64; 2]]) -> Vec<f64> {
         .collect()
 }
 
-fn centre(xy: &mut [[f64; 2]]) {
+pub(crate) fn centre(xy: &mut [[f64; 2]]) {
     if xy.is_empty() {
         return;
     }

@@ -49,7 +49,14 @@ pub struct Topic {
     pub name: String,
     pub type_name: &'static str,
     pub qos: Qos,
+    /// What only a simulation knows (the plant's truth): its channel says so in its
+    /// metadata, `wakesteer.simulation_only: "true"`, and nothing that learns from
+    /// operation reads it.
+    pub simulation_only: bool,
 }
+
+/// The channel metadata key that marks a simulation-only topic.
+pub const SIMULATION_ONLY: &str = "wakesteer.simulation_only";
 
 /// When to start a new file.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -167,10 +174,13 @@ impl Recorder {
                     msgs::ros2msg_schema(t.type_name).as_bytes(),
                 )
                 .map_err(err)?;
-            let meta = BTreeMap::from([(
+            let mut meta = BTreeMap::from([(
                 "offered_qos_profiles".to_string(),
                 t.qos.offered_profiles_yaml(),
             )]);
+            if t.simulation_only {
+                meta.insert(SIMULATION_ONLY.into(), "true".into());
+            }
             let id = writer
                 .add_channel(schema, &t.name, "cdr", &meta)
                 .map_err(err)?;

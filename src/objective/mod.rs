@@ -165,6 +165,34 @@ pub trait FarmModel: Send + Sync {
     ) -> Result<Box<dyn FarmPower + 'a>>;
 }
 
+/// A model read at the measured direction less a known bias: what a calibration's
+/// `direction_bias` (a vane or nacelle error common to the farm) corrects. Offsets stay
+/// relative to the wind, so only the direction the inner model is prepared for moves.
+pub struct DirectionCorrected {
+    pub inner: Box<dyn FarmModel>,
+    /// Measured − true direction [deg].
+    pub bias: f64,
+}
+
+impl FarmModel for DirectionCorrected {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+
+    fn rotor_diameter(&self) -> f64 {
+        self.inner.rotor_diameter()
+    }
+
+    fn prepare<'a>(
+        &'a self,
+        xy: &[[f64; 2]],
+        wind: WindCondition,
+    ) -> Result<Box<dyn FarmPower + 'a>> {
+        let wd = wrap_direction(wind.wd - self.bias);
+        self.inner.prepare(xy, WindCondition { wd, ..wind })
+    }
+}
+
 /// Checks a yaw batch's shape and values against N turbines; returns B.
 pub fn check_yaw_batch(yaw: &[f64], n: usize, outputs: usize) -> Result<usize> {
     if n == 0 || !yaw.len().is_multiple_of(n) {

@@ -18,7 +18,7 @@ use serde::Serialize;
 use crate::control::config::NodeConfig;
 use crate::control::session::{Session, SessionReport, Tick};
 use crate::error::{Error, Result};
-use crate::io::record::Recorder;
+use crate::io::record::{Qos, Recorder, Topic};
 use crate::objective::circular_mean_std;
 use crate::plant::{Plant, PlantConfig, Trace};
 use crate::plot::{Mark, Panel, RGBColor, Series, TimeSeriesFigure};
@@ -43,6 +43,9 @@ pub const LOSING_MARGIN: f64 = 0.005;
 /// Length of the windows energies are compared over [s].
 pub const WINDOW_SECONDS: f64 = 600.0;
 
+/// The topic of the plant's true wind in `simulate`'s recordings (simulation only).
+pub const TRUE_WIND_TOPIC: &str = "/wakesteer/sim/true_wind";
+
 /// Runs `plant` under the controller `node` describes, offline and in lockstep, recording to
 /// `record` if given, then the same plant with steering off.
 pub fn simulate(
@@ -58,12 +61,22 @@ pub fn simulate(
             "the controller's and the plant's layouts name different turbines",
         ));
     }
+    if node
+        .recorded_topics()
+        .iter()
+        .any(|t| t.name == TRUE_WIND_TOPIC)
+    {
+        return Err(Error::invalid(
+            "topics",
+            format!("{TRUE_WIND_TOPIC} is the simulation's own topic"),
+        ));
+    }
     let recorder = record
         .map(|dir| {
             Recorder::create(
                 dir,
                 "simulate",
-                node.recorded_topics(),
+                recorded_topics(node),
                 node.session_metadata(&farm, "simulate"),
                 node.rotation(),
             )
@@ -75,6 +88,7 @@ pub fn simulate(
     while !p.finished() {
         let now = p.now();
         if let Some(m) = p.publication()? {
+            session.record(TRUE_WIND_TOPIC, now, &m.true_wind)?;
             if let Err(e) = session.on_wind(now, &m.wind)? {
                 tracing::warn!("{e}");
             }
@@ -109,6 +123,21 @@ pub fn simulate(
         wall_seconds,
         lockstep: true,
     })
+}
+
+/// The node's topics and the plant's truth.
+fn recorded_topics(node: &NodeConfig) -> Vec<Topic> {
+    let mut topics = node.recorded_topics();
+    topics.push(Topic {
+        name: TRUE_WIND_TOPIC.into(),
+        type_name: "wakesteer_msgs/msg/WindCondition",
+        qos: Qos {
+            depth: node.topics.depth,
+            transient_local: false,
+        },
+        simulation_only: true,
+    });
+    topics
 }
 
 /// Energy of both runs over one window of sim time.

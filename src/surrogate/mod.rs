@@ -213,6 +213,22 @@ impl From<SurrogateConfig> for SurrogateConfigFile {
 }
 
 impl SurrogateConfig {
+    /// The wind the model reads for a measured one: the direction less the prior's
+    /// calibrated bias (none for a graph transformer).
+    pub fn model_wind(&self, measured: WindCondition) -> WindCondition {
+        match &self.architecture {
+            Architecture::Residual(r) if r.prior.calibration.direction_bias != 0.0 => {
+                WindCondition {
+                    wd: crate::objective::wrap_direction(
+                        measured.wd - r.prior.calibration.direction_bias,
+                    ),
+                    ..measured
+                }
+            }
+            _ => measured,
+        }
+    }
+
     /// An architecture for the V80 datasets wakesteer makes (`niayifar`, `gq4x4`).
     pub fn v80(preset: Option<String>, architecture: Architecture) -> Self {
         SurrogateConfig {
@@ -599,6 +615,7 @@ impl Surrogate {
     ) -> Result<Vec<Vec<f32>>> {
         let n = xy.len();
         check_yaw_batch(yaw, n, 1)?;
+        let wind = self.config.model_wind(wind);
         match &self.network {
             Network::Graph(model) => {
                 let base = self.config.normalisation.farm_features(xy, wind);
@@ -684,6 +701,7 @@ impl FarmModel for Surrogate {
     ) -> Result<Box<dyn FarmPower + 'a>> {
         wind.validate()?;
         crate::farm::layout::validate_positions(xy)?;
+        let wind = self.config.model_wind(wind);
         let base = self.config.normalisation.farm_features(xy, wind);
         let reference_power = self.config.reference_power(wind.ws);
         Ok(match &self.network {

@@ -25,8 +25,9 @@ use serde::{Deserialize, Serialize};
 
 use super::layers::{Activation, LayerNorm, Mlp, OutputLayer};
 use super::{Normalisation, SurrogateConfig};
+use crate::calibrate::Calibration;
 use crate::objective::{WindCondition, WindFrame};
-use crate::wake::{FlowBatch, RotorAverage, Variant, WakeModel};
+use crate::wake::{FlowBatch, RotorAverage, Turbulence, Variant, WakeModel};
 
 /// The architecture, as `config.json`'s `residual` holds it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -48,12 +49,19 @@ pub struct ResidualConfig {
     pub layer_norm_eps: f64,
 }
 
-/// The prior: the wake simulator with the model's turbine, this variant and rotor average.
+/// The prior: the wake simulator with the model's turbine, this variant and rotor average,
+/// and, for a model of one farm, the turbulence and calibration `wakesteer calibrate` fitted
+/// to its operation (the network then learns what the calibration misses).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PriorModel {
     pub variant: Variant,
     pub rotor_average: RotorAverage,
+    #[serde(default, skip_serializing_if = "Turbulence::is_none")]
+    pub turbulence: Turbulence,
+    /// Its direction bias applies to the whole model: it reads the measured direction less it.
+    #[serde(default, skip_serializing_if = "Calibration::is_default")]
+    pub calibration: Calibration,
 }
 
 /// Which upstream turbines a turbine attends to.
@@ -83,6 +91,8 @@ pub fn preset() -> ResidualConfig {
         prior: PriorModel {
             variant: Variant::Niayifar,
             rotor_average: RotorAverage::Gq4x4,
+            turbulence: Turbulence::None,
+            calibration: Calibration::default(),
         },
         neighbourhood: Neighbourhood { min_deficit: 1e-3 },
         hidden: 16,
@@ -127,17 +137,27 @@ impl ResidualConfig {
         };
         match problem {
             Some(reason) => Err(crate::Error::invalid("residual", reason)),
-            None => Ok(()),
+            None => {
+                self.prior.turbulence.check_variant(self.prior.variant)?;
+                self.prior
+                    .calibration
+                    .validate()
+                    .map_err(|e| e.within("residual.prior.calibration"))
+            }
         }
     }
 
-    /// The prior as a wake model for `turbine`.
+    /// The prior as a wake model for `turbine` (its direction bias aside).
     pub fn prior_model(&self, turbine: &crate::farm::turbine::Turbine) -> WakeModel {
-        WakeModel::new(
-            turbine.clone(),
-            self.prior.variant,
-            self.prior.rotor_average,
-        )
+        WakeModel {
+            turbulence: self.prior.turbulence,
+            tuning: self.prior.calibration.tuning(),
+            ..WakeModel::new(
+                turbine.clone(),
+                self.prior.variant,
+                self.prior.rotor_average,
+            )
+        }
     }
 }
 

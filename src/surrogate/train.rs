@@ -22,12 +22,13 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
+use super::residual::PriorModel;
 use super::{candle_err, residual, Architecture, FarmGraph, Network, SurrogateConfig};
 use crate::dataset::{load_split, Sample};
 use crate::error::{read_json, write_file, Error, Result};
 use crate::farm::playgen::Style;
 use crate::limits;
-use crate::wake::WakeModel;
+use crate::wake::{Turbulence, WakeModel};
 use crate::WindCondition;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -578,6 +579,27 @@ impl AccuracySums {
     }
 }
 
+/// `config` with the residual prior `prior` (a calibrated one, for a model of one farm).
+fn with_prior(mut config: SurrogateConfig, prior: PriorModel) -> Result<SurrogateConfig> {
+    match &mut config.architecture {
+        Architecture::Residual(r) => r.prior = prior,
+        Architecture::Graph(_) => {
+            return Err(Error::invalid(
+                "prior",
+                "only a residual model has a prior to calibrate",
+            ))
+        }
+    }
+    let calibrated = !prior.calibration.is_default() || prior.turbulence != Turbulence::None;
+    config.trained_on = format!(
+        "operation, over the prior {} {}{}",
+        prior.variant.as_str(),
+        prior.rotor_average.as_str(),
+        if calibrated { " (calibrated)" } else { "" }
+    );
+    Ok(config)
+}
+
 /// Samples of a split from several datasets.
 pub fn load_samples(dirs: &[PathBuf], split: u8) -> Result<Vec<Sample>> {
     let mut out = Vec::new();
@@ -662,6 +684,8 @@ pub struct InitFrom<'a> {
     /// Use the architecture of the config passed to [`train`], a superset of the model's,
     /// instead of the model's own (see [`grow`]).
     pub grow: bool,
+    /// A residual model's new prior (a calibrated one, for a model of one farm).
+    pub prior: Option<PriorModel>,
 }
 
 /// Trains (or resumes) the model in `out`. A new run uses `config` and fresh weights, or,
@@ -693,6 +717,7 @@ pub fn train(
         Some(InitFrom {
             model: out,
             grow: false,
+            prior: None,
         })
     } else {
         init
@@ -710,9 +735,20 @@ pub fn train(
         (_, Some(own)) => own.clone(),
         (_, None) => config,
     };
+    let config = match start_from.and_then(|from| from.prior) {
+        Some(p) => with_prior(config, p)?,
+        None => config,
+    };
     config.validate()?;
-    let train_set = load_samples(data, 0)?;
-    let mut validation = load_samples(data, 1)?;
+    // The model reads the measured wind less its calibrated bias, in training as in use.
+    let model_wind = |mut samples: Vec<Sample>| {
+        for s in &mut samples {
+            s.wind = config.model_wind(s.wind);
+        }
+        samples
+    };
+    let train_set = model_wind(load_samples(data, 0)?);
+    let mut validation = model_wind(load_samples(data, 1)?);
     if train_set.is_empty() || validation.is_empty() {
         return Err(Error::invalid(
             "data",

@@ -93,7 +93,8 @@ def load_cases() -> list[Case]:
 
 
 class Fixtures:
-    """A dataset and a recording, made once by the binary under test, and the shipped models:
+    """A dataset, a recording and an operation dataset, made once by the binary under test,
+    and the shipped models:
     `model` the graph transformer (models/wakesteer-cpu), `residual` the residual surrogate."""
 
     RECIPES = {
@@ -101,6 +102,11 @@ class Fixtures:
                      "--scenarios-per-file", "20", "-o", "{out}"]],
         "recording": [["dry-run", "--config", "{root}/config/controller.yaml",
                        "--wind", "{out}.csv", "-o", "{out}"]],
+        # Half an hour of the learning campaign on the default plant, as a dataset.
+        "operation": [["simulate", "--config", "{root}/config/campaign.yaml", "--minutes", "30",
+                       "--plant-config", "{root}/config/plant.yaml", "-o", "{out}.rec"],
+                      ["dataset", "from-recordings", "{out}.rec/simulate_000.mcap",
+                       "--block-minutes", "1", "-o", "{out}"]],
     }
     WIND = "t,speed,direction,ti\n0,8,270,0.06\n30,8,271,0.06\n60,8.2,272,0.06\n"
 

@@ -24,6 +24,11 @@
 //! The safetensors metadata key `wakesteer` holds a JSON object with the format version,
 //! the variant and rotor average. Splits are by scenario, exactly 80/10/10 of the scenario
 //! ids in a seeded permutation, so no layout is in two splits.
+//!
+//! [`operation`] builds datasets of the same format from a farm's own operation (recordings
+//! and SCADA tables): one layout, its scenarios contiguous time blocks.
+
+pub mod operation;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -294,7 +299,7 @@ impl Spec {
     }
 
     fn file_scenarios(&self, file: u64) -> std::ops::Range<u64> {
-        file * self.scenarios_per_file..((file + 1) * self.scenarios_per_file).min(self.scenarios)
+        file_range(self.scenarios, self.scenarios_per_file, file)
     }
 }
 
@@ -476,6 +481,92 @@ fn along_a_row(xy: &[[f64; 2]], neighbours: usize, rng: &mut ChaCha8Rng) -> f64 
     (bearing + rng.gen_range(-3.0..3.0)).rem_euclid(360.0)
 }
 
+/// What made a dataset: a simulation's spec, or a farm's operation.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Source {
+    Simulated(Spec),
+    Operation(operation::OperationSpec),
+}
+
+impl Source {
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            Source::Simulated(s) => s.validate(),
+            Source::Operation(o) => o.validate(),
+        }
+    }
+
+    /// The turbine of every farm in the dataset.
+    pub fn turbine(&self) -> &Turbine {
+        match self {
+            Source::Simulated(s) => &s.turbine,
+            Source::Operation(o) => &o.turbine,
+        }
+    }
+
+    /// The simulation's spec, if a simulation made it.
+    pub fn simulated(&self) -> Option<&Spec> {
+        match self {
+            Source::Simulated(s) => Some(s),
+            Source::Operation(_) => None,
+        }
+    }
+
+    fn scenarios(&self) -> u64 {
+        match self {
+            Source::Simulated(s) => s.scenarios,
+            Source::Operation(o) => o.blocks,
+        }
+    }
+
+    fn scenarios_per_file(&self) -> u64 {
+        match self {
+            Source::Simulated(s) => s.scenarios_per_file,
+            Source::Operation(_) => operation::BLOCKS_PER_FILE,
+        }
+    }
+
+    fn n_files(&self) -> u64 {
+        self.scenarios().div_ceil(self.scenarios_per_file())
+    }
+
+    fn file_scenarios(&self, file: u64) -> std::ops::Range<u64> {
+        file_range(self.scenarios(), self.scenarios_per_file(), file)
+    }
+
+    /// The split of every scenario id.
+    fn splits(&self) -> Vec<u8> {
+        match self {
+            Source::Simulated(s) => splits(s),
+            Source::Operation(o) => (0..o.blocks).map(operation::block_split).collect(),
+        }
+    }
+
+    /// The metadata every part file carries.
+    fn part_metadata(&self) -> serde_json::Value {
+        let mut meta = serde_json::json!({
+            "format": FORMAT, "format_version": FORMAT_VERSION,
+            "styles": Style::ALL.iter().map(|s| s.as_str()).collect::<Vec<_>>(), "splits": SPLITS,
+        });
+        let extra = match self {
+            Source::Simulated(s) => serde_json::json!({
+                "variant": s.variant, "rotor_average": s.rotor_average, "kind": s.kind,
+            }),
+            Source::Operation(o) => serde_json::json!({ "source": o.source }),
+        };
+        if let (Some(m), serde_json::Value::Object(e)) = (meta.as_object_mut(), extra) {
+            m.extend(e);
+        }
+        meta
+    }
+}
+
+/// The scenarios of part `file` when each holds `per` of `scenarios`.
+fn file_range(scenarios: u64, per: u64, file: u64) -> std::ops::Range<u64> {
+    file * per..((file + 1) * per).min(scenarios)
+}
+
 /// One part file as listed in the manifest.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FileEntry {
@@ -489,12 +580,13 @@ pub struct FileEntry {
     pub sha256: String,
 }
 
-/// `manifest.json`.
+/// `manifest.json`, its spec a simulation's ([`Spec`]), an operation's, or either
+/// ([`Source`], as [`Manifest`] holds it).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Manifest {
+pub struct ManifestOf<S> {
     pub format: String,
     pub format_version: u32,
-    pub spec: Spec,
+    pub spec: S,
     pub git_revision: String,
     /// Whether every part of the spec is present.
     pub complete: bool,
@@ -510,8 +602,24 @@ pub struct Totals {
     pub split_samples: BTreeMap<String, u64>,
 }
 
+pub type Manifest = ManifestOf<Source>;
+
+impl<S> ManifestOf<S> {
+    fn with_spec<T>(self, f: impl FnOnce(S) -> T) -> ManifestOf<T> {
+        ManifestOf {
+            format: self.format,
+            format_version: self.format_version,
+            spec: f(self.spec),
+            git_revision: self.git_revision,
+            complete: self.complete,
+            totals: self.totals,
+            files: self.files,
+        }
+    }
+}
+
 impl Manifest {
-    fn new(spec: Spec, mut files: Vec<FileEntry>) -> Self {
+    fn new(spec: Source, mut files: Vec<FileEntry>) -> Self {
         files.sort_by_key(|f| f.first_scenario);
         let mut totals = Totals::default();
         for f in &files {
@@ -535,7 +643,24 @@ impl Manifest {
 
     pub fn load(dir: &Path) -> Result<Self> {
         let path = dir.join("manifest.json");
-        let m: Manifest = crate::error::read_json(&path)?;
+        // Which spec it holds, then the whole file as that one, so that an error names the
+        // field and quotes its line.
+        #[derive(Deserialize)]
+        struct Probe {
+            spec: ProbeSpec,
+        }
+        #[derive(Deserialize)]
+        struct ProbeSpec {
+            source: Option<serde::de::IgnoredAny>,
+        }
+        let probe: Probe = crate::error::read_json(&path)?;
+        let m = match probe.spec.source {
+            Some(_) => crate::error::read_json::<ManifestOf<operation::OperationSpec>>(&path)?
+                .with_spec(Source::Operation),
+            None => {
+                crate::error::read_json::<ManifestOf<Spec>>(&path)?.with_spec(Source::Simulated)
+            }
+        };
         if m.format != FORMAT || m.format_version != FORMAT_VERSION {
             return Err(Error::Parse {
                 path,
@@ -567,7 +692,7 @@ pub(crate) fn sha256(bytes: &[u8]) -> String {
 
 /// Serialises samples into one part file's bytes, and its manifest entry.
 fn encode(
-    spec: &Spec,
+    spec: &Source,
     file: u64,
     samples: &[Sample],
     split: &[u8],
@@ -646,11 +771,7 @@ fn encode(
         .collect::<Result<Vec<_>>>()?;
     // One metadata key only: safetensors keeps metadata in a HashMap, whose order would
     // otherwise make the header (and the checksum) vary between runs.
-    let meta = serde_json::json!({
-        "format": FORMAT, "format_version": FORMAT_VERSION, "variant": spec.variant,
-        "rotor_average": spec.rotor_average, "kind": spec.kind,
-        "styles": Style::ALL.iter().map(|s| s.as_str()).collect::<Vec<_>>(), "splits": SPLITS,
-    });
+    let meta = spec.part_metadata();
     let metadata = Some(
         [("wakesteer".to_string(), meta.to_string())]
             .into_iter()
@@ -713,6 +834,7 @@ pub fn generate(
     let staged = StagedDir::new(dir)?;
     let model = spec.wake_model();
     let split = splits(spec);
+    let source = Source::Simulated(spec.clone());
     let start = Instant::now();
     let done = std::sync::atomic::AtomicU64::new(0);
     let mut entries = Vec::new();
@@ -731,12 +853,12 @@ pub fn generate(
             .into_iter()
             .flatten()
             .collect();
-        let (bytes, entry) = encode(spec, file, &samples, &split)?;
+        let (bytes, entry) = encode(&source, file, &samples, &split)?;
         write_file(&staged.path().join(&entry.name), &bytes)?;
         scenarios += range.end - range.start;
         entries.push(entry);
     }
-    let manifest = Manifest::new(spec.clone(), entries);
+    let manifest = Manifest::new(source, entries);
     manifest.save(staged.path())?;
     staged.commit()?;
     Ok(RunReport {
@@ -749,7 +871,7 @@ pub fn generate(
 /// Combines shard directories into `out`: copies their parts (checking checksums) and
 /// writes the manifest an unsharded run would have written.
 pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Manifest> {
-    let mut spec: Option<Spec> = None;
+    let mut spec: Option<Source> = None;
     let mut entries: BTreeMap<String, FileEntry> = BTreeMap::new();
     let staged = StagedDir::new(out)?;
     for dir in inputs {
@@ -877,7 +999,7 @@ struct Part<'a> {
 fn verify_each(dir: &Path, visit: &mut dyn FnMut(&Part) -> Result<()>) -> Result<Manifest> {
     let m = Manifest::load(dir)?;
     m.spec.validate()?;
-    let split = splits(&m.spec);
+    let split = m.spec.splits();
     let rebuilt = Manifest::new(m.spec.clone(), m.files.clone());
     if rebuilt.totals != m.totals || rebuilt.complete != m.complete {
         return Err(Error::invalid(
@@ -926,7 +1048,7 @@ fn verify_each(dir: &Path, visit: &mut dyn FnMut(&Part) -> Result<()>) -> Result
         tensor(&st, &path, "style", Dtype::U8, s)?;
         let range = m
             .spec
-            .file_scenarios(entry.first_scenario / m.spec.scenarios_per_file);
+            .file_scenarios(entry.first_scenario / m.spec.scenarios_per_file());
         let mut seen = std::collections::BTreeSet::new();
         for (id, sp) in ids.iter().zip(splits_here) {
             let id = *id as u64;
