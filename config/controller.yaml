@@ -27,6 +27,11 @@ objective:
   variant: niayifar       # niayifar | bastankhah (the wake model's; replay scores with it too)
   rotor_average: gq4x4    # gq4x4 | centre
   turbulence: none        # none | crespo_hernandez (added turbulence, with niayifar)
+  # The wake model tuned to this farm, as `wakesteer calibrate` fits it from operation
+  # (docs/learning.md): a factor on the expansion rate k, the yaw loss exponent p, and the
+  # bias of the measured direction (deg, measured - true), taken out before the model is
+  # read. A surrogate takes only direction_bias.
+  tuning: {expansion_scale: 1.0, yaw_loss_exponent: 3.0, direction_bias: 0.0}
   # Maximise the expected power over the wind direction's uncertainty, wd ~ N(filtered, σ²),
   # offsets held relative to the filtered direction (null: for the filtered direction
   # exactly, the deterministic objective).

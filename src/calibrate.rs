@@ -1,5 +1,5 @@
 //! Calibration: the engineering model's own parameters fitted to operation data, the way
-//! FLASC-style tuning corrects FLORIS from SCADA (docs/calibration.md).
+//! FLASC-style tuning corrects FLORIS from SCADA (docs/learning.md).
 //!
 //! [`Calibration`] is what the controller's objective takes (`objective.tuning`): the wake
 //! model's [`Tuning`] (expansion scale, yaw loss exponent) and the bias of the measured wind

@@ -327,7 +327,6 @@ impl PlantConfig {
         Ok(())
     }
 
-    /// The layout and the plant's wake model.
     /// The controller objective that knows this plant's truth: its wake model and knobs, and
     /// the vane's bias to take out of the measured direction (the per-turbine power scale,
     /// which no objective takes, aside).
@@ -348,6 +347,7 @@ impl PlantConfig {
         }
     }
 
+    /// The layout and the plant's wake model.
     pub fn load_farm(&self) -> Result<(Layout, WakeModel)> {
         let (layout, turbine) = Layout::load_with_turbine(&self.layout)?;
         let model = WakeModel::new(turbine, self.variant, self.rotor_average)
