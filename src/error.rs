@@ -126,6 +126,28 @@ pub fn read_json<T: serde::de::DeserializeOwned>(path: &std::path::Path) -> Resu
     })
 }
 
+/// Refuses a list of input files that names one file twice (the same path, or two paths to
+/// one file): its data would count twice.
+pub fn check_distinct_files<'a>(
+    field: &str,
+    paths: impl IntoIterator<Item = &'a Path>,
+) -> Result<()> {
+    let same_file = |a: &Path, b: &Path| {
+        a == b || std::fs::canonicalize(a).ok() == std::fs::canonicalize(b).ok()
+    };
+    let mut seen: Vec<&Path> = Vec::new();
+    for p in paths {
+        if seen.iter().any(|earlier| same_file(earlier, p)) {
+            return Err(Error::invalid(
+                field,
+                format!("{} is given more than once", p.display()),
+            ));
+        }
+        seen.push(p);
+    }
+    Ok(())
+}
+
 /// A parser's message with the line it points at (1-based) quoted after it.
 pub fn quote_line(message: &str, text: &str, line: Option<usize>) -> String {
     match line.and_then(|l| Some((l, text.lines().nth(l.checked_sub(1)?)?))) {

@@ -730,38 +730,14 @@ fn evaluate(args: EvaluateArgs) -> Result<()> {
     Ok(())
 }
 
-/// The train and test windows of operation datasets (with `all`, every window as test),
-/// and their turbine.
-fn operation_data(
-    dirs: &[PathBuf],
-    all: bool,
-) -> Result<(Turbine, Vec<dataset::Sample>, Vec<dataset::Sample>)> {
-    let mut turbine: Option<Turbine> = None;
-    let (mut train, mut test) = (Vec::new(), Vec::new());
-    for dir in dirs {
-        let m = dataset::verify(dir).with_context(|| format!("verifying {}", dir.display()))?;
-        let t = m.spec.turbine();
-        match &turbine {
-            Some(first) if first != t => {
-                bail!(
-                    "{} is of another turbine than the first dataset",
-                    dir.display()
-                )
-            }
-            _ => turbine = Some(t.clone()),
-        }
-        train.extend(dataset::load_split(dir, 0)?);
-        for split in if all { 0..3 } else { 2..3 } {
-            test.extend(dataset::load_split(dir, split)?);
-        }
-    }
-    Ok((turbine.context("no dataset given")?, train, test))
-}
-
 fn calibrate(args: CalibrateArgs) -> Result<()> {
     use wakesteer::calibrate::{fit, FitOptions};
     check_outputs([&Some(args.output.clone()), &args.json])?;
-    let (turbine, train, test) = operation_data(&args.data, false)?;
+    let dataset::TrainTest {
+        turbine,
+        train,
+        test,
+    } = dataset::load_train_test(&args.data, false)?;
     let opts = FitOptions {
         variant: args.variant,
         rotor_average: args.rotor_average,
@@ -781,7 +757,7 @@ fn calibrate(args: CalibrateArgs) -> Result<()> {
 
 fn predict(args: PredictArgs) -> Result<()> {
     check_outputs([&args.json])?;
-    let (turbine, _, test) = operation_data(&args.data, args.all)?;
+    let dataset::TrainTest { turbine, test, .. } = dataset::load_train_test(&args.data, args.all)?;
     let objective = match &args.objective {
         Some(path) => ObjectiveConfig::load_file(path)?,
         None => ObjectiveConfig::default(),

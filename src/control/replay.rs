@@ -268,20 +268,7 @@ pub fn replay(recordings: &[Recording], score: ScoreOptions) -> Result<Report> {
         .first()
         .ok_or_else(|| Error::invalid("recordings", "none given"))?;
     let config = &first.config;
-    let same_file = |a: &Path, b: &Path| {
-        a == b || std::fs::canonicalize(a).ok() == std::fs::canonicalize(b).ok()
-    };
-    for (i, r) in recordings.iter().enumerate() {
-        if recordings[..i]
-            .iter()
-            .any(|earlier| same_file(&earlier.path, &r.path))
-        {
-            return Err(Error::invalid(
-                "recordings",
-                format!("{} is given more than once", r.path.display()),
-            ));
-        }
-    }
+    crate::error::check_distinct_files("recordings", recordings.iter().map(|r| r.path.as_path()))?;
     if let Some(other) = recordings[1..]
         .iter()
         .find(|r| r.config != *config || r.farm != first.farm)

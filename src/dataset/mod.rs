@@ -1100,6 +1100,62 @@ fn as_f64(bytes: &[u8]) -> Vec<f64> {
 /// [`verify`] has checked every file.
 pub fn load_split(dir: &Path, split: u8) -> Result<Vec<Sample>> {
     let mut out = Vec::new();
+    load_each(dir, &|s| s == split, &mut |_, sample| out.push(sample))?;
+    Ok(out)
+}
+
+/// The train and test windows of operation datasets (with `all`, every window is a test
+/// window too: a dataset held out whole), and the turbine they share; each dataset is read
+/// and checked once.
+pub fn load_train_test(dirs: &[PathBuf], all: bool) -> Result<TrainTest> {
+    let mut turbine: Option<Turbine> = None;
+    let (mut train, mut test) = (Vec::new(), Vec::new());
+    for dir in dirs {
+        let m = load_each(dir, &|s| s == 0 || s == 2 || all, &mut |split, sample| {
+            if split == 2 || all {
+                test.push(sample.clone());
+            }
+            if split == 0 {
+                train.push(sample);
+            }
+        })
+        .map_err(|e| e.within(format!("dataset {}", dir.display())))?;
+        let t = m.spec.turbine();
+        match &turbine {
+            Some(first) if first != t => {
+                return Err(Error::invalid(
+                    "data",
+                    format!(
+                        "{} is of another turbine than the first dataset",
+                        dir.display()
+                    ),
+                ))
+            }
+            _ => turbine = Some(t.clone()),
+        }
+    }
+    let turbine = turbine.ok_or_else(|| Error::invalid("data", "no dataset given"))?;
+    Ok(TrainTest {
+        turbine,
+        train,
+        test,
+    })
+}
+
+/// What [`load_train_test`] reads.
+#[derive(Debug, Clone)]
+pub struct TrainTest {
+    pub turbine: Turbine,
+    pub train: Vec<Sample>,
+    pub test: Vec<Sample>,
+}
+
+/// [`verify`], handing each sample of the splits `keep` accepts, with its split, to `visit`.
+fn load_each(
+    dir: &Path,
+    keep: &dyn Fn(u8) -> bool,
+    visit: &mut dyn FnMut(u8, Sample),
+) -> Result<Manifest> {
     verify_each(dir, &mut |part| {
         let Part {
             entry,
@@ -1123,25 +1179,27 @@ pub fn load_split(dir: &Path, split: u8) -> Result<Vec<Sample>> {
         let ids = as_i64(tensor(st, path, "scenario", Dtype::I64, s)?);
         let styles = tensor(st, path, "style", Dtype::U8, s)?;
         let splits_here = tensor(st, path, "split", Dtype::U8, s)?;
-        for k in (0..s).filter(|&k| splits_here[k] == split) {
+        for k in (0..s).filter(|&k| keep(splits_here[k])) {
             let span = offsets[k] as usize..offsets[k + 1] as usize;
-            out.push(Sample {
-                scenario: ids[k] as u64,
-                style: *Style::ALL
-                    .get(styles[k] as usize)
-                    .ok_or_else(|| Error::Parse {
-                        path: path.to_owned(),
-                        reason: format!("sample {k}: style {} unknown", styles[k]),
-                    })?,
-                wind: WindCondition::new(ws[k], wd[k], ti[k]),
-                xy: span.clone().map(|i| [x[i], y[i]]).collect(),
-                yaw: yaw[span.clone()].to_vec(),
-                power: power[span.clone()].to_vec(),
-                ws_eff: ws_eff[span].to_vec(),
-                farm_power: farm[k],
-            });
+            visit(
+                splits_here[k],
+                Sample {
+                    scenario: ids[k] as u64,
+                    style: *Style::ALL
+                        .get(styles[k] as usize)
+                        .ok_or_else(|| Error::Parse {
+                            path: path.to_owned(),
+                            reason: format!("sample {k}: style {} unknown", styles[k]),
+                        })?,
+                    wind: WindCondition::new(ws[k], wd[k], ti[k]),
+                    xy: span.clone().map(|i| [x[i], y[i]]).collect(),
+                    yaw: yaw[span.clone()].to_vec(),
+                    power: power[span.clone()].to_vec(),
+                    ws_eff: ws_eff[span].to_vec(),
+                    farm_power: farm[k],
+                },
+            );
         }
         Ok(())
-    })?;
-    Ok(out)
+    })
 }

@@ -25,6 +25,7 @@ use crate::io::record::from_cdr;
 use crate::io::staged::StagedDir;
 use crate::limits::{self, Interval};
 use crate::objective::{circular_mean_std, WindCondition};
+use crate::optimise::wake_cone_distance;
 
 use super::{encode, write_file, Manifest, Sample, Source};
 
@@ -228,14 +229,6 @@ impl Sums {
     }
 }
 
-/// The median of `values` (not empty).
-fn median(values: &[f64]) -> f64 {
-    let mut v = values.to_vec();
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    0.5 * (v[(n - 1) / 2] + v[n / 2])
-}
-
 /// A farm's operation as windows, in time order within each session.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Operation {
@@ -282,13 +275,8 @@ pub fn windows_from_recordings(recordings: &[Recording], w: &Windowing) -> Resul
             }),
         }
     }
-    let ids = farm.layout.ids();
-    let index: BTreeMap<&str, usize> = ids
-        .iter()
-        .enumerate()
-        .map(|(i, id)| (id.as_str(), i))
-        .collect();
-    let n = ids.len();
+    let index = farm.layout.index();
+    let n = farm.layout.len();
     let a = w.average_seconds;
     let mut out = Vec::new();
     let mut counts = WindowCounts::default();
@@ -345,7 +333,9 @@ pub fn windows_from_recordings(recordings: &[Recording], w: &Windowing) -> Resul
                 }
                 e.incomplete |= seen.contains(&false);
                 if !e.incomplete {
-                    let m = median(&offsets);
+                    let mut sorted = offsets.clone();
+                    sorted.sort_by(f64::total_cmp);
+                    let m = crate::farm::playgen::median(&sorted);
                     if e.relative.is_empty() {
                         e.relative = vec![(f64::INFINITY, f64::NEG_INFINITY); n];
                     }
@@ -432,36 +422,34 @@ fn median_interval(times: &[f64]) -> Option<f64> {
     d.get(d.len() / 2).copied()
 }
 
-/// The wind speed at which `turbine` makes `power` [m/s] by its power curve: the speed a
+/// The wind speed at which `turbine` makes a power [m/s] by its power curve: the speed a
 /// SCADA analysis infers from power (the rated speed at or above rated power). Operation
-/// datasets store it as `ws_eff`; nothing trains on it.
-pub fn power_equivalent_speed(turbine: &Turbine, power: f64) -> f64 {
+/// datasets store it as `ws_eff`; nothing trains on it. The rated speed is found once.
+pub fn power_equivalent_speed(turbine: &Turbine) -> impl Fn(f64) -> f64 + '_ {
     let (lo, hi) = turbine.speed_range();
     let rated = turbine.rated_power();
     // The lowest speed reaching rated power bounds the monotone part of the curve.
-    let (mut a, mut b) = (lo, hi);
+    let (_, rated_speed) = bisect(lo, hi, |u| turbine.power(u) >= rated * (1.0 - 1e-9));
+    move |power| {
+        if power >= rated {
+            return rated_speed;
+        }
+        let (a, b) = bisect(lo, rated_speed, |u| turbine.power(u) >= power);
+        0.5 * (a + b)
+    }
+}
+
+/// [a, b] narrowed 60 times around where `reached` starts to hold (it holds at b).
+fn bisect(mut a: f64, mut b: f64, reached: impl Fn(f64) -> bool) -> (f64, f64) {
     for _ in 0..60 {
         let m = 0.5 * (a + b);
-        if turbine.power(m) >= rated * (1.0 - 1e-9) {
+        if reached(m) {
             b = m;
         } else {
             a = m;
         }
     }
-    let rated_speed = b;
-    if power >= rated {
-        return rated_speed;
-    }
-    let (mut a, mut b) = (lo, rated_speed);
-    for _ in 0..60 {
-        let m = 0.5 * (a + b);
-        if turbine.power(m) >= power {
-            b = m;
-        } else {
-            a = m;
-        }
-    }
-    0.5 * (a + b)
+    (a, b)
 }
 
 /// What `from-recordings` and `from-scada` report.
@@ -507,6 +495,7 @@ pub fn write(
         .collect::<Result<Vec<_>>>()?;
     let mut xy = layout.positions();
     crate::farm::playgen::centre(&mut xy);
+    let ws_eff = power_equivalent_speed(turbine);
     let mut samples = Vec::with_capacity(windows.len());
     let mut block: Option<(usize, i64)> = None;
     let mut scenario = 0u64;
@@ -525,11 +514,7 @@ pub fn write(
             xy: xy.clone(),
             yaw: win.yaw.clone(),
             power: win.power.clone(),
-            ws_eff: win
-                .power
-                .iter()
-                .map(|p| power_equivalent_speed(turbine, *p))
-                .collect(),
+            ws_eff: win.power.iter().map(|p| ws_eff(*p)).collect(),
             farm_power: win.power.iter().sum(),
         });
     }
@@ -572,15 +557,7 @@ pub fn write(
 /// sessions on one farm) as a dataset in `dir`.
 pub fn from_recordings(paths: &[PathBuf], w: &Windowing, dir: &Path) -> Result<Built> {
     w.validate()?;
-    let canonical = |p: &PathBuf| std::fs::canonicalize(p).unwrap_or_else(|_| p.clone());
-    for (i, p) in paths.iter().enumerate() {
-        if paths[..i].iter().any(|q| canonical(q) == canonical(p)) {
-            return Err(Error::invalid(
-                "recordings",
-                format!("{} is given more than once", p.display()),
-            ));
-        }
-    }
+    crate::error::check_distinct_files("recordings", paths.iter().map(PathBuf::as_path))?;
     let recordings = paths
         .iter()
         .map(|p| Recording::read(p))
@@ -711,13 +688,8 @@ pub fn windows_from_scada(
             "line 1: no column \"ti\": give the ambient turbulence intensity with --ti".into(),
         ));
     }
-    let ids = layout.ids();
-    let index: BTreeMap<&str, usize> = ids
-        .iter()
-        .enumerate()
-        .map(|(i, id)| (id.as_str(), i))
-        .collect();
-    let n = ids.len();
+    let index = layout.index();
+    let n = layout.len();
     let mut windows: BTreeMap<i64, Vec<Option<ScadaRow>>> = BTreeMap::new();
     let mut record = csv::StringRecord::new();
     let mut line = 1;
@@ -788,7 +760,7 @@ pub fn windows_from_scada(
     if windows.is_empty() {
         return Err(bad("no rows".into()));
     }
-    check_power_unit(&windows, turbine, cols.power.2).map_err(bad)?;
+    check_power_unit(&windows, turbine, cols.power).map_err(bad)?;
     let xy = layout.positions();
     let d = turbine.diameter;
     let mut out = Vec::new();
@@ -853,7 +825,7 @@ pub fn windows_from_scada(
 fn check_power_unit(
     windows: &BTreeMap<i64, Vec<Option<ScadaRow>>>,
     turbine: &Turbine,
-    column: &str,
+    (_, unit, column): (usize, f64, &str),
 ) -> std::result::Result<(), String> {
     let peak = windows
         .values()
@@ -863,7 +835,6 @@ fn check_power_unit(
         .map(|r| r.power)
         .fold(0.0, f64::max);
     let rated = turbine.rated_power();
-    let unit = if column == "power_kw" { 1e3 } else { 1e6 };
     if peak > 1.5 * rated {
         return Err(format!(
             "column {column}: power peaks at {} {}, over 1.5 times the {}'s rated {} {}: is it in a smaller unit?",
@@ -879,15 +850,16 @@ fn check_power_unit(
     Ok(())
 }
 
-/// The turbines no other turbine wakes in direction `wd`: none within a cone of half-width
-/// D + 0.1·x up to 20 D upstream (the cone the optimisers use, docs/architecture.md).
+/// The turbines no other turbine wakes in direction `wd`: none in the wake cone the
+/// optimisers use ([`wake_cone_distance`]) of a turbine up to 20 D upstream.
 fn free_stream(xy: &[[f64; 2]], wd: f64, d: f64) -> Vec<usize> {
     let frame = crate::objective::WindFrame::new(wd);
     let free: Vec<usize> = (0..xy.len())
         .filter(|&i| {
             !(0..xy.len()).any(|j| {
-                let (down, cross) = frame.offset(xy[j], xy[i]);
-                j != i && down > 0.0 && down < 20.0 * d && cross.abs() < d + 0.1 * down
+                j != i
+                    && wake_cone_distance(&frame, xy[j], xy[i], d)
+                        .is_some_and(|down| down < 20.0 * d)
             })
         })
         .collect();

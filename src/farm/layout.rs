@@ -128,6 +128,15 @@ impl Layout {
         self.turbines.iter().map(|t| t.id.clone()).collect()
     }
 
+    /// Each turbine id's position in the layout.
+    pub fn index(&self) -> std::collections::BTreeMap<&str, usize> {
+        self.turbines
+            .iter()
+            .enumerate()
+            .map(|(i, t)| (t.id.as_str(), i))
+            .collect()
+    }
+
     pub fn positions(&self) -> Vec<[f64; 2]> {
         self.turbines.iter().map(|t| [t.x, t.y]).collect()
     }

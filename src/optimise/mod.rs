@@ -183,11 +183,22 @@ pub fn wake_reaches(xy: &[[f64; 2]], wd: f64, rotor_diameter: f64) -> Vec<bool> 
     (0..xy.len())
         .map(|i| {
             (0..xy.len()).any(|j| {
-                let (dw, cw) = frame.offset(xy[i], xy[j]);
-                j != i && dw > 0.0 && cw.abs() < rotor_diameter + WAKE_CONE_SLOPE * dw
+                j != i && wake_cone_distance(&frame, xy[i], xy[j], rotor_diameter).is_some()
             })
         })
         .collect()
+}
+
+/// How far downstream of `from` a turbine at `to` stands [m] when it is inside `from`'s wake
+/// cone in `frame`; `None` outside it.
+pub fn wake_cone_distance(
+    frame: &WindFrame,
+    from: [f64; 2],
+    to: [f64; 2],
+    rotor_diameter: f64,
+) -> Option<f64> {
+    let (dw, cw) = frame.offset(from, to);
+    (dw > 0.0 && cw.abs() < rotor_diameter + WAKE_CONE_SLOPE * dw).then_some(dw)
 }
 
 /// The shared state of one optimisation run.
