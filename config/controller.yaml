@@ -93,6 +93,10 @@ control:
   #     gain by comparing paired blocks;
   #   {kind: random, seed: 1, dwell_seconds: 600, amplitude: 20}: seeded random offsets
   #     within ±amplitude deg, new every dwell ("random"), for learning from operation.
+  #   {kind: dither, seed: 1, dwell_seconds: 600, amplitude: 8}: at the start of every dwell
+  #     the optimiser steers for the wind of that moment, each offset moved by a seeded
+  #     draw within ±amplitude deg, held through the dwell ("dither: anytime"), for learning
+  #     around the operating point.
   exploration: null
 
 seed: 1                   # recorded with the configuration

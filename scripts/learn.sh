@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Learning the farm from its own operation, end to end (docs/learning.md):
-#   1. a random campaign (config/campaign.yaml) on the plant, an hour per seed, recorded;
-#   2. a dataset of what the controller measured, and one of two more campaign hours held out;
+#   1. a campaign on the plant, an hour per seed, recorded, in two phases: half the hours of
+#      random offsets (config/campaign.yaml), learned from (steps 2-4), then the rest steering
+#      with that surrogate, dithered (config/dither.yaml); two more random hours held out;
+#   2. a dataset of what the controller measured in both phases, and one of the held-out hours;
 #   3. `calibrate`: the wake model's expansion scale, yaw loss exponent and vane bias;
 #   4. `train --init --prior`: the residual surrogate fine-tuned over the calibrated prior;
 #   5. the held-out hours predicted by each model, then the same unseen winds (other seeds)
@@ -11,12 +13,14 @@
 #
 #   scripts/learn.sh --plant-config config/truth.yaml -o learn [--hours 8] [--eval-seeds "1001 1002"]
 #                    [--steps 300] [--jobs 2] [--campaign DIR]
-# --campaign keeps the recorded hours in DIR (default DIR/campaign) and reuses those already
+# --campaign keeps the random hours in DIR (default DIR/campaign) and reuses those already
 # there: runs of 2, 4, 8 and 16 hours on one DIR share their first hours (a learning curve).
+# The dithered hours depend on what was learned from the first phase; they are redone in
+# DIR/dither.
 set -euo pipefail
 
 usage() {
-    sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'
+    sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'
     exit 2
 }
 
@@ -37,6 +41,7 @@ done
 [[ -n "$plant" && -n "$out" ]] || usage
 [[ -f "$plant" ]] || { echo "learn.sh: no plant configuration $plant" >&2; exit 2; }
 [[ "$hours" =~ ^[1-9][0-9]*$ ]] || { echo "learn.sh: --hours must be a whole number >= 1" >&2; exit 2; }
+random_hours=$(((hours + 1) / 2)) dither_hours=$((hours / 2))
 command -v jq > /dev/null || { echo "learn.sh: needs jq" >&2; exit 2; }
 
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -56,39 +61,71 @@ cd "$root"
 log="$out/log.txt"
 : > "$log"
 
-# An hour of the campaign: seed S drives the plant's wind and noise and the random offsets.
-# An hour already recorded (its summary is written last) is kept.
+# An hour of the campaign: seed S drives the plant's wind and noise and the draws; the
+# remaining arguments are simulate's. An hour already recorded (its summary is written last)
+# is kept.
 campaign_hour() {
     local seed="$1" dir="$2"
+    shift 2
     [[ -f "$dir.json" ]] && return 0
     rm -rf "$dir"
-    "$bin" simulate --config config/campaign.yaml --plant-config "$plant" --minutes 60 \
+    "$bin" simulate "$@" --plant-config "$plant" --minutes 60 \
         --seed "$seed" --exploration-seed "$seed" -o "$dir" --json "$dir.json" >> "$log"
 }
 export -f campaign_hour
 export bin plant log
 
-step "campaign: $hours h of random offsets ($jobs at a time), and two hours held out"
-seeds=$(seq 101 $((100 + hours)))
+step "campaign, phase 1: $random_hours h of random offsets ($jobs at a time), two hours held out"
+seeds=$(seq 101 $((100 + random_hours)))
 held_out="901 902"
-printf '%s\n' $seeds $held_out | xargs -P "$jobs" -I{} bash -c 'campaign_hour {} "'"$campaign"'/s{}"'
+printf '%s\n' $seeds $held_out | xargs -P "$jobs" -I{} bash -c \
+    'campaign_hour {} "'"$campaign"'/s{}" --config config/campaign.yaml'
 recordings=() held=()
 for s in $seeds; do recordings+=("$campaign"/s$s/*.mcap); done
 for s in $held_out; do held+=("$campaign"/s$s/*.mcap); done
-
-step "datasets from the recordings"
-"$bin" dataset from-recordings "${recordings[@]}" --block-minutes 10 -o "$out/data" --force | tee -a "$log"
 "$bin" dataset from-recordings "${held[@]}" --block-minutes 10 -o "$out/held-out" --force >> "$log"
 
+# calibrate DATA OUT: the wake model fitted on DATA, written to OUT/calibrated.yaml (its
+# remaining arguments are calibrate's); fine_tune DATA OUT: the surrogate fine-tuned on DATA over
+# that calibration, in OUT/surrogate with its objective OUT/surrogate.yaml.
+calibrate() {
+    local data="$1" dir="$2"
+    shift 2
+    "$bin" calibrate --data "$data" -o "$dir/calibrated.yaml" "$@" | tee -a "$log"
+}
+fine_tune() {
+    local data="$1" dir="$2"
+    rm -rf "$dir/surrogate"
+    "$bin" train --init models/wakesteer-residual --prior "$dir/calibrated.yaml" --data "$data" \
+        --steps "$steps" --warmup 30 --lr 3e-4 --farm-loss-weight 1 --validate-every 100 \
+        -o "$dir/surrogate" 2>> "$log" | tee -a "$log"
+    printf 'kind: surrogate\nmodel: surrogate\n' > "$dir/surrogate.yaml"
+}
+
+if ((dither_hours > 0)); then
+    step "campaign, phase 2: phase 1 learned, then $dither_hours h steering with it, dithered"
+    mkdir -p "$out/phase1"
+    "$bin" dataset from-recordings "${recordings[@]}" --block-minutes 10 -o "$out/phase1/data" \
+        --force >> "$log"
+    calibrate "$out/phase1/data" "$out/phase1"
+    fine_tune "$out/phase1/data" "$out/phase1"
+    rm -rf "$out/dither"
+    mkdir -p "$out/dither"
+    seeds=$(seq 201 $((200 + dither_hours)))
+    printf '%s\n' $seeds | xargs -P "$jobs" -I{} bash -c 'campaign_hour {} "'"$out"'/dither/s{}" \
+        --config config/dither.yaml --objective "'"$out"'/phase1/surrogate.yaml"'
+    for s in $seeds; do recordings+=("$out"/dither/s$s/*.mcap); done
+fi
+
+step "a dataset of both phases"
+"$bin" dataset from-recordings "${recordings[@]}" --block-minutes 10 -o "$out/data" --force | tee -a "$log"
+
 step "calibrating the wake model"
-"$bin" calibrate --data "$out/data" -o "$out/calibrated.yaml" --json "$out/calibration.json" | tee -a "$log"
+calibrate "$out/data" "$out" --json "$out/calibration.json"
 
 step "fine-tuning the surrogate over the calibrated prior ($steps steps)"
-rm -rf "$out/surrogate" "$out"/loop/surrogate-*.json "$out"/loop/calibrated-*.json
-"$bin" train --init models/wakesteer-residual --prior "$out/calibrated.yaml" --data "$out/data" \
-    --steps "$steps" --warmup 30 --lr 3e-4 --farm-loss-weight 1 --validate-every 100 \
-    -o "$out/surrogate" 2>> "$log" | tee -a "$log"
-printf 'kind: surrogate\nmodel: surrogate\n' > "$out/surrogate.yaml"
+rm -f "$out"/loop/surrogate-*.json "$out"/loop/calibrated-*.json
+fine_tune "$out/data" "$out"
 
 step "predicting the held-out hours"
 # The uncalibrated model is config/controller.yaml's objective, the default.

@@ -318,8 +318,8 @@ pub struct SimulateArgs {
     /// The plant's seed (default: the plant configuration's).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// The random campaign's seed (default: the controller configuration's
-    /// `control.exploration.seed`; needs `kind: random`).
+    /// The campaign's seed for its draws (default: the controller configuration's
+    /// `control.exploration.seed`; needs `kind: random` or `dither`).
     #[arg(long)]
     pub exploration_seed: Option<u64>,
     /// Record the controller's inputs and decisions to MCAP files here (default: none).

@@ -12,7 +12,6 @@ use clap::Parser;
 use args::*;
 use wakesteer::aep::{self, FlowCases};
 use wakesteer::control::config::{NodeConfig, ObjectiveConfig, ObjectiveKind};
-use wakesteer::control::Exploration;
 use wakesteer::dataset;
 use wakesteer::farm::layout::Layout;
 use wakesteer::farm::playgen::{self, Limits, Style, TurbineCount};
@@ -587,8 +586,11 @@ fn simulate(args: SimulateArgs) -> Result<()> {
         plant.seed = seed;
     }
     if let Some(new) = args.exploration_seed {
-        let Some(Exploration::Random { seed, .. }) = &mut node.control.exploration else {
-            bail!("--exploration-seed needs a random campaign (control.exploration kind: random)");
+        let Some(seed) = node.control.exploration.as_mut().and_then(|e| e.seed_mut()) else {
+            bail!(
+                "--exploration-seed needs a campaign with draws \
+                 (control.exploration kind: random or dither)"
+            );
         };
         *seed = new;
     }

@@ -4,7 +4,7 @@
 mod common;
 
 use proptest::prelude::*;
-use wakesteer::control::{ControlConfig, Controller, Exploration, Steering, TableFile};
+use wakesteer::control::{ControlConfig, Controller, Draws, Exploration, Steering, TableFile};
 use wakesteer::io::msgs::{Header, TurbineState, TurbineStates, WindCondition};
 use wakesteer::objective::travel::TravelPenalty;
 use wakesteer::optimise::{GeometricSettings, Optimiser};
@@ -446,16 +446,26 @@ fn same_inputs_same_decisions() {
 /// Decisions of a controller with `exploration`, fed steady aligned wind at 8 m/s before
 /// each one, at the given seconds.
 fn exploring(exploration: Exploration, at: &[i64]) -> Vec<wakesteer::io::msgs::Decision> {
+    let at: Vec<_> = at.iter().map(|&t| (t, 270.0)).collect();
+    exploring_in(Some(exploration), &at)
+}
+
+/// Decisions of a controller with `exploration` (none: steering), fed wind at 8 m/s from
+/// the given direction before each one, at the given seconds.
+fn exploring_in(
+    exploration: Option<Exploration>,
+    at: &[(i64, f64)],
+) -> Vec<wakesteer::io::msgs::Decision> {
     let m = model();
     let config = ControlConfig {
         max_step: 30.0,
-        exploration: Some(exploration),
+        exploration,
         ..Default::default()
     };
     let mut c = controller(&m, config);
     at.iter()
-        .map(|&t| {
-            c.on_wind(t * S, &wind(8.0, 270.0)).unwrap();
+        .map(|&(t, wd)| {
+            c.on_wind(t * S, &wind(8.0, wd)).unwrap();
             c.on_turbines(t * S, &states(&[true, true, true])).unwrap();
             let mut d = c.decide(t * S + S / 2).decision;
             d.compute_seconds = 0.0; // wall-clock time is measured, not decided
@@ -501,10 +511,12 @@ fn a_toggle_steers_in_alternate_blocks_and_says_which() {
 
 #[test]
 fn random_offsets_hold_for_a_dwell_stay_in_bounds_and_repeat_for_a_seed() {
-    let random = |seed| Exploration::Random {
-        seed,
-        dwell_seconds: 60.0,
-        amplitude: 10.0,
+    let random = |seed| {
+        Exploration::Random(Draws {
+            seed,
+            dwell_seconds: 60.0,
+            amplitude: 10.0,
+        })
     };
     let d = exploring(random(3), &[1, 30, 61]);
     assert!(d
@@ -522,11 +534,11 @@ fn random_offsets_hold_for_a_dwell_stay_in_bounds_and_repeat_for_a_seed() {
     assert_eq!(exploring(random(3), &[1, 30, 61]), d);
     assert_ne!(exploring(random(4), &[1])[0].yaw_offset, d[0].yaw_offset);
     let bad = ControlConfig {
-        exploration: Some(Exploration::Random {
+        exploration: Some(Exploration::Random(Draws {
             seed: 1,
             dwell_seconds: 60.0,
             amplitude: 120.0,
-        }),
+        })),
         ..Default::default()
     };
     let e = bad.validate().unwrap_err().to_string();
@@ -534,6 +546,37 @@ fn random_offsets_hold_for_a_dwell_stay_in_bounds_and_repeat_for_a_seed() {
         e.contains("exploration.amplitude") && e.contains("120"),
         "{e}"
     );
+}
+
+#[test]
+fn a_dither_moves_steering_by_its_draws_and_holds_through_the_dwell() {
+    let dither = |seed, amplitude| {
+        Exploration::Dither(Draws {
+            seed,
+            dwell_seconds: 60.0,
+            amplitude,
+        })
+    };
+    // The wind veers 15° within the first dwell: steering re-optimises, a dither holds.
+    let at = [(1, 270.0), (40, 285.0), (41, 285.0), (61, 285.0)];
+    let steer = exploring_in(None, &at);
+    assert_ne!(
+        steer[0].yaw_offset, steer[2].yaw_offset,
+        "steering follows the wind"
+    );
+    let d = exploring_in(Some(dither(3, 4.0)), &at);
+    assert!(d.iter().all(|d| d.optimiser == "dither: anytime"));
+    assert_eq!(d[0].yaw_offset, d[2].yaw_offset, "held through the dwell");
+    assert_ne!(d[2].yaw_offset, d[3].yaw_offset, "a new draw in the next");
+    assert_ne!(d[0].yaw_offset, steer[0].yaw_offset);
+    let moved = d[0].yaw_offset.iter().zip(&steer[0].yaw_offset);
+    assert!(moved.map(|(y, s)| (y - s).abs()).all(|dy| dy <= 4.0 + 1e-9));
+    assert!(d
+        .iter()
+        .flat_map(|d| &d.yaw_offset)
+        .all(|y| y.abs() <= 25.0));
+    assert_eq!(exploring_in(Some(dither(3, 4.0)), &at), d);
+    assert_ne!(exploring_in(Some(dither(4, 4.0)), &at)[0], d[0]);
 }
 
 /// One random input: a wind message, a turbine-states message or a decision, at a time step.

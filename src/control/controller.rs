@@ -209,11 +209,22 @@ pub enum Exploration {
     Toggle { block_seconds: f64 },
     /// Seeded random offsets, each turbine's uniform within ±amplitude (and the bounds), new
     /// every dwell_seconds of sim time and held in between so that the drives settle.
-    Random {
-        seed: u64,
-        dwell_seconds: f64,
-        amplitude: f64,
-    },
+    Random(Draws),
+    /// Steering plus seeded random offsets: at the start of every dwell the optimiser steers
+    /// for the wind of that moment and each turbine's offset is moved by its draw (then kept
+    /// in the bounds); held through the dwell, whatever the wind does, so that the drives
+    /// settle. Data around the operating point, where a steering model is used.
+    Dither(Draws),
+}
+
+/// The seeded draws of a random or dither campaign.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Draws {
+    pub seed: u64,
+    pub dwell_seconds: f64,
+    /// deg: each turbine's draw is uniform within ±amplitude.
+    pub amplitude: f64,
 }
 
 /// What an exploration asks of the decision at one instant.
@@ -223,27 +234,29 @@ enum Mode {
     Steer,
     /// Zero offsets: the off block of a toggle.
     Greedy,
-    /// The random offsets of dwell period `period`.
-    Random {
-        period: u64,
-        seed: u64,
-        amplitude: f64,
-    },
+    /// The random offsets of one dwell period.
+    Random(Draw),
+    /// Steering at the start of one dwell period, moved by its draw.
+    Dither(Draw),
+}
+
+/// One dwell period's draw of a random or dither campaign.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Draw {
+    period: u64,
+    seed: u64,
+    amplitude: f64,
 }
 
 impl Exploration {
     fn validate(&self) -> crate::Result<()> {
-        match *self {
+        match self {
             Exploration::Toggle { block_seconds } => {
-                limits::PERIOD.check("exploration.block_seconds", block_seconds)
+                limits::PERIOD.check("exploration.block_seconds", *block_seconds)
             }
-            Exploration::Random {
-                dwell_seconds,
-                amplitude,
-                ..
-            } => {
-                limits::PERIOD.check("exploration.dwell_seconds", dwell_seconds)?;
-                limits::YAW_RANGE.check("exploration.amplitude", amplitude)
+            Exploration::Random(d) | Exploration::Dither(d) => {
+                limits::PERIOD.check("exploration.dwell_seconds", d.dwell_seconds)?;
+                limits::YAW_RANGE.check("exploration.amplitude", d.amplitude)
             }
         }
     }
@@ -251,18 +264,26 @@ impl Exploration {
     /// The mode at `now` [ns]: a pure function of time, so replay decides the same.
     fn mode(&self, now: i64) -> Mode {
         let period = |seconds: f64| (now as f64 / NS / seconds).floor().max(0.0) as u64;
-        match *self {
-            Exploration::Toggle { block_seconds } if period(block_seconds) % 2 == 1 => Mode::Greedy,
+        let draw = |d: &Draws| Draw {
+            period: period(d.dwell_seconds),
+            seed: d.seed,
+            amplitude: d.amplitude,
+        };
+        match self {
+            Exploration::Toggle { block_seconds } if period(*block_seconds) % 2 == 1 => {
+                Mode::Greedy
+            }
             Exploration::Toggle { .. } => Mode::Steer,
-            Exploration::Random {
-                seed,
-                dwell_seconds,
-                amplitude,
-            } => Mode::Random {
-                period: period(dwell_seconds),
-                seed,
-                amplitude,
-            },
+            Exploration::Random(d) => Mode::Random(draw(d)),
+            Exploration::Dither(d) => Mode::Dither(draw(d)),
+        }
+    }
+
+    /// The seed of a random or dither campaign's draws (none for a toggle).
+    pub fn seed_mut(&mut self) -> Option<&mut u64> {
+        match self {
+            Exploration::Toggle { .. } => None,
+            Exploration::Random(d) | Exploration::Dither(d) => Some(&mut d.seed),
         }
     }
 }
@@ -652,6 +673,8 @@ impl<'m> Controller<'m> {
         Ok(available.clone())
     }
 
+    /// Whether to optimise anew: at the first decision, when the mode or the available turbines
+    /// changed, and when the wind moved (except within a dither's dwell, which holds).
     fn needs_optimising(
         &self,
         now: i64,
@@ -666,7 +689,8 @@ impl<'m> Controller<'m> {
         if prev.available != available || prev.mode != mode {
             return true;
         }
-        ((now - prev.at) as f64 / NS >= c.min_dwell)
+        !matches!(mode, Mode::Dither(_))
+            && ((now - prev.at) as f64 / NS >= c.min_dwell)
             && (angle_diff(prev.wind.wd, wind.wd).abs() > c.reoptimise_direction
                 || (prev.wind.ws - wind.ws).abs() > c.reoptimise_speed
                 || (prev.wind.ti - wind.ti).abs() > c.reoptimise_ti)
@@ -802,54 +826,20 @@ impl<'m> Controller<'m> {
         let factor = c.ramp.factor(wind.ws);
         let mode = c.exploration.map_or(Mode::Steer, |e| e.mode(now));
         if self.needs_optimising(now, wind, available, mode) {
-            let raw = match (&c.optimiser, mode) {
+            let bounds = (c.yaw_min, c.yaw_max);
+            let raw = match mode {
                 _ if factor == 0.0 => vec![0.0; n],
-                (_, Mode::Greedy) => vec![0.0; n],
-                (
-                    _,
-                    Mode::Random {
-                        period,
-                        seed,
-                        amplitude,
-                    },
-                ) => random_offsets(seed, period, amplitude, (c.yaw_min, c.yaw_max), available),
-                (Steering::Table(_), Mode::Steer) => {
-                    let table = self.table.as_ref().ok_or("no yaw table loaded")?;
-                    let offsets = table.offsets(wind.wd, wind.ws);
-                    (0..n)
-                        .map(|i| if available[i] { offsets[i] } else { 0.0 })
+                Mode::Greedy => vec![0.0; n],
+                Mode::Random(d) => d.offsets(bounds, available),
+                Mode::Steer => self.optimum(model, wind, available, factor, &mut evaluations)?,
+                Mode::Dither(d) => {
+                    let optimum = self.optimum(model, wind, available, factor, &mut evaluations)?;
+                    let draw = d.offsets((-d.amplitude, d.amplitude), available);
+                    optimum
+                        .iter()
+                        .zip(draw)
+                        .map(|(y, dy)| (y + dy).clamp(bounds.0, bounds.1))
                         .collect()
-                }
-                (Steering::Search(optimiser), Mode::Steer) => {
-                    // The optimiser's offsets are ramped by `factor` before they are commanded,
-                    // so the travel it asks for is `factor` times its own.
-                    let from: Vec<f64> = self.commanded.iter().map(|y| y / factor).collect();
-                    let travel = c.travel_penalty.map(|p| Travel {
-                        from: &from,
-                        watts_per_degree: p.watts_per_degree() * factor,
-                    });
-                    let warm: Vec<f64> = self
-                        .optimised
-                        .as_ref()
-                        .map_or(vec![0.0; n], |o| o.raw.clone());
-                    let budget = Budget {
-                        evaluations: Some(c.budget_evaluations),
-                        seconds: c.budget_seconds,
-                    };
-                    let r = optimise_farm(
-                        model,
-                        &self.xy,
-                        available,
-                        *wind,
-                        (c.yaw_min, c.yaw_max),
-                        optimiser,
-                        budget,
-                        Some(&warm),
-                        travel,
-                    )
-                    .map_err(|e| format!("optimiser failed: {e}"))?;
-                    evaluations = r.outcome.evaluations;
-                    r.yaw
                 }
             };
             self.optimised = Some(Optimised {
@@ -874,7 +864,8 @@ impl<'m> Controller<'m> {
             (None, _) => name.to_owned(),
             (Some(_), Mode::Steer) => format!("toggle on: {name}"),
             (Some(_), Mode::Greedy) => "toggle off".to_owned(),
-            (Some(_), Mode::Random { .. }) => "random".to_owned(),
+            (Some(_), Mode::Random(_)) => "random".to_owned(),
+            (Some(_), Mode::Dither(_)) => format!("dither: {name}"),
         };
         Ok(Steered {
             yaw,
@@ -883,6 +874,60 @@ impl<'m> Controller<'m> {
             objective: model.name().to_owned(),
             optimiser,
         })
+    }
+
+    /// The steering offsets for `wind`: the yaw table's, or the search's (adding its
+    /// evaluations to `evaluations`), before the ramp `factor` is applied.
+    fn optimum(
+        &self,
+        model: &dyn FarmModel,
+        wind: &WindCondition,
+        available: &[bool],
+        factor: f64,
+        evaluations: &mut u64,
+    ) -> Result<Vec<f64>, String> {
+        let c = &self.config;
+        let n = self.ids.len();
+        match &c.optimiser {
+            Steering::Table(_) => {
+                let table = self.table.as_ref().ok_or("no yaw table loaded")?;
+                let offsets = table.offsets(wind.wd, wind.ws);
+                Ok((0..n)
+                    .map(|i| if available[i] { offsets[i] } else { 0.0 })
+                    .collect())
+            }
+            Steering::Search(optimiser) => {
+                // The optimiser's offsets are ramped by `factor` before they are commanded,
+                // so the travel it asks for is `factor` times its own.
+                let from: Vec<f64> = self.commanded.iter().map(|y| y / factor).collect();
+                let travel = c.travel_penalty.map(|p| Travel {
+                    from: &from,
+                    watts_per_degree: p.watts_per_degree() * factor,
+                });
+                let warm: Vec<f64> = self
+                    .optimised
+                    .as_ref()
+                    .map_or(vec![0.0; n], |o| o.raw.clone());
+                let budget = Budget {
+                    evaluations: Some(c.budget_evaluations),
+                    seconds: c.budget_seconds,
+                };
+                let r = optimise_farm(
+                    model,
+                    &self.xy,
+                    available,
+                    *wind,
+                    (c.yaw_min, c.yaw_max),
+                    optimiser,
+                    budget,
+                    Some(&warm),
+                    travel,
+                )
+                .map_err(|e| format!("optimiser failed: {e}"))?;
+                *evaluations += r.outcome.evaluations;
+                Ok(r.yaw)
+            }
+        }
     }
 
     /// Per-turbine power at `yaw` and the zero-yaw farm power, by the objective `model`, over
@@ -963,31 +1008,29 @@ struct Steered {
     optimiser: String,
 }
 
-/// Each available turbine's offset for dwell period `period` of a random exploration:
-/// uniform within ±`amplitude` and `bounds`, from a stream of its own per period, so that
-/// the offsets depend on the seed and the time alone.
-fn random_offsets(
-    seed: u64,
-    period: u64,
-    amplitude: f64,
-    bounds: (f64, f64),
-    available: &[bool],
-) -> Vec<f64> {
-    use rand::{Rng, SeedableRng};
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    rng.set_stream(period);
-    let (lo, hi) = ((-amplitude).max(bounds.0), amplitude.min(bounds.1));
-    available
-        .iter()
-        .map(|&a| {
-            let y = rng.gen_range(lo..=hi);
-            if a {
-                y
-            } else {
-                0.0
-            }
-        })
-        .collect()
+impl Draw {
+    /// Each available turbine's draw, uniform within ±amplitude and `bounds`, from a stream
+    /// of its own per period, so that it depends on the seed and the time alone.
+    fn offsets(&self, bounds: (f64, f64), available: &[bool]) -> Vec<f64> {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(self.seed);
+        rng.set_stream(self.period);
+        let (lo, hi) = (
+            (-self.amplitude).max(bounds.0),
+            self.amplitude.min(bounds.1),
+        );
+        available
+            .iter()
+            .map(|&a| {
+                let y = rng.gen_range(lo..=hi);
+                if a {
+                    y
+                } else {
+                    0.0
+                }
+            })
+            .collect()
+    }
 }
 
 /// The filtered wind and the direction's spread over the spread window [deg].

@@ -10,6 +10,6 @@ pub mod replay;
 pub mod session;
 
 pub use controller::{
-    ControlConfig, Controller, Counters, Exploration, Hysteresis, Output, Rejected, SpeedRamp,
-    Steering, TableFile,
+    ControlConfig, Controller, Counters, Draws, Exploration, Hysteresis, Output, Rejected,
+    SpeedRamp, Steering, TableFile,
 };

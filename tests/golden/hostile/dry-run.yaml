@@ -317,3 +317,15 @@
   files: {<<: *farm, c.yaml: "layout: row.yaml\ncontrol: {exploration: {kind: random, dwell_seconds: 600, amplitude: 10}}\n"}
   args: [dry-run, --config, c.yaml, --wind, w.csv]
   refuse: ['seed']
+- name: a random campaign with a stray key
+  files: {<<: *farm, c.yaml: "layout: row.yaml\ncontrol: {exploration: {kind: random, seed: 1, dwell_seconds: 600, amplitude: 10, hold: 5}}\n"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['hold']
+- name: a dither held for a negative dwell
+  files: {<<: *farm, c.yaml: "layout: row.yaml\ncontrol: {exploration: {kind: dither, seed: 1, dwell_seconds: -600, amplitude: 8}}\n"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['exploration.dwell_seconds', '-600']
+- name: a dither of infinite amplitude
+  files: {<<: *farm, c.yaml: "layout: row.yaml\ncontrol: {exploration: {kind: dither, seed: 1, dwell_seconds: 600, amplitude: .inf}}\n"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['exploration.amplitude', 'inf']

@@ -124,9 +124,9 @@
 - name: predict the held-out windows
   args: [predict, --data, '{fixture:operation}', --all]
   answer: 'farm RMSE'
-- name: simulate with an exploration seed and no random campaign
+- name: simulate with an exploration seed and no campaign with draws
   args: [simulate, --config, '{root}/config/controller.yaml', --plant-config, '{root}/config/plant.yaml', --minutes, '1', --exploration-seed, '3']
-  refuse: ['--exploration-seed', 'random campaign']
+  refuse: ['--exploration-seed', 'random or dither']
 - name: simulate with an objective and the oracle
   files: {o.yaml: "kind: wake_model\n"}
   args: [simulate, --config, '{root}/config/controller.yaml', --plant-config, '{root}/config/plant.yaml', --minutes, '1', --objective, o.yaml, --oracle]
