@@ -40,7 +40,11 @@ while [[ $# -gt 0 ]]; do
 done
 [[ -n "$plant" && -n "$out" ]] || usage
 [[ -f "$plant" ]] || { echo "learn.sh: no plant configuration $plant" >&2; exit 2; }
-[[ "$hours" =~ ^[1-9][0-9]*$ ]] || { echo "learn.sh: --hours must be a whole number >= 1" >&2; exit 2; }
+# Each phase's ten-minute blocks must fill a training, a validation and a test split (8/1/1).
+[[ "$hours" =~ ^[0-9]+$ ]] && ((hours >= 4)) || {
+    echo "learn.sh: --hours must be a whole number >= 4 (two hours a phase)" >&2
+    exit 2
+}
 random_hours=$(((hours + 1) / 2)) dither_hours=$((hours / 2))
 command -v jq > /dev/null || { echo "learn.sh: needs jq" >&2; exit 2; }
 

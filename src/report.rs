@@ -238,20 +238,27 @@ pub fn operation_dataset(output: &Path, b: &crate::dataset::operation::Built) ->
 /// `calibrate`'s summary.
 pub fn calibration(f: &crate::calibrate::Fit) -> String {
     let c = &f.calibration;
+    let held_out = if f.test_after.windows == 0 {
+        "no held-out windows: the dataset's test split is empty".to_owned()
+    } else {
+        format!(
+            "held-out windows ({}): farm RMSE {:.2} % uncalibrated -> {:.2} % calibrated \
+             (turbine RMSE {:.2} -> {:.2} % of rated)",
+            f.test_after.windows,
+            f.test_before.farm_rmse_pct,
+            f.test_after.farm_rmse_pct,
+            f.test_before.turbine_rmse_pct,
+            f.test_after.turbine_rmse_pct,
+        )
+    };
     format!(
-        "fitted on {} windows ({} evaluations): turbulence {}, expansion_scale {:.3}, yaw_loss_exponent {:.2}, direction_bias {:+.2} deg\n\
-         held-out windows ({}): farm RMSE {:.2} % uncalibrated -> {:.2} % calibrated (turbine RMSE {:.2} -> {:.2} % of rated)\n",
+        "fitted on {} windows ({} evaluations): turbulence {}, expansion_scale {:.3}, yaw_loss_exponent {:.2}, direction_bias {:+.2} deg\n{held_out}\n",
         f.train_after.windows,
         f.evaluations,
         f.turbulence.as_str(),
         c.expansion_scale,
         c.yaw_loss_exponent,
         c.direction_bias,
-        f.test_after.windows,
-        f.test_before.farm_rmse_pct,
-        f.test_after.farm_rmse_pct,
-        f.test_before.turbine_rmse_pct,
-        f.test_after.turbine_rmse_pct,
     )
 }
 
@@ -263,13 +270,19 @@ pub fn calibration_yaml(
     let body = serde_norway::to_string(&f.objective())
         .map_err(|e| crate::Error::invalid("objective", e.to_string()))?;
     let data: Vec<String> = data.iter().map(|d| d.display().to_string()).collect();
+    let held_out = if f.test_after.windows == 0 {
+        "no held-out windows".to_owned()
+    } else {
+        format!(
+            "held-out farm RMSE {:.2} % -> {:.2} %",
+            f.test_before.farm_rmse_pct, f.test_after.farm_rmse_pct
+        )
+    };
     Ok(format!(
-        "# wakesteer calibrate on {}: {} training windows; held-out farm RMSE {:.2} % -> {:.2} %.\n\
+        "# wakesteer calibrate on {}: {} training windows; {held_out}.\n\
          # An `objective:` section of controller.yaml (or `--objective` of simulate and demo).\n{body}",
         data.join(", "),
         f.train_after.windows,
-        f.test_before.farm_rmse_pct,
-        f.test_after.farm_rmse_pct,
     ))
 }
 
