@@ -14,7 +14,7 @@
 #   scripts/learn.sh --plant-config config/truth.yaml -o learn [--hours 8] [--eval-seeds "1001 1002"]
 #                    [--steps 300] [--jobs 2] [--campaign DIR]
 # --campaign keeps the random hours in DIR (default DIR/campaign) and reuses those already
-# there: runs of 2, 4, 8 and 16 hours on one DIR share their first hours (a learning curve).
+# there: runs of 4, 8, 12 and 16 hours on one DIR share their first hours (a learning curve).
 # The dithered hours depend on what was learned from the first phase; they are redone in
 # DIR/dither.
 set -euo pipefail
@@ -79,19 +79,15 @@ campaign_hour() {
 export -f campaign_hour
 export bin plant log
 
-step "campaign, phase 1: $random_hours h of random offsets ($jobs at a time), two hours held out"
-seeds=$(seq 101 $((100 + random_hours)))
-held_out="901 902"
-printf '%s\n' $seeds $held_out | xargs -P "$jobs" -I{} bash -c \
-    'campaign_hour {} "'"$campaign"'/s{}" --config config/campaign.yaml'
-recordings=() held=()
-for s in $seeds; do recordings+=("$campaign"/s$s/*.mcap); done
-for s in $held_out; do held+=("$campaign"/s$s/*.mcap); done
-"$bin" dataset from-recordings "${held[@]}" --block-minutes 10 -o "$out/held-out" --force >> "$log"
-
+# dataset DIR REC...: the recordings' 60-s windows in 10-minute blocks, written to DIR;
 # calibrate DATA OUT: the wake model fitted on DATA, written to OUT/calibrated.yaml (its
 # remaining arguments are calibrate's); fine_tune DATA OUT: the surrogate fine-tuned on DATA over
 # that calibration, in OUT/surrogate with its objective OUT/surrogate.yaml.
+dataset() {
+    local dir="$1"
+    shift
+    "$bin" dataset from-recordings "$@" --block-minutes 10 -o "$dir" --force
+}
 calibrate() {
     local data="$1" dir="$2"
     shift 2
@@ -106,23 +102,30 @@ fine_tune() {
     printf 'kind: surrogate\nmodel: surrogate\n' > "$dir/surrogate.yaml"
 }
 
-if ((dither_hours > 0)); then
-    step "campaign, phase 2: phase 1 learned, then $dither_hours h steering with it, dithered"
-    mkdir -p "$out/phase1"
-    "$bin" dataset from-recordings "${recordings[@]}" --block-minutes 10 -o "$out/phase1/data" \
-        --force >> "$log"
-    calibrate "$out/phase1/data" "$out/phase1"
-    fine_tune "$out/phase1/data" "$out/phase1"
-    rm -rf "$out/dither"
-    mkdir -p "$out/dither"
-    seeds=$(seq 201 $((200 + dither_hours)))
-    printf '%s\n' $seeds | xargs -P "$jobs" -I{} bash -c 'campaign_hour {} "'"$out"'/dither/s{}" \
-        --config config/dither.yaml --objective "'"$out"'/phase1/surrogate.yaml"'
-    for s in $seeds; do recordings+=("$out"/dither/s$s/*.mcap); done
-fi
+step "campaign, phase 1: $random_hours h of random offsets ($jobs at a time), two hours held out"
+seeds=$(seq 101 $((100 + random_hours)))
+held_out="901 902"
+printf '%s\n' $seeds $held_out | xargs -P "$jobs" -I{} bash -c \
+    'campaign_hour {} "'"$campaign"'/s{}" --config config/campaign.yaml'
+recordings=() held=()
+for s in $seeds; do recordings+=("$campaign"/s$s/*.mcap); done
+for s in $held_out; do held+=("$campaign"/s$s/*.mcap); done
+dataset "$out/held-out" "${held[@]}" >> "$log"
+
+step "campaign, phase 2: phase 1 learned, then $dither_hours h steering with it, dithered"
+mkdir -p "$out/phase1"
+dataset "$out/phase1/data" "${recordings[@]}" >> "$log"
+calibrate "$out/phase1/data" "$out/phase1"
+fine_tune "$out/phase1/data" "$out/phase1"
+rm -rf "$out/dither"
+mkdir -p "$out/dither"
+seeds=$(seq 201 $((200 + dither_hours)))
+printf '%s\n' $seeds | xargs -P "$jobs" -I{} bash -c 'campaign_hour {} "'"$out"'/dither/s{}" \
+    --config config/dither.yaml --objective "'"$out"'/phase1/surrogate.yaml"'
+for s in $seeds; do recordings+=("$out"/dither/s$s/*.mcap); done
 
 step "a dataset of both phases"
-"$bin" dataset from-recordings "${recordings[@]}" --block-minutes 10 -o "$out/data" --force | tee -a "$log"
+dataset "$out/data" "${recordings[@]}" | tee -a "$log"
 
 step "calibrating the wake model"
 calibrate "$out/data" "$out" --json "$out/calibration.json"
