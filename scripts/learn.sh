@@ -2,7 +2,8 @@
 # Learning the farm from its own operation, end to end (docs/learning.md):
 #   1. a campaign on the plant, an hour per seed, recorded, in two phases: half the hours of
 #      random offsets (config/campaign.yaml), learned from (steps 2-4), then the rest steering
-#      with that surrogate, dithered (config/dither.yaml); two more random hours held out;
+#      with that surrogate, dithered (config/dither.yaml); eight more random hours held out
+#      (seeds 901-908, about 230 windows: fewer rank the models by chance);
 #   2. a dataset of what the controller measured in both phases, and one of the held-out hours;
 #   3. `calibrate`: the wake model's expansion scale, yaw loss exponent and vane bias;
 #   4. `train --init --prior`: the residual surrogate fine-tuned over the calibrated prior;
@@ -12,7 +13,7 @@
 # It writes DIR/summary.json and prints progress.
 #
 #   scripts/learn.sh --plant-config config/truth.yaml -o learn [--hours 8] [--eval-seeds "1001 1002"]
-#                    [--steps 300] [--jobs 2] [--campaign DIR]
+#                    [--steps 3000] [--jobs 2] [--campaign DIR]
 # --campaign keeps the random hours in DIR (default DIR/campaign) and reuses those already
 # there: runs of 4, 8, 12 and 16 hours on one DIR share their first hours (a learning curve).
 # The dithered hours depend on what was learned from the first phase; they are redone in
@@ -24,7 +25,7 @@ usage() {
     exit 2
 }
 
-plant="" out="" hours=8 eval_seeds="1001 1002" steps=300 jobs=2 campaign=
+plant="" out="" hours=8 eval_seeds="1001 1002" steps=3000 jobs=2 campaign=
 while [[ $# -gt 0 ]]; do
     case "$1" in
         --plant-config) plant="$2"; shift 2 ;;
@@ -97,14 +98,14 @@ fine_tune() {
     local data="$1" dir="$2"
     rm -rf "$dir/surrogate"
     "$bin" train --init models/wakesteer-residual --prior "$dir/calibrated.yaml" --data "$data" \
-        --steps "$steps" --warmup 30 --lr 3e-4 --farm-loss-weight 1 --validate-every 100 \
+        --steps "$steps" --warmup 30 --lr 1e-3 --farm-loss-weight 2 --validate-every 500 \
         -o "$dir/surrogate" 2>> "$log" | tee -a "$log"
     printf 'kind: surrogate\nmodel: surrogate\n' > "$dir/surrogate.yaml"
 }
 
-step "campaign, phase 1: $random_hours h of random offsets ($jobs at a time), two hours held out"
+step "campaign, phase 1: $random_hours h of random offsets ($jobs at a time), eight hours held out"
 seeds=$(seq 101 $((100 + random_hours)))
-held_out="901 902"
+held_out=$(seq 901 908)
 printf '%s\n' $seeds $held_out | xargs -P "$jobs" -I{} bash -c \
     'campaign_hour {} "'"$campaign"'/s{}" --config config/campaign.yaml'
 recordings=() held=()
