@@ -105,3 +105,11 @@ recording:
   dir: recordings         # MCAP output directory (relative to the working directory)
   rotate_megabytes: 256   # start a new file past this size
   rotate_minutes: 60.0    # or past this much log time
+
+# DDS Security (docs/ros.md), off when null. On: {keystore: keys, enclave: null, strategy: enforce}
+# keystore: a `wakesteer keystore create` folder, relative to this file; enclave: null for the
+# node's own, /wakesteer/controller; strategy: enforce (refuse to start without valid keys) or
+# permissive (run unsecured, with a warning, when the enclave's files are missing).
+# ROS_SECURITY_ENABLE=true turns it on; ROS_SECURITY_KEYSTORE, _ENCLAVE_OVERRIDE and _STRATEGY
+# override these keys.
+security: null

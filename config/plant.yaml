@@ -63,3 +63,6 @@ wait_for_controller: 30.0 # wall s to hold sim time at 0 until a controller's se
 # controller's, a whole number of publish periods) hold sim time until the setpoints of that
 # instant arrive, or count an overrun after timeout wall s. null: free-running at `speed`.
 lockstep: {control_period: 10.0, timeout: 10.0}
+
+# DDS Security of the plant node, as controller.yaml's (its own enclave: /wakesteer/plant).
+security: null

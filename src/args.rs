@@ -25,8 +25,12 @@ pub const DEFAULT_LOG: &str =
     "warn,wakesteer=info,rustdds=error,rustdds::network::udp_listener=off,ros2_client::distributions=error";
 
 /// The closed-loop commands print their summary and nothing else unless something is wrong.
+/// With DDS Security, rustdds logs an error for each message to a matched peer whose crypto
+/// tokens have not arrived yet (a race of the handshake, a dozen at the start); the summary
+/// counts what really fails (overruns, fallbacks, invalid messages).
 pub const QUIET_LOG: &str =
-    "warn,rustdds=error,rustdds::network::udp_listener=off,ros2_client::distributions=error";
+    "warn,rustdds=error,rustdds::network::udp_listener=off,ros2_client::distributions=error,\
+     rustdds::security::security_plugins=off,rustdds::rtps::writer=off,rustdds::rtps::reader=off";
 
 impl Command {
     /// The log filter when none is given.
@@ -109,6 +113,35 @@ pub enum Command {
     Calibrate(CalibrateArgs),
     /// How well an objective predicts the held-out (test) windows of operation datasets.
     Predict(PredictArgs),
+    /// Make SROS2 keystores and enclaves for DDS Security (docs/ros.md).
+    #[command(subcommand)]
+    Keystore(KeystoreCommand),
+}
+
+#[derive(Subcommand)]
+pub enum KeystoreCommand {
+    /// Make a keystore in a new (or empty) folder: its CA, which issues identities and signs
+    /// permissions, and the domain governance (everything encrypted, no unauthenticated
+    /// participants).
+    Create { dir: PathBuf },
+    /// Make (or replace) an enclave in a keystore: its key, its identity and the permissions
+    /// it is granted. wakesteer's own (/wakesteer/controller, /wakesteer/plant) are granted
+    /// their node's default topics; any other enclave only the topics named.
+    Enclave {
+        dir: PathBuf,
+        /// The enclave, e.g. /wakesteer/controller.
+        name: String,
+        /// A topic the enclave may publish (ROS 2 name; repeat for more). Replaces an own
+        /// enclave's topics.
+        #[arg(long)]
+        publish: Vec<String>,
+        /// A topic the enclave may subscribe to (repeat for more).
+        #[arg(long)]
+        subscribe: Vec<String>,
+        /// A node in the enclave whose parameter services it may serve (repeat for more).
+        #[arg(long)]
+        node: Vec<String>,
+    },
 }
 
 #[derive(Args)]
@@ -305,6 +338,10 @@ pub struct DemoArgs {
     /// controller as configured and its twin (robust if it is deterministic, and the reverse).
     #[arg(long, value_parser = parse_seeds)]
     pub seeds: Option<Seeds>,
+    /// Run both nodes with DDS Security, from a throw-away keystore (its CA and enclaves
+    /// made for this run, removed after it).
+    #[arg(long, conflicts_with = "seeds")]
+    pub secure: bool,
 }
 
 /// The seeds `--seeds` names, in order.

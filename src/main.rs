@@ -76,6 +76,7 @@ fn run(command: Command) -> Result<()> {
         Command::Evaluate(args) => evaluate(args),
         Command::Calibrate(args) => calibrate(args),
         Command::Predict(args) => predict(args),
+        Command::Keystore(command) => keystore(command),
         Command::Dataset(DatasetCommand::Verify { dir }) => {
             let m =
                 dataset::verify(&dir).with_context(|| format!("verifying {}", dir.display()))?;
@@ -576,6 +577,17 @@ fn demo(args: DemoArgs) -> Result<()> {
     {
         std::env::set_var("ROS_LOCALHOST_ONLY", "1");
     }
+    // Held until the run ends: dropping it removes the keys.
+    let _keystore = if args.secure {
+        Some(wakesteer::ros::keystore::Throwaway::secure(
+            &mut node.security,
+            &node.topics,
+            &mut plant.security,
+            &plant.topics,
+        )?)
+    } else {
+        None
+    };
     let r = runtime()?.block_on(wakesteer::ros::run_demo(node, plant))?;
     closed_loop_outputs(&r, &args.run, Some(dir.join("demo.png")))
 }
@@ -755,6 +767,28 @@ fn calibrate(args: CalibrateArgs) -> Result<()> {
     print!("{}", report::calibration(&f));
     println!("objective {}", args.output.display());
     write_json(&args.json, &f)
+}
+
+fn keystore(command: KeystoreCommand) -> Result<()> {
+    use wakesteer::ros::keystore::{Keystore, Policy};
+    match command {
+        KeystoreCommand::Create { dir } => {
+            Keystore::create(&dir)?;
+            println!("keystore {}", dir.display());
+        }
+        KeystoreCommand::Enclave {
+            dir,
+            name,
+            publish,
+            subscribe,
+            node,
+        } => {
+            let policy = Policy::for_enclave(&name, publish, subscribe, node)?;
+            let enclave = Keystore::open(&dir)?.create_enclave(&name, &policy)?;
+            println!("{}", report::enclave(&name, &policy, &enclave));
+        }
+    }
+    Ok(())
 }
 
 fn predict(args: PredictArgs) -> Result<()> {

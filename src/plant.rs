@@ -13,7 +13,7 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use crate::calibrate::Calibration;
-use crate::control::config::{ObjectiveConfig, ObjectiveKind, Topics};
+use crate::control::config::{ObjectiveConfig, ObjectiveKind, Security, Topics};
 use crate::error::{read_yaml, Error, Result};
 use crate::farm::layout::Layout;
 use crate::io::msgs::{self, Header, Time};
@@ -60,6 +60,9 @@ pub struct PlantConfig {
     /// Hold sim time at each control instant until the controller's decision for it has
     /// arrived (null: sim time runs at `speed` whatever the controller does).
     pub lockstep: Option<Lockstep>,
+    /// DDS Security of the plant node (null: off unless `ROS_SECURITY_ENABLE=true`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub security: Option<Security>,
 }
 
 /// Lockstep with a controller in sim time: at every multiple of `control_period` the plant
@@ -217,6 +220,7 @@ impl Default for PlantConfig {
             speed: 60.0,
             wait_for_controller: 30.0,
             lockstep: Some(Lockstep::default()),
+            security: None,
         }
     }
 }
@@ -247,6 +251,9 @@ impl PlantConfig {
         if let WindSource::Csv { path: csv } = &mut config.wind {
             *csv = dir.join(&*csv);
         }
+        if let Some(s) = &mut config.security {
+            s.keystore = dir.join(&s.keystore);
+        }
         config.validate().map_err(|e| e.within(path.display()))?;
         Ok(config)
     }
@@ -263,6 +270,9 @@ impl PlantConfig {
         limits::SIM_SECONDS.check("duration", self.duration)?;
         limits::SIM_SPEED.check("speed", self.speed)?;
         self.topics.validate()?;
+        if let Some(s) = &self.security {
+            s.validate()?;
+        }
         if !(self.deadband.is_finite() && self.deadband >= 0.0) {
             return Err(Error::invalid("deadband", "must be ≥ 0"));
         }

@@ -286,6 +286,23 @@ pub fn calibration_yaml(
     ))
 }
 
+/// `keystore enclave`'s lines: where, and what it may do.
+pub fn enclave(name: &str, policy: &crate::ros::keystore::Policy, dir: &Path) -> String {
+    let list = |v: &[String]| {
+        if v.is_empty() {
+            "nothing".to_owned()
+        } else {
+            v.join(", ")
+        }
+    };
+    format!(
+        "enclave {name} in {}\npublishes {}\nsubscribes to {}",
+        dir.display(),
+        list(&policy.publish),
+        list(&policy.subscribe)
+    )
+}
+
 /// `predict`'s line.
 pub fn prediction(s: &crate::calibrate::Score) -> String {
     format!(

@@ -1,7 +1,7 @@
 //! The closed loop over DDS: `wakesteer demo` runs the plant and the controller on loopback in
 //! lockstep sim time; steering must make more energy than the greedy run in aligned wind, the
-//! controller's recording must replay byte for byte, and two runs (and the offline loop) must
-//! agree exactly.
+//! controller's recording must replay byte for byte, and two runs (one of them with DDS
+//! Security) and the offline loop must agree exactly.
 
 mod common;
 
@@ -11,13 +11,14 @@ use std::process::Command;
 use wakesteer::control::replay::Recording;
 
 /// Runs `wakesteer demo` for 4 sim-minutes on the test's configurations in a DDS domain of
-/// its own, on loopback only; returns its JSON summary.
-fn demo(dir: &Path, domain: u32) -> serde_json::Value {
+/// its own, on loopback only, with the `extra` arguments; returns its JSON summary.
+fn demo(dir: &Path, domain: u32, extra: &[&str]) -> serde_json::Value {
     std::fs::create_dir_all(dir).unwrap();
     let summary = dir.join("summary.json");
     let out = Command::new(env!("CARGO_BIN_EXE_wakesteer"))
         .args(["demo", "--minutes", "4", "--speed", "20"])
         .args(["--config", CONTROLLER, "--plant-config", PLANT])
+        .args(extra)
         .arg("-o")
         .arg(dir)
         .arg("--json")
@@ -37,7 +38,7 @@ const PLANT: &str = "tests/closed_loop/plant.yaml";
 #[test]
 fn steering_beats_greedy_in_aligned_wind_and_the_recording_replays() {
     let dir = std::env::temp_dir().join(format!("wakesteer-loop-{}", std::process::id()));
-    let s = demo(&dir, 101 + std::process::id() % 100);
+    let s = demo(&dir, 101 + std::process::id() % 100, &[]);
     assert!(s["sim_seconds"].as_f64().unwrap() >= 239.0, "{s}");
     assert!(s["decisions"].as_u64().unwrap() >= 10, "{s}");
     assert_eq!(s["fallbacks"].as_u64(), Some(0), "{s}");
@@ -57,15 +58,16 @@ fn steering_beats_greedy_in_aligned_wind_and_the_recording_replays() {
     std::fs::remove_dir_all(dir).unwrap();
 }
 
-/// Lockstep: a second demo with the same seed, and the offline loop, give the same energies,
-/// decisions and fallbacks, however the machine's load delays DDS or the optimiser.
+/// Lockstep: a second demo with the same seed, secured (authenticated, access-controlled and
+/// encrypted DDS, with the slower discovery that brings), and the offline loop give the same
+/// energies, decisions and fallbacks, however the machine's load delays DDS or the optimiser.
 #[test]
-fn the_demo_is_the_same_whatever_the_machine_and_equals_the_offline_loop() {
+fn the_demo_is_the_same_whatever_the_machine_or_security_and_equals_the_offline_loop() {
     let base = std::env::temp_dir().join(format!("wakesteer-lockstep-{}", std::process::id()));
     let domain = 201 + std::process::id() % 30;
     let (a, b) = (
-        demo(&base.join("a"), domain),
-        demo(&base.join("b"), domain + 1),
+        demo(&base.join("a"), domain, &[]),
+        demo(&base.join("b"), domain + 1, &["--secure"]),
     );
     // Through the same JSON text as the demo's (serde_json parses floats to within an ulp).
     let offline_json = base.join("offline.json");
@@ -93,6 +95,10 @@ fn the_demo_is_the_same_whatever_the_machine_and_equals_the_offline_loop() {
         assert_eq!(a[key], b[key], "{key}: {a}\n{b}");
         assert_eq!(a[key], offline[key], "{key}: {a}\n{offline}");
     }
+    // The secured node's recording replays byte for byte, as the unsecured one's does.
+    let files = b["recordings"].as_array().unwrap().iter();
+    let report = common::replay_unscored(files.map(|f| f.as_str().unwrap()));
+    assert!(report.decisions >= 10 && report.reproduced(), "{report:?}");
     std::fs::remove_dir_all(base).unwrap();
 }
 

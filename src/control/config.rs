@@ -46,6 +46,46 @@ pub struct NodeConfig {
     /// Recorded with the configuration; seeds the randomised optimisers.
     pub seed: u64,
     pub recording: RecordingConfig,
+    /// DDS Security (null: off unless `ROS_SECURITY_ENABLE=true`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub security: Option<Security>,
+}
+
+/// DDS Security as SROS2 sets it up: the node's participant proves its identity with its
+/// enclave's certificate and keeps to the permissions the keystore's CA signed for it.
+/// `ROS_SECURITY_ENABLE=true` turns it on without this section; `ROS_SECURITY_KEYSTORE`,
+/// `ROS_SECURITY_ENCLAVE_OVERRIDE` and `ROS_SECURITY_STRATEGY` override its keys.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Security {
+    /// The keystore folder (`wakesteer keystore create`), relative to this file.
+    pub keystore: PathBuf,
+    /// The enclave (null: the node's own, `/wakesteer/controller` or `/wakesteer/plant`).
+    #[serde(default)]
+    pub enclave: Option<String>,
+    #[serde(default)]
+    pub strategy: Strategy,
+}
+
+impl Security {
+    pub fn validate(&self) -> Result<()> {
+        if let Some(e) = &self.enclave {
+            check_topic_name(e)
+                .map_err(|reason| Error::invalid("security.enclave", format!("{e:?} {reason}")))?;
+        }
+        Ok(())
+    }
+}
+
+/// What a node does when its enclave's files are missing.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Strategy {
+    /// Refuse to start, naming the missing file.
+    #[default]
+    Enforce,
+    /// Run unsecured, with a warning (ROS 2's `Permissive`).
+    Permissive,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -124,6 +164,7 @@ impl Default for NodeConfig {
             control: ControlConfig::default(),
             seed: 1,
             recording: RecordingConfig::default(),
+            security: None,
         }
     }
 }
@@ -159,9 +200,9 @@ impl Topics {
     }
 }
 
-/// ROS 2's rules for a fully qualified topic name: `/`-separated tokens of letters, digits and
-/// underscores, none empty or starting with a digit.
-fn check_topic_name(name: &str) -> std::result::Result<(), &'static str> {
+/// ROS 2's rules for a fully qualified topic name (and an enclave's): `/`-separated tokens of
+/// letters, digits and underscores, none empty or starting with a digit.
+pub(crate) fn check_topic_name(name: &str) -> std::result::Result<(), &'static str> {
     let Some(rest) = name.strip_prefix('/') else {
         return Err("must start with /");
     };
@@ -269,6 +310,9 @@ impl NodeConfig {
         if let Steering::Table(t) = &mut config.control.optimiser {
             t.path = dir.join(&t.path);
         }
+        if let Some(s) = &mut config.security {
+            s.keystore = dir.join(&s.keystore);
+        }
         config.validate().map_err(|e| e.within(path.display()))?;
         Ok(config)
     }
@@ -286,6 +330,9 @@ impl NodeConfig {
             ));
         }
         self.topics.validate()?;
+        if let Some(s) = &self.security {
+            s.validate()?;
+        }
         self.control.validate().map_err(|e| e.within("control"))?;
         self.objective
             .tuning

@@ -5,6 +5,7 @@ use std::time::Duration;
 
 use futures::StreamExt;
 
+use super::keystore::CONTROLLER_ENCLAVE;
 use super::{clock_qos, context_from_env, create_node, create_topic, now_ns, qos};
 use crate::control::config::{Farm, NodeConfig};
 use crate::control::session::{Session, SessionReport, Tick};
@@ -81,7 +82,7 @@ pub async fn run_with_model(
     stop: impl Future<Output = ()>,
 ) -> Result<SessionReport> {
     // DDS first: a refused domain must not leave an empty recording behind.
-    let context = context_from_env()?;
+    let context = context_from_env(config.security.as_ref(), CONTROLLER_ENCLAVE)?;
     let recorder = if config.recording.dir.as_os_str().is_empty() {
         None
     } else {

@@ -3,8 +3,8 @@
 //! or the simulated farm ([`crate::plant`]), and record them; all decisions are made there.
 //!
 //! It honours `ROS_DOMAIN_ID`, and `ROS_LOCALHOST_ONLY=1` or
-//! `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`, which keep discovery and data on 127.0.0.1
-//! (ros2-client reads none of these itself).
+//! `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`, which keep discovery and data on 127.0.0.1,
+//! and the `ROS_SECURITY_*` variables ([`security`]); ros2-client reads none of these itself.
 
 use std::time::{SystemTime, UNIX_EPOCH};
 
@@ -19,7 +19,9 @@ use crate::io::msgs;
 
 mod controller;
 mod demo;
+pub mod keystore;
 mod plant;
+pub mod security;
 
 pub use controller::{run, run_with_model};
 pub use demo::run_demo;
@@ -50,12 +52,27 @@ pub fn domain_from_env() -> Result<(u16, bool)> {
     Ok((domain, localhost))
 }
 
-/// A ros2-client context for the environment's domain (loopback-only when asked).
-pub fn context_from_env() -> Result<Context> {
+/// A ros2-client context for the environment's domain (loopback-only when asked), secured
+/// when the node's `security` section or the environment asks, with the node's own enclave
+/// `own_enclave` unless another is named.
+pub fn context_from_env(
+    security: Option<&crate::control::config::Security>,
+    own_enclave: &str,
+) -> Result<Context> {
+    let enclave = security::enclave(security, own_enclave, &|k| std::env::var(k).ok())?;
     let (domain, localhost) = domain_from_env()?;
     let mut builder = DomainParticipantBuilder::new(domain);
     if localhost {
         builder = builder.with_only_networks([std::net::Ipv4Addr::LOCALHOST]);
+    }
+    if let Some(dir) = &enclave {
+        // SROS2's keys are unencrypted (and rustdds reads no other).
+        builder = builder.builtin_security(
+            rustdds::DomainParticipantSecurityConfigFiles::with_ros_default_names(
+                dir,
+                String::new(),
+            ),
+        );
     }
     let participant = builder.build().map_err(Error::ros("DDS participant"))?;
     Context::from_domain_participant(participant).map_err(Error::ros("ROS context"))

@@ -6,6 +6,7 @@ use std::time::Duration;
 
 use futures::StreamExt;
 
+use super::keystore::PLANT_ENCLAVE;
 use super::{clock_qos, context_from_env, create_node, create_topic, qos};
 use crate::error::{Error, Result};
 use crate::io::msgs;
@@ -19,7 +20,7 @@ use crate::plant::{Plant, PlantConfig, Trace};
 pub async fn run_plant(config: PlantConfig, stop: impl Future<Output = ()>) -> Result<Trace> {
     let (layout, model) = config.load_farm()?;
     let mut plant = Plant::new(&config, &layout, model)?;
-    let context = context_from_env()?;
+    let context = context_from_env(config.security.as_ref(), PLANT_ENCLAVE)?;
     let mut node = create_node(&context, "wakesteer_plant")?;
     let t = &config.topics;
     let pkg = "wakesteer_msgs";

@@ -129,23 +129,44 @@ def wakesteer_node(binary, log_path, args, env):
     assert node.returncode == 0, log_path.read_text()[-3000:]
 
 
-def test_cyclone_peer_steers_horns_rev(tmp_path, wakesteer):
-    assert os.path.exists(CYCLONE_XML), CYCLONE_XML
-    domain = 40 + os.getpid() % 150
+def controller_config(tmp_path, extra=""):
+    """A controller on Horns Rev 1 deciding every 2 s, recording to tmp_path/rec."""
     config = tmp_path / "controller.yaml"
     config.write_text(
         f"layout: {ROOT}/config/layouts/hornsrev1.yaml\n"
         "control_period: 2.0\nsetpoint_period: 0.5\n"
         "objective: {rotor_average: centre}\n"
         "control: {budget_evaluations: 3000, wind_timeout: 4.0, filter_seconds: 5.0, max_step: 25.0}\n"
-        f"recording: {{dir: {tmp_path}/rec}}\n")
+        f"recording: {{dir: {tmp_path}/rec}}\n" + extra)
+    return config
+
+
+def controller_peer(dp):
+    """The peer's side of the controller's topics: wind and states writers, setpoint and
+    decision readers."""
+    return (DataWriter(dp, Topic(dp, "rt/wind_farm/wind_condition", WindCondition), qos=qos(10)),
+            DataWriter(dp, Topic(dp, "rt/wind_farm/turbine_states", TurbineStates), qos=qos(10)),
+            DataReader(dp, Topic(dp, "rt/wind_farm/yaw_setpoints", YawSetpoints), qos=qos(1, True)),
+            DataReader(dp, Topic(dp, "rt/wakesteer/decision", Decision), qos=qos(10)))
+
+
+def recorded_messages(folder):
+    """Every message of the MCAP files in folder, decoded, by topic."""
+    recorded = {}
+    for path in sorted(folder.glob("*.mcap")):
+        with open(path, "rb") as f:
+            for _, channel, _, decoded in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+                recorded.setdefault(channel.topic, []).append(decoded)
+    return recorded
+
+
+def test_cyclone_peer_steers_horns_rev(tmp_path, wakesteer):
+    assert os.path.exists(CYCLONE_XML), CYCLONE_XML
+    domain = 40 + os.getpid() % 150
+    config = controller_config(tmp_path)
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_LOCALHOST_ONLY="1", WAKESTEER_LOG="warn,rustdds=error")
     with wakesteer_node(wakesteer, tmp_path / "node.log", ["run", "--config", str(config)], env):
-        dp = DomainParticipant(domain)
-        wind_w = DataWriter(dp, Topic(dp, "rt/wind_farm/wind_condition", WindCondition), qos=qos(10))
-        states_w = DataWriter(dp, Topic(dp, "rt/wind_farm/turbine_states", TurbineStates), qos=qos(10))
-        sp_r = DataReader(dp, Topic(dp, "rt/wind_farm/yaw_setpoints", YawSetpoints), qos=qos(1, True))
-        dec_r = DataReader(dp, Topic(dp, "rt/wakesteer/decision", Decision), qos=qos(10))
+        wind_w, states_w, sp_r, dec_r = controller_peer(DomainParticipant(domain))
         decisions, setpoints, received = [], [], set()
 
         def pump(seconds, send_wind, until=lambda: False):
@@ -182,11 +203,7 @@ def test_cyclone_peer_steers_horns_rev(tmp_path, wakesteer):
         stale = [d for d in decisions if "stale wind" in d.fallback]
         assert stale, [d.fallback for d in decisions]
         assert all(y == 0.0 for y in setpoints[-1].yaw_offset), "no wind: zero offsets"
-    recorded = {}
-    for path in sorted((tmp_path / "rec").glob("*.mcap")):
-        with open(path, "rb") as f:
-            for _, channel, _, decoded in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
-                recorded.setdefault(channel.topic, []).append(decoded)
+    recorded = recorded_messages(tmp_path / "rec")
     assert recorded, "the node recorded"
     assert {d.sequence for d in recorded["/wakesteer/decision"]} >= received, "every decision it sent is recorded"
     assert any(w.speed == 8.0 and w.direction == 270.0 for w in recorded["/wind_farm/wind_condition"]), \
@@ -235,3 +252,33 @@ def test_cyclone_peer_drives_the_plant(tmp_path, wakesteer):
         assert 0 < wt01.yaw_offset <= min(20.0, 0.3 * t + 1e-9), (wt01.yaw_offset, t)
         assert not last.turbines[4].available and last.turbines[4].power == 0.0, "WT05 is out"
         assert all(s.yaw_offset == 0.0 for s in last.turbines[1:]), "the others stay aligned"
+
+
+def test_an_unsecured_peer_cannot_steer_a_secured_controller(tmp_path, wakesteer):
+    """DDS Security: a controller secured with its enclave (`wakesteer keystore`) neither
+    takes the unauthenticated Cyclone peer's wind and turbine states (its recording holds
+    none) nor lets the peer read its setpoints and decisions, while it goes on deciding."""
+    keys = tmp_path / "keys"
+    for args in (["create", str(keys)], ["enclave", str(keys), "/wakesteer/controller"]):
+        subprocess.run([wakesteer, "keystore", *args], check=True, capture_output=True)
+    domain = 40 + (os.getpid() + 33) % 150
+    config = controller_config(tmp_path, f"security: {{keystore: {keys}}}\n")
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_LOCALHOST_ONLY="1", WAKESTEER_LOG="warn,rustdds=error")
+    with wakesteer_node(wakesteer, tmp_path / "node.log", ["run", "--config", str(config)], env):
+        wind_w, states_w, sp_r, dec_r = controller_peer(DomainParticipant(domain))
+        heard = 0
+        # Longer than the unsecured test needs to discover the node and get two decisions.
+        end = time.time() + 25
+        while time.time() < end:
+            now = time.time()
+            h = Header(Time(int(now), int((now % 1) * 1e9)), "")
+            wind_w.write(WindCondition(h, 8.0, 270.0, 0.06))
+            states_w.write(TurbineStates(h, [TurbineState(i, True, 0.0, 1e5, float("nan")) for i in IDS]))
+            heard += len(dec_r.take(N=20)) + len(sp_r.take(N=20))
+            time.sleep(0.25)
+        assert heard == 0, f"the unauthenticated peer read {heard} setpoints and decisions"
+    recorded = recorded_messages(tmp_path / "rec")
+    assert len(recorded.get("/wakesteer/decision", [])) >= 5, "the node went on deciding"
+    assert all(d.fallback for d in recorded["/wakesteer/decision"]), "with no wind it takes"
+    for topic in ("/wind_farm/wind_condition", "/wind_farm/turbine_states"):
+        assert not recorded.get(topic), f"{len(recorded[topic])} samples of the peer's {topic} taken"
