@@ -77,6 +77,9 @@ pub struct Score {
     pub windows: usize,
     /// RMSE of farm power, % of the mean measured farm power.
     pub farm_rmse_pct: f64,
+    /// Mean farm power error (predicted − measured), % of the mean measured farm power: the
+    /// part of the RMSE every window shares.
+    pub farm_bias_pct: f64,
     /// RMSE of turbine power, % of the turbine's rated power.
     pub turbine_rmse_pct: f64,
 }
@@ -87,12 +90,14 @@ pub fn score(model: &dyn FarmModel, samples: &[Sample], rated: f64) -> Result<Sc
     let n = samples.len().max(1) as f64;
     let mean_farm = samples.iter().map(|s| s.farm_power).sum::<f64>() / n;
     let farm_se: f64 = errors.iter().map(|(farm, _)| farm * farm).sum();
+    let farm_error: f64 = errors.iter().map(|(farm, _)| farm).sum();
     let (turbine_se, turbines) = errors
         .iter()
         .fold((0.0, 0usize), |(se, k), (_, t)| (se + t.0, k + t.1));
     Ok(Score {
         windows: samples.len(),
         farm_rmse_pct: 100.0 * (farm_se / n).sqrt() / mean_farm.max(1e-9),
+        farm_bias_pct: 100.0 * (farm_error / n) / mean_farm.max(1e-9),
         turbine_rmse_pct: 100.0 * (turbine_se / turbines.max(1) as f64).sqrt() / rated,
     })
 }

@@ -306,8 +306,8 @@ pub fn enclave(name: &str, policy: &crate::ros::keystore::Policy, dir: &Path) ->
 /// `predict`'s line.
 pub fn prediction(s: &crate::calibrate::Score) -> String {
     format!(
-        "{} held-out windows: farm RMSE {:.2} % of mean farm power, turbine RMSE {:.2} % of rated",
-        s.windows, s.farm_rmse_pct, s.turbine_rmse_pct
+        "{} held-out windows: farm RMSE {:.2} % of mean farm power (bias {:+.2} %), turbine RMSE {:.2} % of rated",
+        s.windows, s.farm_rmse_pct, s.farm_bias_pct, s.turbine_rmse_pct
     )
 }
 

@@ -10,6 +10,7 @@ use candle_core::{DType, Device};
 use candle_nn::{VarBuilder, VarMap};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use wakesteer::calibrate::Calibration;
 use wakesteer::farm::layout::Layout;
 use wakesteer::farm::playgen::{self, Limits, Style, TurbineCount, PLAYGEN_SPACING};
 use wakesteer::surrogate::residual::{self, FarmRows, Rows};
@@ -26,13 +27,16 @@ fn config() -> SurrogateConfig {
 /// A residual model directory: fresh weights (the decoder's output layer at zero), or every
 /// weight random, the output layer scaled down so that corrections stay near 1 %.
 fn model_dir(name: &str, random: bool) -> PathBuf {
+    model_dir_with(name, &config(), random)
+}
+
+fn model_dir_with(name: &str, config: &SurrogateConfig, random: bool) -> PathBuf {
     let dir = temp_dir(name);
-    let config = config();
     config.save(&dir).unwrap();
     let vm = VarMap::new();
     Network::load(
         VarBuilder::from_varmap(&vm, DType::F32, &Device::Cpu),
-        &config,
+        config,
     )
     .unwrap();
     if random {
@@ -93,6 +97,38 @@ fn a_zero_correction_is_the_wake_simulator() {
         for (g, w) in got.iter().zip(&want) {
             assert!((g - w).abs() <= 1e-7 * w.max(1.0), "{g} W against {w} W");
         }
+    }
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// Over a calibrated prior whose yawed turbines lose less than the cosine projection says
+/// (p = 1.88, as FLORIS), an untrained model is still its prior: the bound it is held to
+/// must not cut a yawed turbine's power back to the projection's.
+#[test]
+fn a_zero_correction_is_its_calibrated_prior_with_a_mild_yaw_loss() {
+    let calibration = Calibration {
+        expansion_scale: 1.6,
+        yaw_loss_exponent: 1.88,
+        direction_bias: 0.0,
+    };
+    let mut config = config();
+    let Architecture::Residual(r) = &mut config.architecture else {
+        panic!("a residual preset");
+    };
+    r.prior.calibration = calibration;
+    let dir = model_dir_with("residual-zero-calibrated", &config, false);
+    let surrogate = Surrogate::load(&dir, &Device::Cpu).unwrap();
+    let truth = WakeModel::default_v80()
+        .with_tuning(calibration.tuning())
+        .unwrap();
+    let xy = hornsrev1();
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let yaw = random_yaw(&mut rng, 20 * xy.len());
+    let wind = WindCondition::new(8.0, 270.0, 0.06);
+    let got = turbine_power(&surrogate, &xy, wind, &yaw);
+    let want = turbine_power(&truth, &xy, wind, &yaw);
+    for (g, w) in got.iter().zip(&want) {
+        assert!((g - w).abs() <= 1e-6 * w.max(1.0), "{g} W against {w} W");
     }
     std::fs::remove_dir_all(dir).unwrap();
 }

@@ -246,11 +246,18 @@ impl SurrogateConfig {
     }
 
     /// A turbine's `power` [W] as predicted, held within what the physics allows in free
-    /// stream `ws` at `yaw` degrees: the wake model only slows the wind, so a turbine makes
-    /// between nothing and what it would unwaked at its yaw; a raw prediction overshoots
-    /// both, slightly.
+    /// stream `ws` at `yaw` degrees: wakes only slow the wind, so a turbine makes between
+    /// nothing and what it would unwaked; a raw prediction overshoots both, slightly. The
+    /// graph transformer learns the wake model, whose yaw loss is the cosine projection, so
+    /// its bound is the unwaked power at that yaw. The residual surrogate learns a farm whose
+    /// yaw loss is what its data say (milder than the projection where p < 3): its bound
+    /// is the unwaked, unyawed power, or it would cut every yawed front-row turbine short.
     pub fn clamp_power(&self, power: f64, ws: f64, yaw: f64) -> f64 {
-        let most = self.turbine.max_power_up_to(ws, yaw.to_radians().cos());
+        let projection = match self.architecture {
+            Architecture::Residual(_) => 1.0,
+            Architecture::Graph(_) => yaw.to_radians().cos(),
+        };
+        let most = self.turbine.max_power_up_to(ws, projection);
         power.max(0.0).min(most)
     }
 
