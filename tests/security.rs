@@ -305,3 +305,70 @@ fn the_ros_security_variables_resolve_as_ros2s() {
     }
     let _ = std::fs::remove_dir_all(dir.parent().unwrap());
 }
+
+/// Access control: a participant with a valid identity may write only the topics its
+/// permissions grant. The controller's enclave cannot publish wind, nor an enclave granted
+/// another topic the farm's topics; each may publish what it was granted.
+#[test]
+fn access_control_refuses_topics_an_enclave_was_not_granted() {
+    use rustdds::dds::result::CreateError;
+    use rustdds::{
+        DomainParticipantBuilder, DomainParticipantSecurityConfigFiles, QosPolicyBuilder, TopicKind,
+    };
+    let dir = keystore("keystore-access");
+    let keys = dir.to_str().unwrap();
+    common::wakesteer_ok([
+        "keystore",
+        "enclave",
+        keys,
+        "/stranger",
+        "--publish",
+        "/other",
+    ]);
+    let domain = 150 + (std::process::id() % 50) as u16;
+    let qos = QosPolicyBuilder::new().build();
+    // Whether `enclave` may write DDS topic `name`: refused at the topic or at the writer.
+    let may_write = |enclave: &str, name: &str| -> bool {
+        let files = DomainParticipantSecurityConfigFiles::with_ros_default_names(
+            dir.join("enclaves").join(enclave),
+            String::new(),
+        );
+        let p = DomainParticipantBuilder::new(domain)
+            .with_only_networks([std::net::Ipv4Addr::LOCALHOST])
+            .builtin_security(files)
+            .build()
+            .unwrap();
+        let refused = |e: CreateError| match e {
+            CreateError::NotAllowedBySecurity { .. } => false,
+            other => panic!("{enclave} on {name}: {other:?}"),
+        };
+        let topic = match p.create_topic(name.into(), "T".into(), &qos, TopicKind::NoKey) {
+            Ok(t) => t,
+            Err(e) => return refused(e),
+        };
+        let publisher = p.create_publisher(&qos).unwrap();
+        match publisher.create_datawriter_no_key_cdr::<String>(&topic, None) {
+            Ok(_) => true,
+            Err(e) => refused(e),
+        }
+    };
+    assert!(may_write(
+        "wakesteer/controller",
+        "rt/wind_farm/yaw_setpoints"
+    ));
+    assert!(!may_write(
+        "wakesteer/controller",
+        "rt/wind_farm/wind_condition"
+    ));
+    assert!(may_write("wakesteer/plant", "rt/wind_farm/wind_condition"));
+    assert!(!may_write("wakesteer/plant", "rt/wind_farm/yaw_setpoints"));
+    assert!(may_write("stranger", "rt/other"));
+    for topic in [
+        "rt/wind_farm/yaw_setpoints",
+        "rt/wind_farm/wind_condition",
+        "rt/clock",
+    ] {
+        assert!(!may_write("stranger", topic), "{topic}");
+    }
+    let _ = std::fs::remove_dir_all(dir.parent().unwrap());
+}
