@@ -23,6 +23,18 @@ fn keystore(name: &str) -> PathBuf {
     dir
 }
 
+/// An enclave `/stranger` in keystore `keys`, granted only the topic `/other`.
+fn stranger(keys: &str) {
+    common::wakesteer_ok([
+        "keystore",
+        "enclave",
+        keys,
+        "/stranger",
+        "--publish",
+        "/other",
+    ]);
+}
+
 fn no_env(_: &str) -> Option<String> {
     None
 }
@@ -144,14 +156,7 @@ fn each_enclave_may_publish_only_its_own_topics() {
     let out = common::wakesteer(["keystore", "enclave", keys, "/stranger"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("--publish"));
-    common::wakesteer_ok([
-        "keystore",
-        "enclave",
-        keys,
-        "/stranger",
-        "--publish",
-        "/other",
-    ]);
+    stranger(keys);
     let stranger = section("/stranger", "publish");
     assert!(stranger.contains("<topic>rt/other</topic>"));
     assert!(!stranger.contains("wind_farm"));
@@ -317,14 +322,7 @@ fn access_control_refuses_topics_an_enclave_was_not_granted() {
     };
     let dir = keystore("keystore-access");
     let keys = dir.to_str().unwrap();
-    common::wakesteer_ok([
-        "keystore",
-        "enclave",
-        keys,
-        "/stranger",
-        "--publish",
-        "/other",
-    ]);
+    stranger(keys);
     let domain = 150 + (std::process::id() % 50) as u16;
     let qos = QosPolicyBuilder::new().build();
     // Whether `enclave` may write DDS topic `name`: refused at the topic or at the writer.
