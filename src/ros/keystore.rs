@@ -224,10 +224,8 @@ impl Keystore {
     pub fn create_enclave(&self, name: &str, policy: &Policy) -> Result<PathBuf> {
         check_enclave_name(name)?;
         policy.validate()?;
-        let ca_cert = X509::from_pem(&crate::error::read_bytes(&self.ca_cert_path())?)
-            .map_err(parse(&self.ca_cert_path()))?;
-        let ca_key = PKey::private_key_from_pem(&crate::error::read_bytes(&self.ca_key_path())?)
-            .map_err(parse(&self.ca_key_path()))?;
+        let ca_cert = read_certificate(&self.ca_cert_path())?;
+        let ca_key = read_private_key(&self.ca_key_path())?;
         let dir = self.enclave_dir(name);
         std::fs::create_dir_all(&dir).map_err(Error::io(&dir))?;
         let key = new_key()?;
@@ -314,10 +312,23 @@ fn ssl(what: &'static str) -> impl Fn(openssl::error::ErrorStack) -> Error {
     move |e| Error::invalid(what, format!("OpenSSL failed: {e}"))
 }
 
-fn parse(path: &Path) -> impl Fn(openssl::error::ErrorStack) -> Error + '_ {
-    move |e| Error::Parse {
+/// A PEM certificate from `path`, a refusal naming the file otherwise.
+pub(super) fn read_certificate(path: &Path) -> Result<X509> {
+    X509::from_pem(&crate::error::read_bytes(path)?)
+        .map_err(|e| invalid_file(path, "a PEM certificate", e))
+}
+
+/// An unencrypted PEM private key from `path`, a refusal naming the file otherwise.
+pub(super) fn read_private_key(path: &Path) -> Result<PKey<Private>> {
+    PKey::private_key_from_pem(&crate::error::read_bytes(path)?)
+        .map_err(|e| invalid_file(path, "an unencrypted PEM private key", e))
+}
+
+/// `path` is not `what` as OpenSSL reads it.
+pub(super) fn invalid_file(path: &Path, what: &str, e: openssl::error::ErrorStack) -> Error {
+    Error::Parse {
         path: path.to_owned(),
-        reason: format!("not a PEM key or certificate OpenSSL reads: {e}"),
+        reason: format!("is not {what} ({e})"),
     }
 }
 

@@ -13,6 +13,7 @@ use openssl::stack::Stack;
 use openssl::x509::store::X509StoreBuilder;
 use openssl::x509::X509;
 
+use super::keystore::{invalid_file, read_certificate, read_private_key};
 use crate::control::config::{Security, Strategy};
 use crate::error::{read_bytes, Error, Result};
 
@@ -109,18 +110,13 @@ pub fn check_enclave(dir: &Path) -> Result<()> {
             });
         }
     }
-    let cert = |f: &str| -> Result<X509> {
-        let path = dir.join(f);
-        X509::from_pem(&read_bytes(&path)?).map_err(|e| invalid_file(&path, "a PEM certificate", e))
-    };
+    let cert = |f: &str| read_certificate(&dir.join(f));
     let (identity_ca, identity, permissions_ca) = (
         cert("identity_ca.cert.pem")?,
         cert("cert.pem")?,
         cert("permissions_ca.cert.pem")?,
     );
-    let key_path = dir.join("key.pem");
-    let key = openssl::pkey::PKey::private_key_from_pem(&read_bytes(&key_path)?)
-        .map_err(|e| invalid_file(&key_path, "an unencrypted PEM private key", e))?;
+    let key = read_private_key(&dir.join("key.pem"))?;
     let signed_by = |issuer: &X509, subject: &X509| -> bool {
         issuer
             .public_key()
@@ -161,13 +157,6 @@ fn verify_document(path: &Path, ca: &X509) -> Result<()> {
         )
     };
     verify().map_err(|e| invalid_file(path, "S/MIME signed by permissions_ca.cert.pem", e))
-}
-
-fn invalid_file(path: &Path, what: &str, e: openssl::error::ErrorStack) -> Error {
-    Error::Parse {
-        path: path.to_owned(),
-        reason: format!("is not {what} ({e})"),
-    }
 }
 
 fn refused(dir: &Path, file: &str, reason: &str) -> Error {
