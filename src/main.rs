@@ -498,8 +498,14 @@ fn run_node(path: &Path) -> Result<()> {
     let r = runtime()?.block_on(wakesteer::ros::run(config, ctrl_c()))?;
     let c = r.counters;
     println!(
-        "{} decisions ({} fallbacks), invalid messages: {} wind, {} turbine states",
-        r.decisions, c.fallbacks, c.invalid_wind, c.invalid_turbines
+        "{} decisions ({} fallbacks, {} clock restarts), invalid messages: {} wind, {} turbine states; dropped as repeats or out of order: {} wind, {} turbine states",
+        r.decisions,
+        c.fallbacks,
+        c.clock_restarts,
+        c.invalid_wind,
+        c.invalid_turbines,
+        c.dropped_wind,
+        c.dropped_turbines
     );
     Ok(())
 }
@@ -508,9 +514,11 @@ fn run_plant(path: &Path) -> Result<()> {
     let config = PlantConfig::load(path)?;
     let trace = runtime()?.block_on(wakesteer::ros::run_plant(config, ctrl_c()))?;
     println!(
-        "{:.0} s of sim time, energy {:.3} MWh",
+        "{:.0} s of sim time, energy {:.3} MWh, yaw travel {:.1} deg in {} drive starts",
         trace.t.last().map_or(0.0, |t| t + 1.0),
-        trace.energy / 3.6e9
+        trace.energy / 3.6e9,
+        trace.yaw_travel,
+        trace.drive_starts
     );
     Ok(())
 }

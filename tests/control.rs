@@ -289,6 +289,112 @@ fn stale_or_invalid_wind_falls_back_to_zero_with_a_reason() {
     );
 }
 
+/// Turbine states of the row, all available, reporting `yaw` offsets.
+fn states_at(yaw: [f64; 3]) -> TurbineStates {
+    let mut s = states(&[true; 3]);
+    for (t, y) in s.turbines.iter_mut().zip(yaw) {
+        t.yaw_offset = y;
+    }
+    s
+}
+
+/// A restarted controller meets turbines already yawed: until its first decision it
+/// commands what they first report (within the bounds), then ramps from where they are;
+/// after a fallback
+/// it ramps from what they report again, not from the zero it fell back to.
+#[test]
+fn steering_ramps_from_the_measured_yaw_at_start_and_after_a_fallback() {
+    let m = model();
+    let step = 4.0;
+    let mut c = controller(
+        &m,
+        ControlConfig {
+            max_step: step,
+            ..Default::default()
+        },
+    );
+    assert_eq!(c.setpoints(0).yaw_offset, [0.0; 3], "nothing reported yet");
+    c.on_turbines(0, &states_at([12.0, -40.0, 3.0])).unwrap();
+    let held = [12.0, -25.0, 3.0];
+    assert_eq!(c.setpoints(0).yaw_offset, held, "held, within the bounds");
+    // Later reports (the wind moves about the rotors) do not move the hold...
+    c.on_turbines(0, &states_at([13.0, -24.0, 2.0])).unwrap();
+    assert_eq!(c.setpoints(0).yaw_offset, held);
+    let within_a_step = |yaw: &[f64], from: [f64; 3]| {
+        yaw.iter()
+            .zip(from)
+            .all(|(y, f)| (y - f).abs() <= step + 1e-12)
+    };
+    // ...but the first decision ramps from the latest.
+    c.on_wind(0, &wind(8.0, 270.0)).unwrap();
+    let first = c.decide(S).decision;
+    assert_eq!(first.fallback, "");
+    let latest = [13.0, -24.0, 2.0];
+    assert!(
+        within_a_step(&first.yaw_offset, latest),
+        "{:?}",
+        first.yaw_offset
+    );
+    assert_ne!(first.yaw_offset, latest, "it steers");
+    c.on_turbines(2 * S, &states_at([0.0; 3])).unwrap();
+    assert_eq!(
+        c.setpoints(2 * S).yaw_offset,
+        first.yaw_offset,
+        "once deciding, reports do not move the command"
+    );
+
+    c.on_wind(40 * S, &wind(8.0, 270.0)).unwrap();
+    falls_back(&mut c, 40 * S, "stale turbine states");
+    c.on_turbines(41 * S, &states_at([7.0; 3])).unwrap();
+    let resumed = c.decide(41 * S).decision;
+    assert_eq!(resumed.fallback, "");
+    assert!(
+        within_a_step(&resumed.yaw_offset, [7.0; 3]),
+        "{:?}",
+        resumed.yaw_offset
+    );
+}
+
+/// DDS may deliver a sample twice, a publisher may replay old data: a sample stamped no
+/// later than the newest taken on its topic is dropped and counted, so a repeat of old wind
+/// neither enters the filter nor refreshes its age. Unstamped samples are always taken.
+#[test]
+fn repeated_or_reordered_samples_are_dropped_and_counted() {
+    let m = model();
+    let mut c = controller(&m, ControlConfig::default());
+    let stamped = |mut w: WindCondition, t: i64| {
+        w.header.stamp = wakesteer::io::msgs::Time::from_nanos(t);
+        w
+    };
+    let mut s = states(&[true; 3]);
+    s.header.stamp = wakesteer::io::msgs::Time::from_nanos(S);
+    c.on_turbines(S, &s).unwrap();
+    c.on_wind(S, &stamped(wind(8.0, 270.0), S)).unwrap();
+    // The repeat and an older sample, each from another direction: neither is taken.
+    c.on_wind(2 * S, &stamped(wind(8.0, 250.0), S)).unwrap();
+    c.on_wind(2 * S, &stamped(wind(8.0, 250.0), S / 2)).unwrap();
+    c.on_turbines(2 * S, &s).unwrap();
+    assert_eq!(
+        (c.counters.dropped_wind, c.counters.dropped_turbines),
+        (2, 1)
+    );
+    let d = c.decide(2 * S).decision;
+    assert_eq!(
+        d.wind.direction, 270.0,
+        "the filter holds the first sample alone"
+    );
+    // A repeat does not refresh the age: 35 s after the one sample taken, wind is stale.
+    c.on_wind(36 * S, &stamped(wind(8.0, 270.0), S)).unwrap();
+    falls_back(&mut c, 36 * S, "stale wind data");
+    // Unstamped samples are taken, repeats or not.
+    for _ in 0..2 {
+        c.on_wind(37 * S, &wind(8.0, 270.0)).unwrap();
+    }
+    assert_eq!(c.counters.dropped_wind, 3);
+    c.on_turbines(37 * S, &states(&[true; 3])).unwrap();
+    assert_eq!(c.decide(37 * S).decision.fallback, "");
+}
+
 #[test]
 fn bad_turbine_states_are_refused_by_name() {
     let m = model();

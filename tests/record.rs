@@ -1,5 +1,5 @@
-//! Recordings: round trip through the mcap reader, and a `kill -9` loses at most the last
-//! decision period.
+//! Recordings: round trip through the mcap reader, session names, and a `kill -9` loses at
+//! most the last decision period.
 
 mod common;
 
@@ -77,6 +77,42 @@ fn dry_run_recording_round_trips() {
         .iter()
         .all(|d| d.yaw_offset.iter().all(|y| (-25.0..=25.0).contains(y))));
     assert_eq!(d[0].turbine_ids.len(), 80);
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// A node's session takes a name no recording in its directory has, even when one started
+/// in the same second, and names the newest session before it.
+#[test]
+fn a_new_session_takes_a_free_name_and_links_to_the_newest() {
+    use wakesteer::io::record::next_session;
+    let dir = common::temp_dir("session-names");
+    assert_eq!(
+        next_session(&dir, "wakesteer", 100),
+        ("wakesteer_100".into(), None)
+    );
+    assert_eq!(
+        next_session(&dir.join("absent"), "wakesteer", 100),
+        ("wakesteer_100".into(), None)
+    );
+    for f in [
+        "wakesteer_99_000.mcap",
+        "wakesteer_100_000.mcap",
+        "wakesteer_100_001.mcap",
+        "wakesteer_100-1_000.mcap",
+        "other_500_000.mcap",
+        "wakesteer_x_000.mcap",
+    ] {
+        std::fs::write(dir.join(f), b"").unwrap();
+    }
+    let newest = Some("wakesteer_100-1".to_string());
+    assert_eq!(
+        next_session(&dir, "wakesteer", 100),
+        ("wakesteer_100-2".into(), newest.clone())
+    );
+    assert_eq!(
+        next_session(&dir, "wakesteer", 101),
+        ("wakesteer_101".into(), newest)
+    );
     std::fs::remove_dir_all(dir).unwrap();
 }
 

@@ -9,13 +9,14 @@ use wakesteer::control::config::NodeConfig;
 use wakesteer::control::dry_run::dry_run;
 use wakesteer::control::session::{Schedule, Session, Tick};
 use wakesteer::io::msgs::{self, Header, Time};
+use wakesteer::io::record::Recorder;
 use wakesteer::optimise::{GeometricSettings, Optimiser};
 use wakesteer::WindCondition;
 
 const S: i64 = 1_000_000_000;
 
 #[test]
-fn the_schedule_decides_every_control_period_skips_missed_ones_and_restarts_on_rewind() {
+fn the_schedule_decides_every_control_period_skips_missed_ones_and_restarts() {
     let mut s = Schedule::new(10.0, 1.0);
     let due: Vec<(i64, (bool, bool))> = (0..=31).map(|t| (t, s.due(100 * S + t * S))).collect();
     let decided: Vec<i64> = due.iter().filter(|(_, d)| d.0).map(|(t, _)| *t).collect();
@@ -32,9 +33,11 @@ fn the_schedule_decides_every_control_period_skips_missed_ones_and_restarts_on_r
     assert_eq!(s.due(155 * S), (true, true));
     assert_eq!(s.due(159 * S), (false, true));
     assert_eq!(s.due(160 * S), (true, true));
-    // Time running backwards (a restarted simulation) starts over.
+    // Restarted (the clock went back): setpoints at once, a decision within a period.
+    s.restart();
     assert_eq!(s.due(5 * S), (false, true));
-    assert_eq!(s.due(15 * S), (true, true));
+    assert_eq!(s.due(9 * S), (false, true));
+    assert_eq!(s.due(10 * S), (true, true));
 }
 
 fn config(dir: &Path) -> NodeConfig {
@@ -59,29 +62,20 @@ fn wind_series() -> Vec<(f64, WindCondition)> {
         .collect()
 }
 
-#[test]
-fn the_dry_run_decides_where_a_session_on_a_scripted_clock_does() {
-    let dir = common::temp_dir("session");
-    let config = config(&dir);
-    let wind = wind_series();
-
-    let mut dry = Vec::new();
-    dry_run(&config, &wind, &[], &dir, |d, t| {
-        dry.push((t, d.clone()));
-        Ok(())
-    })
-    .unwrap();
-
-    let (farm, model) = config.load_farm().unwrap();
-    let ids = farm.layout.ids();
-    let mut session = Session::new(&config, &farm, model.as_ref(), None).unwrap();
+/// Feeds `session` each wind of `series` [s] with all-available, aligned turbine states, then
+/// ticks it; returns what each tick published: a decision or setpoints, with its time.
+fn drive(
+    session: &mut Session,
+    ids: &[String],
+    series: &[(f64, WindCondition)],
+) -> Vec<(f64, Published)> {
     let header = |t: i64| Header {
         stamp: Time::from_nanos(t),
         frame_id: String::new(),
     };
-    let mut scripted = Vec::new();
-    for (t, w) in &wind {
-        let now = (*t as i64) * S;
+    let mut published = Vec::new();
+    for (t, w) in series {
+        let now = (*t * S as f64) as i64;
         let msg = msgs::WindCondition {
             header: header(now),
             speed: w.ws,
@@ -103,10 +97,49 @@ fn the_dry_run_decides_where_a_session_on_a_scripted_clock_does() {
                 .collect(),
         };
         session.on_turbines(now, &states).unwrap().unwrap();
-        if session.tick(now).unwrap() == Tick::Decide {
-            scripted.push((*t, session.decide(now).unwrap().decision));
+        match session.tick(now).unwrap() {
+            Tick::Decide => {
+                let d = session.decide(now).unwrap().decision;
+                published.push((*t, Published::Decision(d)));
+            }
+            Tick::Setpoints(sp) => published.push((*t, Published::Setpoints(sp))),
+            Tick::Idle => {}
         }
     }
+    published
+}
+
+enum Published {
+    Decision(msgs::Decision),
+    Setpoints(msgs::YawSetpoints),
+}
+
+fn decisions(published: &[(f64, Published)]) -> Vec<(f64, msgs::Decision)> {
+    published
+        .iter()
+        .filter_map(|(t, p)| match p {
+            Published::Decision(d) => Some((*t, d.clone())),
+            Published::Setpoints(_) => None,
+        })
+        .collect()
+}
+
+#[test]
+fn the_dry_run_decides_where_a_session_on_a_scripted_clock_does() {
+    let dir = common::temp_dir("session");
+    let config = config(&dir);
+    let wind = wind_series();
+
+    let mut dry = Vec::new();
+    dry_run(&config, &wind, &[], &dir, |d, t| {
+        dry.push((t, d.clone()));
+        Ok(())
+    })
+    .unwrap();
+
+    let (farm, model) = config.load_farm().unwrap();
+    let mut session = Session::new(&config, &farm, model.as_ref(), None).unwrap();
+    let scripted = decisions(&drive(&mut session, &farm.layout.ids(), &wind));
 
     let times = |v: &[(f64, msgs::Decision)]| v.iter().map(|(t, _)| *t).collect::<Vec<_>>();
     assert_eq!(times(&scripted), [3.0, 5.0, 8.0, 10.0, 13.0, 15.0, 18.0]);
@@ -117,4 +150,59 @@ fn the_dry_run_decides_where_a_session_on_a_scripted_clock_does() {
         assert_eq!(&a, b, "the same decision from the same inputs");
         assert_eq!(a.fallback, "");
     }
+}
+
+/// A restarted simulation: the clock goes back from 29 s to 5 s. The first tick after it
+/// commands zero offsets, the schedule starts over, the next decision falls back saying how
+/// far the clock went back, the one after steers again; the recording replays byte for byte.
+#[test]
+fn the_clock_going_back_restarts_the_schedule_and_the_core_and_says_so() {
+    let dir = common::temp_dir("session-rewind");
+    let config = config(&dir);
+    let (farm, model) = config.load_farm().unwrap();
+    let recorder = Recorder::create(
+        &dir,
+        "rewind",
+        config.recorded_topics(),
+        config.session_metadata(&farm, "test"),
+        config.rotation(),
+    )
+    .unwrap();
+    let mut session = Session::new(&config, &farm, model.as_ref(), Some(recorder)).unwrap();
+    let aligned = |t: i64| (t as f64, WindCondition::new(8.0, 270.0, 0.06));
+    let series: Vec<_> = (0..30).chain(5..20).map(aligned).collect();
+    let published = drive(&mut session, &farm.layout.ids(), &series);
+
+    // The tick at the second t = 5 s is the first after the jump.
+    let jump = published.iter().rposition(|(t, _)| *t == 5.0).unwrap();
+    let (before, after) = published.split_at(jump);
+    let steering =
+        |d: &msgs::Decision| d.fallback.is_empty() && d.yaw_offset.iter().any(|y| *y != 0.0);
+    assert!(decisions(before).iter().all(|(_, d)| steering(d)));
+    match &after[0].1 {
+        Published::Setpoints(sp) => assert!(sp.yaw_offset.iter().all(|y| *y == 0.0)),
+        Published::Decision(_) => panic!("a restarted schedule first publishes setpoints"),
+    }
+    let after = decisions(after);
+    let times: Vec<f64> = after.iter().map(|(t, _)| *t).collect();
+    assert_eq!(
+        times,
+        [8.0, 10.0, 13.0, 15.0, 18.0],
+        "on the period grid from 5 s"
+    );
+    let reason = &after[0].1.fallback;
+    assert!(reason.contains("clock went back 24.0 s"), "{reason}");
+    assert!(after[0].1.yaw_offset.iter().all(|y| *y == 0.0));
+    assert!(
+        after[1..].iter().all(|(_, d)| steering(d)),
+        "steering resumes"
+    );
+
+    let report = session.finish().unwrap();
+    assert_eq!(report.counters.clock_restarts, 1);
+    assert_eq!(report.counters.fallbacks, 1);
+    let replayed = common::replay_unscored(&report.files);
+    assert!(replayed.reproduced(), "{replayed:?}");
+    assert_eq!(replayed.decisions, 16);
+    std::fs::remove_dir_all(dir).unwrap();
 }

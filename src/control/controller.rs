@@ -428,6 +428,11 @@ pub struct Counters {
     pub invalid_wind: u64,
     pub invalid_turbines: u64,
     pub fallbacks: u64,
+    /// Times the clock went back (see [`Controller::restart_clock`]).
+    pub clock_restarts: u64,
+    /// Samples dropped as repeats or out of order (see [`Controller::on_wind`]).
+    pub dropped_wind: u64,
+    pub dropped_turbines: u64,
 }
 
 /// The control core for one farm.
@@ -448,12 +453,22 @@ pub struct Controller<'m> {
     wind_invalid: Option<String>,
     turbines: Option<(i64, Vec<bool>)>,
     turbines_invalid: Option<String>,
+    /// The newest stamps taken of wind and turbine states [ns] (0: none yet).
+    newest_wind: i64,
+    newest_turbines: i64,
     optimised: Option<Optimised>,
     /// Offsets now commanded, and the filtered direction they were decided for.
     commanded: Vec<f64>,
     commanded_wd: f64,
+    /// The yaw offsets the turbines last reported (0 until they do).
+    measured: Vec<f64>,
+    /// Whether the last decision steered: the next one ramps from its offsets, otherwise
+    /// (the first decision, one after a fallback) from the measured ones.
+    steered: bool,
     /// Per turbine, the sign-flip hysteresis state.
     flip: Vec<Hysteresis>,
+    /// Why the next decision falls back: the clock went back.
+    restarted: Option<String>,
     sequence: u64,
     pub counters: Counters,
 }
@@ -496,10 +511,15 @@ impl<'m> Controller<'m> {
             wind_invalid: None,
             turbines: None,
             turbines_invalid: None,
+            newest_wind: 0,
+            newest_turbines: 0,
             optimised: None,
             commanded: vec![0.0; n],
             commanded_wd: 0.0,
+            measured: vec![0.0; n],
+            steered: false,
             flip: vec![Hysteresis::default(); n],
+            restarted: None,
             sequence: 0,
             counters: Counters::default(),
         })
@@ -542,8 +562,15 @@ impl<'m> Controller<'m> {
     }
 
     /// Takes a wind message received at `now` [ns]. An invalid one is refused and counted,
-    /// and makes decisions fall back until a valid one arrives.
+    /// and makes decisions fall back until a valid one arrives. A sample stamped no later
+    /// than the newest one taken (DDS delivering a repeat, a publisher replaying old data) is
+    /// dropped and counted; an unstamped one (zero) is always taken.
     pub fn on_wind(&mut self, now: i64, msg: &msgs::WindCondition) -> Result<(), Rejected> {
+        let stamp = msg.header.stamp.as_nanos();
+        if stamp != 0 && stamp <= self.newest_wind {
+            self.counters.dropped_wind += 1;
+            return Ok(());
+        }
         let wind = WindCondition::new(msg.speed, msg.direction, msg.turbulence_intensity);
         // The message's own field names, the ranges of every other input.
         let checked = limits::WIND_SPEED
@@ -557,15 +584,24 @@ impl<'m> Controller<'m> {
             return Err(Rejected(reason));
         }
         self.wind_invalid = None;
+        self.newest_wind = self.newest_wind.max(stamp);
         self.wind.push_back((now, wind));
         Ok(())
     }
 
     /// Takes a turbine-states message received at `now` [ns]. Unknown or repeated ids and
     /// non-finite measurements refuse the whole message; turbines it does not mention count
-    /// as unavailable.
+    /// as unavailable. Until the first decision the controller commands the offsets the
+    /// turbines first report (within the bounds), so a restarted controller does not turn
+    /// them. Repeats and samples out of order are dropped as for wind.
     pub fn on_turbines(&mut self, now: i64, msg: &msgs::TurbineStates) -> Result<(), Rejected> {
+        let stamp = msg.header.stamp.as_nanos();
+        if stamp != 0 && stamp <= self.newest_turbines {
+            self.counters.dropped_turbines += 1;
+            return Ok(());
+        }
         let mut available = vec![false; self.ids.len()];
+        let mut measured = self.measured.clone();
         let mut seen = vec![false; self.ids.len()];
         let mut problem = None;
         for t in &msg.turbines {
@@ -577,6 +613,7 @@ impl<'m> Controller<'m> {
                 Some(&i) => {
                     seen[i] = true;
                     available[i] = t.available;
+                    measured[i] = t.yaw_offset;
                     if !t.yaw_offset.is_finite() || !t.power.is_finite() {
                         problem = Some(format!(
                             "turbine {:?}: non-finite yaw_offset or power",
@@ -596,8 +633,27 @@ impl<'m> Controller<'m> {
             return Err(Rejected(reason));
         }
         self.turbines_invalid = None;
+        self.newest_turbines = self.newest_turbines.max(stamp);
+        let first = self.turbines.is_none() && self.sequence == 0;
         self.turbines = Some((now, available));
+        self.measured = measured;
+        if first {
+            self.commanded = self.ramp_base();
+        }
         Ok(())
+    }
+
+    /// Where the next steering decision ramps from: the commanded offsets after a steering
+    /// decision, the measured ones (within the bounds) otherwise.
+    fn ramp_base(&self) -> Vec<f64> {
+        if self.steered {
+            return self.commanded.clone();
+        }
+        let c = &self.config;
+        self.measured
+            .iter()
+            .map(|y| y.clamp(c.yaw_min, c.yaw_max))
+            .collect()
     }
 
     /// The filtered wind at `now`: circular mean of direction and means of speed and TI over
@@ -696,13 +752,38 @@ impl<'m> Controller<'m> {
                 || (prev.wind.ti - wind.ti).abs() > c.reoptimise_ti)
     }
 
+    /// The clock went back `back` seconds (a restarted simulation): the inputs so far are
+    /// on the old timeline and are forgotten with the steering state, the offsets return to
+    /// zero (a restarted plant's turbines face the wind) and the next decision falls back,
+    /// saying why.
+    pub fn restart_clock(&mut self, back: f64) {
+        let n = self.ids.len();
+        self.wind.clear();
+        self.wind_invalid = None;
+        self.turbines = None;
+        self.turbines_invalid = None;
+        (self.newest_wind, self.newest_turbines) = (0, 0);
+        self.optimised = None;
+        self.commanded = vec![0.0; n];
+        self.measured = vec![0.0; n];
+        self.steered = false;
+        self.flip = vec![Hysteresis::default(); n];
+        self.counters.clock_restarts += 1;
+        self.restarted = Some(format!(
+            "the clock went back {back:.1} s: wind filter, steering and schedule restarted"
+        ));
+    }
+
     /// Makes one decision at `now` [ns]: a Decision record and the setpoints to publish.
     pub fn decide(&mut self, now: i64) -> Output {
         let started = Instant::now();
         self.sequence += 1;
-        let inputs = self
-            .filtered_wind(now)
-            .and_then(|w| Ok((w, self.availability(now)?)));
+        let inputs = match self.restarted.take() {
+            Some(reason) => Err(reason),
+            None => self
+                .filtered_wind(now)
+                .and_then(|w| Ok((w, self.availability(now)?))),
+        };
         let (wind, available, result) = match inputs {
             Err(reason) => (None, vec![false; self.ids.len()], Err(reason)),
             Ok((filtered, available)) => {
@@ -711,6 +792,7 @@ impl<'m> Controller<'m> {
             }
         };
         let n = self.ids.len();
+        let steered = result.is_ok();
         let (yaw, predicted, evaluations, objective, optimiser, fallback) = match result {
             Ok(s) => (
                 s.yaw,
@@ -746,6 +828,7 @@ impl<'m> Controller<'m> {
             })
             .collect();
         self.commanded = yaw.clone();
+        self.steered = steered;
         let wd = wind.map_or(self.commanded_wd, |w| w.wd);
         self.commanded_wd = wd;
         let stamp = Time::from_nanos(now);
@@ -823,6 +906,7 @@ impl<'m> Controller<'m> {
             None => self.model,
         };
         let mut evaluations = 0;
+        let from = self.ramp_base();
         let factor = c.ramp.factor(wind.ws);
         let mode = c.exploration.map_or(Mode::Steer, |e| e.mode(now));
         if self.needs_optimising(now, wind, available, mode) {
@@ -831,9 +915,12 @@ impl<'m> Controller<'m> {
                 _ if factor == 0.0 => vec![0.0; n],
                 Mode::Greedy => vec![0.0; n],
                 Mode::Random(d) => d.offsets(bounds, available),
-                Mode::Steer => self.optimum(model, wind, available, factor, &mut evaluations)?,
+                Mode::Steer => {
+                    self.optimum(model, wind, available, &from, factor, &mut evaluations)?
+                }
                 Mode::Dither(d) => {
-                    let optimum = self.optimum(model, wind, available, factor, &mut evaluations)?;
+                    let optimum =
+                        self.optimum(model, wind, available, &from, factor, &mut evaluations)?;
                     let draw = d.offsets((-d.amplitude, d.amplitude), available);
                     optimum
                         .iter()
@@ -853,7 +940,7 @@ impl<'m> Controller<'m> {
         let raw = self.optimised.as_ref().expect("set above").raw.clone();
         let mut yaw = vec![0.0; n];
         for i in (0..n).filter(|&i| available[i]) {
-            let prev = self.commanded[i];
+            let prev = from[i];
             let target = self.flip[i].apply(prev, raw[i] * factor, wind.wd, c.hysteresis);
             yaw[i] =
                 (prev + (target - prev).clamp(-c.max_step, c.max_step)).clamp(c.yaw_min, c.yaw_max);
@@ -877,12 +964,14 @@ impl<'m> Controller<'m> {
     }
 
     /// The steering offsets for `wind`: the yaw table's, or the search's (adding its
-    /// evaluations to `evaluations`), before the ramp `factor` is applied.
+    /// evaluations to `evaluations`, its travel counted `from` the offsets it ramps from),
+    /// before the ramp `factor` is applied.
     fn optimum(
         &self,
         model: &dyn FarmModel,
         wind: &WindCondition,
         available: &[bool],
+        from: &[f64],
         factor: f64,
         evaluations: &mut u64,
     ) -> Result<Vec<f64>, String> {
@@ -899,7 +988,7 @@ impl<'m> Controller<'m> {
             Steering::Search(optimiser) => {
                 // The optimiser's offsets are ramped by `factor` before they are commanded,
                 // so the travel it asks for is `factor` times its own.
-                let from: Vec<f64> = self.commanded.iter().map(|y| y / factor).collect();
+                let from: Vec<f64> = from.iter().map(|y| y / factor).collect();
                 let travel = c.travel_penalty.map(|p| Travel {
                     from: &from,
                     watts_per_degree: p.watts_per_degree() * factor,

@@ -20,7 +20,6 @@ pub struct Schedule {
     setpoint_ns: i64,
     next_decision: Option<i64>,
     next_setpoint: i64,
-    last: i64,
 }
 
 impl Schedule {
@@ -30,23 +29,24 @@ impl Schedule {
             setpoint_ns: ((setpoint_period * 1e9).round() as i64).max(1),
             next_decision: None,
             next_setpoint: 0,
-            last: i64::MIN,
         }
+    }
+
+    /// The control period [ns].
+    pub fn control_ns(&self) -> i64 {
+        self.control_ns
+    }
+
+    /// Starts over, as at the first call (the clock went back).
+    pub fn restart(&mut self) {
+        self.next_decision = None;
     }
 
     /// (decide, publish setpoints) at `now`. Decisions fall on whole multiples of the control
     /// period of the clock (so a sim-time plant knows the instants), the first at most one
-    /// period after the first call; a late call decides once and skips the periods it
-    /// missed; time running backwards (a restarted simulation) starts the schedule over.
+    /// period after the first call (or restart), when setpoints are published too; a late
+    /// call decides once and skips the periods it missed.
     pub fn due(&mut self, now: i64) -> (bool, bool) {
-        if now < self.last {
-            tracing::warn!(
-                "time went back by {} s: schedule restarted",
-                (self.last - now) as f64 / 1e9
-            );
-            self.next_decision = None;
-        }
-        self.last = now;
         let control = self.control_ns;
         let next = *self.next_decision.get_or_insert_with(|| {
             self.next_setpoint = now;
@@ -96,6 +96,8 @@ pub struct Session<'m> {
     recorder: Option<Recorder>,
     topics: Topics,
     compute_seconds: Vec<f64>,
+    /// The latest instant of a decision or setpoints [ns], which replay sees as the node did.
+    clock: Option<i64>,
 }
 
 /// Log and publish times in a recording are unsigned; a clock before 1970 records as 0.
@@ -135,7 +137,33 @@ impl<'m> Session<'m> {
             recorder,
             topics: config.topics.clone(),
             compute_seconds: Vec::new(),
+            clock: None,
         })
+    }
+
+    /// Looks at the clock at `now`. Time running backwards by more than a control period
+    /// from the latest decision or setpoints (a restarted simulation, a clock stepped back)
+    /// restarts the schedule and the core (which says so in its next decision); a smaller
+    /// step back (a wall clock corrected) only delays what falls due. Only ticks, decisions
+    /// and setpoints look (inputs may arrive out of order across topics), against recorded
+    /// instants only; and a restarted schedule publishes setpoints at its first tick: so
+    /// replay meets the jump where the node did, at their record, and decides the same.
+    fn observe(&mut self, now: i64) {
+        if let Some(last) = self
+            .clock
+            .filter(|&last| last - now > self.schedule.control_ns())
+        {
+            let back = (last - now) as f64 / 1e9;
+            tracing::warn!("the clock went back {back} s: schedule and filters restarted");
+            self.schedule.restart();
+            self.controller.restart_clock(back);
+            self.clock = None;
+        }
+    }
+
+    /// Notes the instant `now` of a decision or setpoints.
+    fn recorded_at(&mut self, now: i64) {
+        self.clock = Some(self.clock.map_or(now, |last| last.max(now)));
     }
 
     pub fn controller(&self) -> &Controller<'m> {
@@ -176,6 +204,7 @@ impl<'m> Session<'m> {
 
     /// What the schedule says is due at `now`: a decision, setpoints, or nothing.
     pub fn tick(&mut self, now: i64) -> Result<Tick> {
+        self.observe(now);
         Ok(match self.schedule.due(now) {
             (true, _) => Tick::Decide,
             (false, true) => Tick::Setpoints(self.setpoints(now)?),
@@ -187,6 +216,8 @@ impl<'m> Session<'m> {
     /// loses nothing already decided. The node and the dry run call it when [`Tick::Decide`]
     /// says so; replay where the recording decided.
     pub fn decide(&mut self, now: i64) -> Result<Output> {
+        self.observe(now);
+        self.recorded_at(now);
         let out = self.controller.decide(now);
         self.compute_seconds.push(out.decision.compute_seconds);
         if let Some(rec) = &mut self.recorder {
@@ -200,6 +231,8 @@ impl<'m> Session<'m> {
 
     /// The setpoints commanded at `now`, recorded.
     pub fn setpoints(&mut self, now: i64) -> Result<msgs::YawSetpoints> {
+        self.observe(now);
+        self.recorded_at(now);
         let sp = self.controller.setpoints(now);
         if let Some(rec) = &mut self.recorder {
             let t = log_time(now);

@@ -96,6 +96,40 @@ struct Open {
     counts: BTreeMap<String, u64>,
 }
 
+/// The metadata key of a session naming the session recorded before it in the same
+/// directory (a restarted node's recording links to the one it follows).
+pub const PREVIOUS_SESSION: &str = "previous_session";
+
+/// A name for a new session of `stem` in `dir`, started at `unix_seconds`: `STEM_SECONDS`, or
+/// `STEM_SECONDS-K` when a session of that second is there already (a node restarted at
+/// once overwrites nothing); and the newest session of `stem` already in `dir`, if any.
+pub fn next_session(dir: &Path, stem: &str, unix_seconds: u64) -> (String, Option<String>) {
+    // (seconds, K) of each session's first file, `STEM_SECONDS[-K]_000.mcap`.
+    let parse = |name: &str| -> Option<(u64, u64)> {
+        let rest = name.strip_prefix(stem)?.strip_prefix('_')?;
+        let rest = rest.strip_suffix("_000.mcap")?;
+        let (secs, k) = rest.split_once('-').unwrap_or((rest, "0"));
+        Some((secs.parse().ok()?, k.parse().ok()?))
+    };
+    let sessions: Vec<(u64, u64)> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| parse(e.file_name().to_str()?))
+        .collect();
+    let name = |(secs, k): (u64, u64)| match k {
+        0 => format!("{stem}_{secs}"),
+        k => format!("{stem}_{secs}-{k}"),
+    };
+    let k = (0..)
+        .find(|k| !sessions.contains(&(unix_seconds, *k)))
+        .expect("a free name");
+    (
+        name((unix_seconds, k)),
+        sessions.into_iter().max().map(name),
+    )
+}
+
 /// Writes a session's recording, rotating files.
 pub struct Recorder {
     dir: PathBuf,
@@ -242,7 +276,8 @@ impl Recorder {
         let r = open.writer.write_to_known_channel(&header, &data);
         r.map_err(|e| self.mcap_err(e))?;
         let open = self.open.as_mut().expect("a file is open");
-        open.first_log.get_or_insert(log_ns);
+        // Log time may go back (a restarted simulation): the file spans both timelines.
+        open.first_log = Some(open.first_log.map_or(log_ns, |f| f.min(log_ns)));
         open.last_log = open.last_log.max(log_ns);
         open.bytes += data.len() as u64;
         *open.counts.entry(topic.to_owned()).or_default() += 1;

@@ -11,7 +11,7 @@ use crate::control::config::{Farm, NodeConfig};
 use crate::control::session::{Session, SessionReport, Tick};
 use crate::error::{Error, Result};
 use crate::io::msgs;
-use crate::io::record::Recorder;
+use crate::io::record::{next_session, Recorder, PREVIOUS_SESSION};
 use crate::objective::FarmModel;
 
 /// How long a decision in sim time waits for inputs stamped at its instant [wall].
@@ -86,11 +86,17 @@ pub async fn run_with_model(
     let recorder = if config.recording.dir.as_os_str().is_empty() {
         None
     } else {
+        let dir = &config.recording.dir;
+        let (name, previous) = next_session(dir, "wakesteer", (now_ns() / 1_000_000_000) as u64);
+        let mut metadata = config.session_metadata(farm, "node");
+        if let Some(previous) = previous {
+            metadata.insert(PREVIOUS_SESSION.into(), previous);
+        }
         Some(Recorder::create(
-            &config.recording.dir,
-            &format!("wakesteer_{}", now_ns() / 1_000_000_000),
+            dir,
+            &name,
             config.recorded_topics(),
-            config.session_metadata(farm, "node"),
+            metadata,
             config.rotation(),
         )?)
     };
@@ -180,7 +186,12 @@ pub async fn run_with_model(
             }
             Some(r) = async { clock_stream.as_mut()?.next().await } => match r {
                 Ok((msg, _)) => {
-                    sim_now = msg.clock.as_nanos();
+                    let t = msg.clock.as_nanos();
+                    if t < sim_now {
+                        // A restarted simulation: the inputs so far are the old timeline's.
+                        latest = Latest::default();
+                    }
+                    sim_now = t;
                     sim_now
                 }
                 Err(e) => { tracing::warn!("clock message not decoded: {e:?}"); continue; }

@@ -4,6 +4,7 @@ Rev 1 and checks the setpoints and decisions that come back, then reads the node
 recording with Python's MCAP reader."""
 import contextlib
 import os
+import re
 import signal
 import subprocess
 import time
@@ -141,6 +142,24 @@ def controller_config(tmp_path, extra=""):
     return config
 
 
+def plant_config(tmp_path, rest):
+    """A plant on Horns Rev 1 in steady, noiseless wind from 270°, with the keys `rest`."""
+    config = tmp_path / "plant.yaml"
+    config.write_text(
+        f"layout: {ROOT}/config/layouts/hornsrev1.yaml\n"
+        "wind: {kind: generator, direction: 270.0, veer: 0.0, direction_std: 0.0, speed_std: 0.0, ti_std: 0.0}\n"
+        "noise: {direction_std: 0.0, speed_std: 0.0}\n" + rest)
+    return config
+
+
+def keystore(tmp_path, wakesteer, enclave):
+    """A keystore in tmp_path/keys with the one enclave named."""
+    keys = tmp_path / "keys"
+    for args in (["create", str(keys)], ["enclave", str(keys), enclave]):
+        subprocess.run([wakesteer, "keystore", *args], check=True, capture_output=True)
+    return keys
+
+
 def controller_peer(dp):
     """The peer's side of the controller's topics: wind and states writers, setpoint and
     decision readers."""
@@ -216,13 +235,8 @@ def test_cyclone_peer_drives_the_plant(tmp_path, wakesteer):
     """The plant node against Cyclone: the peer hears /clock, wind and turbine states, and a
     setpoint it publishes turns WT01's yaw drive at 0.3 deg/s once it passes the deadband."""
     domain = 40 + (os.getpid() + 77) % 150
-    config = tmp_path / "plant.yaml"
-    config.write_text(
-        f"layout: {ROOT}/config/layouts/hornsrev1.yaml\n"
-        "wind: {kind: generator, direction: 270.0, veer: 0.0, direction_std: 0.0, speed_std: 0.0, ti_std: 0.0}\n"
-        "noise: {direction_std: 0.0, speed_std: 0.0}\n"
-        "outages: [{turbine: WT05, start: 0.0, end: 1000.0}]\n"
-        "duration: 120.0\nspeed: 5.0\nwait_for_controller: 60.0\n")
+    config = plant_config(tmp_path, "outages: [{turbine: WT05, start: 0.0, end: 1000.0}]\n"
+                                    "duration: 120.0\nspeed: 5.0\nwait_for_controller: 60.0\n")
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_LOCALHOST_ONLY="1", WAKESTEER_LOG="warn")
     with wakesteer_node(wakesteer, tmp_path / "plant.log", ["plant", "--config", str(config)], env):
         dp = DomainParticipant(domain)
@@ -258,9 +272,7 @@ def test_an_unsecured_peer_cannot_steer_a_secured_controller(tmp_path, wakesteer
     """DDS Security: a controller secured with its enclave (`wakesteer keystore`) neither
     takes the unauthenticated Cyclone peer's wind and turbine states (its recording holds
     none) nor lets the peer read its setpoints and decisions, while it goes on deciding."""
-    keys = tmp_path / "keys"
-    for args in (["create", str(keys)], ["enclave", str(keys), "/wakesteer/controller"]):
-        subprocess.run([wakesteer, "keystore", *args], check=True, capture_output=True)
+    keys = keystore(tmp_path, wakesteer, "/wakesteer/controller")
     domain = 40 + (os.getpid() + 33) % 150
     config = controller_config(tmp_path, f"security: {{keystore: {keys}}}\n")
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_LOCALHOST_ONLY="1", WAKESTEER_LOG="warn,rustdds=error")
@@ -282,3 +294,92 @@ def test_an_unsecured_peer_cannot_steer_a_secured_controller(tmp_path, wakesteer
     assert all(d.fallback for d in recorded["/wakesteer/decision"]), "with no wind it takes"
     for topic in ("/wind_farm/wind_condition", "/wind_farm/turbine_states"):
         assert not recorded.get(topic), f"{len(recorded[topic])} samples of the peer's {topic} taken"
+
+
+def stamp(t):
+    return Time(int(t), int((t % 1) * 1e9))
+
+
+def test_a_flooding_peer_is_dropped_and_counted_while_decisions_keep_time(tmp_path, wakesteer):
+    """A peer floods wind at 1 kHz for 20 s, sending one sample in ten twice and one in ten
+    stamped a second old from 200°: the node drops and counts those (the filtered direction
+    stays 270°), and goes on deciding every control period, each decision reaching the peer
+    within the period."""
+    domain = 40 + (os.getpid() + 111) % 150
+    config = controller_config(tmp_path)
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_LOCALHOST_ONLY="1", WAKESTEER_LOG="warn,rustdds=error")
+    log = tmp_path / "node.log"
+    with wakesteer_node(wakesteer, log, ["run", "--config", str(config)], env):
+        wind_w, states_w, sp_r, dec_r = controller_peer(DomainParticipant(domain))
+        states = lambda t: TurbineStates(Header(stamp(t), ""), [TurbineState(i, True, 0.0, 1e5, float("nan")) for i in IDS])
+        # Discovery first, at an ordinary rate, until the node steers.
+        end = time.time() + 45
+        while time.time() < end and not any(not d.fallback for d in dec_r.take(N=20)):
+            now = time.time()
+            wind_w.write(WindCondition(Header(stamp(now), ""), 8.0, 270.0, 0.06))
+            states_w.write(states(now))
+            time.sleep(0.25)
+        start, sent, repeats, next_states, arrived = time.time(), 0, 0, 0.0, []
+        while time.time() < start + 20:
+            now = time.time()
+            w = WindCondition(Header(stamp(now), ""), 8.0, 270.0, 0.06)
+            wind_w.write(w)
+            sent += 1
+            if sent % 10 == 0:
+                wind_w.write(w)
+                repeats += 1
+            elif sent % 10 == 5:
+                wind_w.write(WindCondition(Header(stamp(now - 1.0), ""), 8.0, 200.0, 0.06))
+                repeats += 1
+            if now >= next_states:
+                states_w.write(states(now))
+                next_states = now + 0.1
+            arrived += [(time.time(), d) for d in dec_r.take(N=20)]
+            time.sleep(max(0.0, start + sent / 1000 - time.time()))
+        rate = sent / (time.time() - start)
+    summary = log.read_text()
+    assert rate > 800, f"the peer reached only {rate:.0f} Hz"
+    during = [(t, d) for t, d in arrived if d.header.stamp.sec + d.header.stamp.nanosec * 1e-9 >= start]
+    assert len(during) >= 9, f"{len(during)} decisions in 20 s of flood at 2 s: {summary[-2000:]}"
+    for t, d in during:
+        decided = d.header.stamp.sec + d.header.stamp.nanosec * 1e-9
+        assert t - decided < 2.0, f"decision {d.sequence} reached the peer {t - decided:.2f} s after it was due"
+        assert not d.fallback, d.fallback
+        assert abs(d.wind.direction - 270.0) < 0.5, f"an old sample entered the filter: {d.wind.direction}"
+    m = re.search(r"dropped as repeats or out of order: (\d+) wind, (\d+) turbine states", summary)
+    assert m, summary[-2000:]
+    dropped = int(m.group(1))
+    lags = [t - (d.header.stamp.sec + d.header.stamp.nanosec * 1e-9) for t, d in during]
+    print(f"flood: {sent} wind samples at {rate:.0f} Hz, {repeats} repeats and old ones, {dropped} dropped; "
+          f"{len(during)} decisions, latest reaching the peer {max(lags):.3f} s after it was due")
+    # DDS may itself drop samples of a flooded keep-last queue; none of the originals count.
+    assert repeats / 2 <= dropped <= repeats, f"dropped {dropped} of {repeats} repeats and old samples"
+    assert m.group(2) == "0"
+
+
+def test_an_unsecured_peer_cannot_turn_a_secured_plants_turbines(tmp_path, wakesteer):
+    """The plant's side of DDS Security: a plant secured with its enclave hears none of the
+    unauthenticated peer's setpoints (WT01 to 20°, well past the deadband): it waits for a
+    controller in vain, runs its minute of sim time, and no yaw drive starts."""
+    keys = keystore(tmp_path, wakesteer, "/wakesteer/plant")
+    domain = 40 + (os.getpid() + 55) % 150
+    config = plant_config(tmp_path, "outages: []\nduration: 60.0\nspeed: 5.0\nwait_for_controller: 10.0\n"
+                                    f"security: {{keystore: {keys}}}\n")
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_LOCALHOST_ONLY="1", WAKESTEER_LOG="warn,rustdds=error")
+    plant = subprocess.Popen([wakesteer, "plant", "--config", str(config)], env=env,
+                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    dp = DomainParticipant(domain)
+    sp_w = DataWriter(dp, Topic(dp, "rt/wind_farm/yaw_setpoints", YawSetpoints), qos=qos(1, True))
+    try:
+        end = time.time() + 60
+        while plant.poll() is None and time.time() < end:
+            now = time.time()
+            sp_w.write(YawSetpoints(Header(stamp(now), ""), 270.0, IDS, [20.0] + [0.0] * 79, [250.0] + [270.0] * 79))
+            time.sleep(0.2)
+        out, _ = plant.communicate(timeout=30)
+    finally:
+        if plant.poll() is None:
+            plant.kill()
+    assert plant.returncode == 0, out[-3000:]
+    assert "no controller after 10 s" in out, out[-3000:]
+    assert re.search(r"\d+ s of sim time, energy [0-9.]+ MWh, yaw travel 0.0 deg in 0 drive starts", out), out[-3000:]
