@@ -108,11 +108,7 @@ impl Session {
         let mut reported = Vec::new();
         for (topic, _, data) in &self.messages {
             match topic.as_str() {
-                "/wind_farm/turbine_states" => {
-                    let states: msgs::TurbineStates = from_cdr(data).unwrap();
-                    let yaw = states.turbines.iter().map(|t| t.yaw_offset);
-                    reported = yaw.map(|y| y.clamp(-YAW_BOUND, YAW_BOUND)).collect();
-                }
+                "/wind_farm/turbine_states" => reported = reported_yaw(data),
                 "/wakesteer/decision" => {
                     let d: msgs::Decision = from_cdr(data).unwrap();
                     if d.sequence == sequence {
@@ -187,6 +183,13 @@ fn wait_for(dir: &Path, what: &str, done: impl Fn(&[Session]) -> bool) {
 
 fn steering(d: &msgs::Decision) -> bool {
     d.fallback.is_empty() && d.yaw_offset.iter().any(|y| *y != 0.0)
+}
+
+/// The yaw offsets a recorded turbine-states message reports, within the bounds.
+fn reported_yaw(data: &[u8]) -> Vec<f64> {
+    let states: msgs::TurbineStates = from_cdr(data).unwrap();
+    let yaw = states.turbines.iter().map(|t| t.yaw_offset);
+    yaw.map(|y| y.clamp(-YAW_BOUND, YAW_BOUND)).collect()
 }
 
 /// Whether each offset of `yaw` is at most one step from `from`'s.
@@ -302,9 +305,7 @@ fn a_restarted_controller_links_its_recording_and_starts_from_the_actual_yaw() {
     for (topic, _, data) in &new.messages {
         match topic.as_str() {
             "/wind_farm/turbine_states" if reported.is_none() => {
-                let states: msgs::TurbineStates = from_cdr(data).unwrap();
-                let yaw = states.turbines.iter().map(|t| t.yaw_offset);
-                reported = Some(yaw.map(|y| y.clamp(-YAW_BOUND, YAW_BOUND)).collect());
+                reported = Some(reported_yaw(data));
             }
             "/wind_farm/yaw_setpoints" => {
                 let sp: msgs::YawSetpoints = from_cdr(data).unwrap();
