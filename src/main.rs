@@ -498,10 +498,11 @@ fn run_node(path: &Path) -> Result<()> {
     let r = runtime()?.block_on(wakesteer::ros::run(config, ctrl_c()))?;
     let c = r.counters;
     println!(
-        "{} decisions ({} fallbacks, {} clock restarts), invalid messages: {} wind, {} turbine states; dropped as repeats or out of order: {} wind, {} turbine states",
+        "{} decisions ({} fallbacks, {} clock restarts, {} DDS rejoins), invalid messages: {} wind, {} turbine states; dropped as repeats or out of order: {} wind, {} turbine states",
         r.decisions,
         c.fallbacks,
         c.clock_restarts,
+        r.rejoins,
         c.invalid_wind,
         c.invalid_turbines,
         c.dropped_wind,

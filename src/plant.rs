@@ -720,40 +720,17 @@ impl Plant {
         Ok(self.trace)
     }
 
-    fn publish(&mut self) -> Result<Measurements> {
-        let powers = self.powers()?;
-        let offsets = self.yaw_offsets();
-        let farm: f64 = powers.iter().sum();
-        let now = self.now();
-        let tr = &mut self.trace;
-        tr.t.push(now as f64 / NS);
-        tr.wind.push(self.true_wind);
-        tr.farm_power.push(farm);
-        tr.yaw_offset.push(offsets.clone());
-        tr.energy += farm * self.config.publish_period;
+    /// The turbine states as they are now (not a publication: the trace does not see them).
+    pub fn states(&self) -> Result<msgs::TurbineStates> {
+        Ok(self.states_of(&self.powers()?, &self.yaw_offsets()))
+    }
 
-        let header = Header {
-            stamp: Time::from_nanos(now),
-            frame_id: String::new(),
-        };
-        let n = &self.config.noise;
-        let rng = &mut self.noise_rng;
-        let mut z = || -> f64 { StandardNormal.sample(rng) };
-        let w = self.true_wind;
-        let true_wind = msgs::WindCondition {
-            header: header.clone(),
-            speed: w.ws,
-            direction: w.wd,
-            turbulence_intensity: w.ti,
-        };
-        let wind = msgs::WindCondition {
-            header: header.clone(),
-            speed: (w.ws + n.speed_bias + n.speed_std * z()).max(0.1),
-            direction: (w.wd + n.direction_bias + n.direction_std * z()).rem_euclid(360.0),
-            turbulence_intensity: (w.ti + n.ti_std * z()).clamp(0.005, 0.5),
-        };
-        let states = msgs::TurbineStates {
-            header,
+    fn states_of(&self, powers: &[f64], offsets: &[f64]) -> msgs::TurbineStates {
+        msgs::TurbineStates {
+            header: Header {
+                stamp: Time::from_nanos(self.now()),
+                frame_id: String::new(),
+            },
             turbines: self
                 .ids
                 .iter()
@@ -766,6 +743,38 @@ impl Plant {
                     wind_speed: f64::NAN,
                 })
                 .collect(),
+        }
+    }
+
+    fn publish(&mut self) -> Result<Measurements> {
+        let powers = self.powers()?;
+        let offsets = self.yaw_offsets();
+        let states = self.states_of(&powers, &offsets);
+        let farm: f64 = powers.iter().sum();
+        let now = self.now();
+        let tr = &mut self.trace;
+        tr.t.push(now as f64 / NS);
+        tr.wind.push(self.true_wind);
+        tr.farm_power.push(farm);
+        tr.yaw_offset.push(offsets);
+        tr.energy += farm * self.config.publish_period;
+
+        let header = states.header.clone();
+        let n = &self.config.noise;
+        let rng = &mut self.noise_rng;
+        let mut z = || -> f64 { StandardNormal.sample(rng) };
+        let w = self.true_wind;
+        let true_wind = msgs::WindCondition {
+            header: header.clone(),
+            speed: w.ws,
+            direction: w.wd,
+            turbulence_intensity: w.ti,
+        };
+        let wind = msgs::WindCondition {
+            header,
+            speed: (w.ws + n.speed_bias + n.speed_std * z()).max(0.1),
+            direction: (w.wd + n.direction_bias + n.direction_std * z()).rem_euclid(360.0),
+            turbulence_intensity: (w.ti + n.ti_std * z()).clamp(0.005, 0.5),
         };
         Ok(Measurements {
             wind,

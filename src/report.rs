@@ -396,6 +396,13 @@ pub fn closed_loop_summary(s: &Summary) -> String {
         s.invalid_wind,
         s.invalid_turbine_states
     );
+    if s.rejoins > 0 {
+        let _ = writeln!(
+            out,
+            "the controller heard nothing for a while and joined DDS again {} times",
+            s.rejoins
+        );
+    }
     for f in &s.recordings {
         let _ = writeln!(out, "recorded {}", f.display());
     }

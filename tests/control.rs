@@ -298,10 +298,10 @@ fn states_at(yaw: [f64; 3]) -> TurbineStates {
     s
 }
 
-/// A restarted controller meets turbines already yawed: until its first decision it
-/// commands what they first report (within the bounds), then ramps from where they are;
-/// after a fallback
-/// it ramps from what they report again, not from the zero it fell back to.
+/// A restarted controller meets turbines already yawed: it commands nothing before they
+/// report, then until its first decision what they first report (within the bounds), then
+/// ramps from where they are; after a fallback it ramps from what they report again, not
+/// from the zero it fell back to.
 #[test]
 fn steering_ramps_from_the_measured_yaw_at_start_and_after_a_fallback() {
     let m = model();
@@ -313,13 +313,17 @@ fn steering_ramps_from_the_measured_yaw_at_start_and_after_a_fallback() {
             ..Default::default()
         },
     );
-    assert_eq!(c.setpoints(0).yaw_offset, [0.0; 3], "nothing reported yet");
+    assert_eq!(c.setpoints(0), None, "nothing reported yet");
     c.on_turbines(0, &states_at([12.0, -40.0, 3.0])).unwrap();
     let held = [12.0, -25.0, 3.0];
-    assert_eq!(c.setpoints(0).yaw_offset, held, "held, within the bounds");
+    assert_eq!(
+        c.setpoints(0).unwrap().yaw_offset,
+        held,
+        "held, within the bounds"
+    );
     // Later reports (the wind moves about the rotors) do not move the hold...
     c.on_turbines(0, &states_at([13.0, -24.0, 2.0])).unwrap();
-    assert_eq!(c.setpoints(0).yaw_offset, held);
+    assert_eq!(c.setpoints(0).unwrap().yaw_offset, held);
     let within_a_step = |yaw: &[f64], from: [f64; 3]| {
         yaw.iter()
             .zip(from)
@@ -338,7 +342,7 @@ fn steering_ramps_from_the_measured_yaw_at_start_and_after_a_fallback() {
     assert_ne!(first.yaw_offset, latest, "it steers");
     c.on_turbines(2 * S, &states_at([0.0; 3])).unwrap();
     assert_eq!(
-        c.setpoints(2 * S).yaw_offset,
+        c.setpoints(2 * S).unwrap().yaw_offset,
         first.yaw_offset,
         "once deciding, reports do not move the command"
     );

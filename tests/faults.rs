@@ -1,7 +1,7 @@
 //! Injected faults on the DDS loop (docs/ros.md, "Faults"): the plant and the controller
 //! nodes run as processes on loopback, in sim time, each test in a DDS domain of its own;
-//! one of them crashes (SIGKILL) mid-run and a new one takes its place. What the controller
-//! did is read back from its recordings.
+//! one of them crashes (SIGKILL) mid-run and a new one takes its place, or the link between
+//! them drops. What the controller did is read back from its recordings.
 
 mod common;
 
@@ -269,9 +269,9 @@ fn a_restarted_plant_restarts_the_controllers_clock_and_steering_resumes() {
 }
 
 /// The controller crashes and a new one starts: its recording links to the crashed one's
-/// (which keeps every decision it flushed); until its first decision it commands the yaw the
-/// turbines first report, and its first decision is one step from where they are then (no
-/// jump to zero).
+/// (which keeps every decision it flushed); it commands nothing until the turbines report,
+/// then the yaw they first reported until its first decision, which is one step from where
+/// they are then (no jump to zero).
 #[test]
 fn a_restarted_controller_links_its_recording_and_starts_from_the_actual_yaw() {
     let dir = common::temp_dir("fault-controller");
@@ -297,11 +297,10 @@ fn a_restarted_controller_links_its_recording_and_starts_from_the_actual_yaw() {
     assert!(s[0].decisions().iter().filter(|d| steering(d)).count() >= 3);
     assert!(s.iter().all(within_bounds));
 
-    // The new session's setpoints before its first decision: the yaw first reported (zero
-    // before any report).
+    // The new session commands nothing before the turbines report, then the yaw they first
+    // reported until its first decision, which is one step from where they are then.
     let new = &s[1];
     let mut reported: Option<Vec<f64>> = None;
-    let mut held_yawed = 0;
     for (topic, _, data) in &new.messages {
         match topic.as_str() {
             "/wind_farm/turbine_states" if reported.is_none() => {
@@ -309,9 +308,10 @@ fn a_restarted_controller_links_its_recording_and_starts_from_the_actual_yaw() {
             }
             "/wind_farm/yaw_setpoints" => {
                 let sp: msgs::YawSetpoints = from_cdr(data).unwrap();
-                let expected = reported.clone().unwrap_or(vec![0.0; sp.yaw_offset.len()]);
-                assert_eq!(sp.yaw_offset, expected, "held where the turbines are");
-                held_yawed += expected.iter().any(|y| *y != 0.0) as u32;
+                let held = reported
+                    .as_ref()
+                    .expect("no setpoints before the turbines report");
+                assert_eq!(&sp.yaw_offset, held, "held where the turbines are");
             }
             "/wakesteer/decision" => {
                 let d: msgs::Decision = from_cdr(data).unwrap();
@@ -326,9 +326,72 @@ fn a_restarted_controller_links_its_recording_and_starts_from_the_actual_yaw() {
             _ => {}
         }
     }
+    let reported = reported.expect("the turbines reported");
     assert!(
-        held_yawed > 0,
+        reported.iter().any(|y| *y != 0.0),
         "the crashed controller had yawed the turbines"
     );
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// The link drops for 60 s and returns: `wakesteer demo` runs in a network namespace of the
+/// test's own (so root) whose loopback goes down 12 s in. The plant goes on after each
+/// lockstep timeout (overruns); the controller, hearing nothing for `rejoin_after`, joins
+/// DDS again with a new participant (the peers' 60-s lease has expired by the time the link
+/// is back, and they would not find each other again); the loop then decides to the end,
+/// every setpoint inside the bounds, its recording replaying byte for byte.
+#[test]
+fn the_loop_survives_the_link_dropping_for_60_s() {
+    let dir = common::temp_dir("fault-link");
+    let bin = env!("CARGO_BIN_EXE_wakesteer");
+    let (out, summary, log) = (dir.join("demo"), dir.join("s.json"), dir.join("demo.log"));
+    let script = format!(
+        "set -e; ip link set lo up\n\
+         ROS_LOCALHOST_ONLY=1 {bin} demo --minutes 10 --speed 20 \
+           --config {ROOT}/tests/closed_loop/controller.yaml \
+           --plant-config {ROOT}/tests/closed_loop/plant.yaml \
+           -o {out} --json {summary} > {log} 2>&1 &\n\
+         sleep 12; ip link set lo down; sleep 60; ip link set lo up\n\
+         wait $!",
+        out = out.display(),
+        summary = summary.display(),
+        log = log.display(),
+    );
+    let status = Command::new("unshare")
+        .args(["--net", "sh", "-c", &script])
+        .status()
+        .expect("unshare (util-linux) runs");
+    let log = std::fs::read_to_string(&log).unwrap_or_default();
+    assert!(
+        status.success(),
+        "{status} (a network namespace needs root): {}",
+        &log[log.len().saturating_sub(3000)..]
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    assert!(
+        s["sim_seconds"].as_f64().unwrap() >= 599.0,
+        "ran to its end: {s}"
+    );
+    assert!(
+        s["overruns"].as_u64().unwrap() >= 1,
+        "the drop cost lockstep waits: {s}"
+    );
+    assert!(s["rejoins"].as_u64().unwrap() >= 1, "{s}");
+    let sessions = sessions(&out);
+    assert_eq!(sessions.len(), 1);
+    let decisions = sessions[0].decisions();
+    let last = decisions.last().unwrap().header.stamp.as_nanos() as f64 / 1e9;
+    assert!(
+        last >= 580.0,
+        "deciding again after the drop, to the end (last at {last} s)"
+    );
+    assert!(
+        decisions.iter().rev().take(10).all(steering),
+        "steering at the end"
+    );
+    assert!(within_bounds(&sessions[0]));
+    let report = common::replay_unscored(Session::files(&out, &sessions[0].name));
+    assert!(report.reproduced(), "{report:?}");
     std::fs::remove_dir_all(dir).unwrap();
 }

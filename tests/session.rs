@@ -18,7 +18,9 @@ const S: i64 = 1_000_000_000;
 #[test]
 fn the_schedule_decides_every_control_period_skips_missed_ones_and_restarts() {
     let mut s = Schedule::new(10.0, 1.0);
-    let due: Vec<(i64, (bool, bool))> = (0..=31).map(|t| (t, s.due(100 * S + t * S))).collect();
+    let due: Vec<(i64, (bool, bool))> = (0..=31)
+        .map(|t| (t, s.due(100 * S + t * S, true)))
+        .collect();
     let decided: Vec<i64> = due.iter().filter(|(_, d)| d.0).map(|(t, _)| *t).collect();
     assert_eq!(
         decided,
@@ -30,14 +32,22 @@ fn the_schedule_decides_every_control_period_skips_missed_ones_and_restarts() {
         "setpoints every setpoint period"
     );
     // A clock that stalls, then jumps: one decision, then back on the period grid.
-    assert_eq!(s.due(155 * S), (true, true));
-    assert_eq!(s.due(159 * S), (false, true));
-    assert_eq!(s.due(160 * S), (true, true));
+    assert_eq!(s.due(155 * S, true), (true, true));
+    assert_eq!(s.due(159 * S, true), (false, true));
+    assert_eq!(s.due(160 * S, true), (true, true));
     // Restarted (the clock went back): setpoints at once, a decision within a period.
     s.restart();
-    assert_eq!(s.due(5 * S), (false, true));
-    assert_eq!(s.due(9 * S), (false, true));
-    assert_eq!(s.due(10 * S), (true, true));
+    assert_eq!(s.due(5 * S, true), (false, true));
+    assert_eq!(s.due(9 * S, true), (false, true));
+    assert_eq!(s.due(10 * S, true), (true, true));
+    // Setpoints that cannot go out yet (nothing known to command) stay due; a decision
+    // does not wait for them.
+    s.restart();
+    assert_eq!(s.due(3 * S, false), (false, false));
+    assert_eq!(s.due(3 * S + S / 10, false), (false, false));
+    assert_eq!(s.due(3 * S + S / 5, true), (false, true));
+    assert_eq!(s.due(4 * S, true), (false, false));
+    assert_eq!(s.due(10 * S, false), (true, true));
 }
 
 fn config(dir: &Path) -> NodeConfig {

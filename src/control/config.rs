@@ -37,6 +37,9 @@ pub struct NodeConfig {
     pub topics: Topics,
     /// Take time from `/clock` instead of the system clock.
     pub use_sim_time: bool,
+    /// Wall seconds without any message heard before the node leaves DDS and joins again
+    /// with a new participant (0: never).
+    pub rejoin_after: f64,
     /// Seconds between decisions.
     pub control_period: f64,
     /// Seconds between setpoint publications.
@@ -158,6 +161,7 @@ impl Default for NodeConfig {
             layout: PathBuf::from("layouts/hornsrev1.yaml"),
             topics: Topics::default(),
             use_sim_time: false,
+            rejoin_after: 30.0,
             control_period: 10.0,
             setpoint_period: 1.0,
             objective: ObjectiveConfig::default(),
@@ -320,6 +324,9 @@ impl NodeConfig {
     pub fn validate(&self) -> Result<()> {
         limits::PERIOD.check("setpoint_period", self.setpoint_period)?;
         limits::PERIOD.check("control_period", self.control_period)?;
+        if self.rejoin_after != 0.0 {
+            limits::Interval::closed(1.0, 86_400.0).check("rejoin_after", self.rejoin_after)?;
+        }
         if self.control_period < self.setpoint_period {
             return Err(Error::invalid(
                 "control_period",

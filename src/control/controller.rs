@@ -465,6 +465,9 @@ pub struct Controller<'m> {
     /// Whether the last decision steered: the next one ramps from its offsets, otherwise
     /// (the first decision, one after a fallback) from the measured ones.
     steered: bool,
+    /// Whether the commanded offsets are known: the turbines have reported or a decision was
+    /// made. Until then there are no setpoints to send.
+    known: bool,
     /// Per turbine, the sign-flip hysteresis state.
     flip: Vec<Hysteresis>,
     /// Why the next decision falls back: the clock went back.
@@ -518,6 +521,7 @@ impl<'m> Controller<'m> {
             commanded_wd: 0.0,
             measured: vec![0.0; n],
             steered: false,
+            known: false,
             flip: vec![Hysteresis::default(); n],
             restarted: None,
             sequence: 0,
@@ -634,11 +638,11 @@ impl<'m> Controller<'m> {
         }
         self.turbines_invalid = None;
         self.newest_turbines = self.newest_turbines.max(stamp);
-        let first = self.turbines.is_none() && self.sequence == 0;
         self.turbines = Some((now, available));
         self.measured = measured;
-        if first {
+        if !self.known {
             self.commanded = self.ramp_base();
+            self.known = true;
         }
         Ok(())
     }
@@ -829,6 +833,7 @@ impl<'m> Controller<'m> {
             .collect();
         self.commanded = yaw.clone();
         self.steered = steered;
+        self.known = true;
         let wd = wind.map_or(self.commanded_wd, |w| w.wd);
         self.commanded_wd = wd;
         let stamp = Time::from_nanos(now);
@@ -860,13 +865,20 @@ impl<'m> Controller<'m> {
             fallback,
         };
         Output {
-            setpoints: self.setpoints(now),
+            setpoints: self.commanded_setpoints(now),
             decision,
         }
     }
 
-    /// The setpoints currently commanded, stamped `now` (published every setpoint period).
-    pub fn setpoints(&self, now: i64) -> msgs::YawSetpoints {
+    /// The setpoints currently commanded, stamped `now` (published every setpoint period);
+    /// none before the turbines have reported or a decision was made, since a controller that
+    /// does not know where they are has nothing safe to command (zero would turn a farm that
+    /// a crashed controller had steered).
+    pub fn setpoints(&self, now: i64) -> Option<msgs::YawSetpoints> {
+        self.known.then(|| self.commanded_setpoints(now))
+    }
+
+    fn commanded_setpoints(&self, now: i64) -> msgs::YawSetpoints {
         let wd = self.commanded_wd;
         msgs::YawSetpoints {
             header: Header {

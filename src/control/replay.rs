@@ -384,8 +384,10 @@ pub fn replay(recordings: &[Recording], score: ScoreOptions) -> Result<Report> {
             ok
         } else if topic == topics.yaw_setpoints {
             report.setpoints += 1;
-            let ours = session.setpoints(now)?;
-            let reproduced = to_cdr(&ours)? == m.data;
+            let reproduced = match session.setpoints(now)? {
+                Some(ours) => to_cdr(&ours)? == m.data,
+                None => false,
+            };
             report.setpoints_reproduced += reproduced as u64;
             match from_cdr::<msgs::YawSetpoints>(&m.data) {
                 Ok(recorded) => {

@@ -45,8 +45,9 @@ impl Schedule {
     /// (decide, publish setpoints) at `now`. Decisions fall on whole multiples of the control
     /// period of the clock (so a sim-time plant knows the instants), the first at most one
     /// period after the first call (or restart), when setpoints are published too; a late
-    /// call decides once and skips the periods it missed.
-    pub fn due(&mut self, now: i64) -> (bool, bool) {
+    /// call decides once and skips the periods it missed. Setpoints that `can_publish` says
+    /// cannot go out yet stay due.
+    pub fn due(&mut self, now: i64, can_publish: bool) -> (bool, bool) {
         let control = self.control_ns;
         let next = *self.next_decision.get_or_insert_with(|| {
             self.next_setpoint = now;
@@ -57,7 +58,7 @@ impl Schedule {
             let behind = (now - next) / self.control_ns;
             self.next_decision = Some(next + (behind + 1) * self.control_ns);
         }
-        let publish = decide || now >= self.next_setpoint;
+        let publish = decide || (can_publish && now >= self.next_setpoint);
         if publish {
             self.next_setpoint = now + self.setpoint_ns;
         }
@@ -70,7 +71,8 @@ impl Schedule {
 pub enum Tick {
     /// Nothing fell due.
     Idle,
-    /// The setpoints fell due (no decision); they are recorded.
+    /// The setpoints fell due (no decision); they are recorded. None fall due before the
+    /// core knows what to command (see [`Controller::setpoints`]).
     Setpoints(msgs::YawSetpoints),
     /// A decision fell due: the caller makes it with [`Session::decide`] at the same time,
     /// where it may block (optimising takes up to the budget).
@@ -86,6 +88,8 @@ pub struct SessionReport {
     pub compute_seconds: Vec<f64>,
     /// The recording's files, in order (none when not recording).
     pub files: Vec<PathBuf>,
+    /// Times the node joined DDS again after hearing nothing (none outside the node).
+    pub rejoins: u64,
 }
 
 /// One control session: the core, its schedule, and (optionally) the recording of every input
@@ -205,10 +209,11 @@ impl<'m> Session<'m> {
     /// What the schedule says is due at `now`: a decision, setpoints, or nothing.
     pub fn tick(&mut self, now: i64) -> Result<Tick> {
         self.observe(now);
-        Ok(match self.schedule.due(now) {
-            (true, _) => Tick::Decide,
-            (false, true) => Tick::Setpoints(self.setpoints(now)?),
-            (false, false) => Tick::Idle,
+        let held = self.controller.setpoints(now);
+        Ok(match (self.schedule.due(now, held.is_some()), held) {
+            ((true, _), _) => Tick::Decide,
+            ((false, true), Some(sp)) => Tick::Setpoints(self.record_setpoints(now, sp)?),
+            _ => Tick::Idle,
         })
     }
 
@@ -229,11 +234,18 @@ impl<'m> Session<'m> {
         Ok(out)
     }
 
-    /// The setpoints commanded at `now`, recorded.
-    pub fn setpoints(&mut self, now: i64) -> Result<msgs::YawSetpoints> {
+    /// The setpoints commanded at `now`, recorded (none while the core has nothing to
+    /// command).
+    pub fn setpoints(&mut self, now: i64) -> Result<Option<msgs::YawSetpoints>> {
         self.observe(now);
+        match self.controller.setpoints(now) {
+            Some(sp) => self.record_setpoints(now, sp).map(Some),
+            None => Ok(None),
+        }
+    }
+
+    fn record_setpoints(&mut self, now: i64, sp: msgs::YawSetpoints) -> Result<msgs::YawSetpoints> {
         self.recorded_at(now);
-        let sp = self.controller.setpoints(now);
         if let Some(rec) = &mut self.recorder {
             let t = log_time(now);
             rec.write(&self.topics.yaw_setpoints, t, t, &sp)?;
@@ -252,6 +264,7 @@ impl<'m> Session<'m> {
             counters: self.controller.counters,
             compute_seconds: self.compute_seconds,
             files,
+            rejoins: 0,
         })
     }
 }

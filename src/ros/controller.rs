@@ -101,8 +101,71 @@ pub async fn run_with_model(
         )?)
     };
     let mut session = Session::new(&config, farm, model, recorder)?;
+    tracing::info!(
+        "wakesteer_controller up: {} turbines, deciding every {} s of {} time",
+        farm.layout.len(),
+        config.control_period,
+        if config.use_sim_time { "sim" } else { "wall" }
+    );
+    tokio::pin!(stop);
+    let mut clock = SimClock::default();
+    let mut context = context;
+    let mut rejoins = 0;
+    while let Served::Silent = serve(&context, &config, &mut session, &mut clock, &mut stop).await?
+    {
+        // Peers that lost each other for longer than the DDS participant lease do not
+        // rediscover each other; a new participant is new to them.
+        tracing::warn!(
+            "nothing heard for {} s: rejoining DDS with a new participant",
+            config.rejoin_after
+        );
+        drop(context);
+        context = context_from_env(config.security.as_ref(), CONTROLLER_ENCLAVE)?;
+        rejoins += 1;
+    }
+    let mut report = session.finish()?;
+    report.rejoins = rejoins;
+    if !report.files.is_empty() {
+        tracing::info!(
+            "recorded {}",
+            report
+                .files
+                .iter()
+                .map(|f| f.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    drop(context);
+    Ok(report)
+}
 
-    let mut node = create_node(&context, "wakesteer_controller")?;
+/// Sim time as the node has heard it, kept across participants.
+#[derive(Default)]
+struct SimClock {
+    /// The latest `/clock` [ns].
+    now: i64,
+    latest: Latest,
+}
+
+/// How one participant's service ended.
+enum Served {
+    Stopped,
+    /// Nothing heard for `rejoin_after`.
+    Silent,
+}
+
+/// Serves the session on one DDS participant of `context` until `stop` resolves or, with
+/// `rejoin_after` set, nothing has been heard for that long.
+async fn serve(
+    context: &ros2_client::Context,
+    config: &NodeConfig,
+    session: &mut Session<'_>,
+    clock: &mut SimClock,
+    stop: &mut std::pin::Pin<&mut impl Future<Output = ()>>,
+) -> Result<Served> {
+    let mut node = create_node(context, "wakesteer_controller")?;
+
     let t = &config.topics;
     let input = qos(t.depth, false);
     let pkg = "wakesteer_msgs";
@@ -150,10 +213,10 @@ pub async fn run_with_model(
     let mut clock_stream = clock_sub.as_ref().map(|s| Box::pin(s.async_stream()));
     // Wall time: look at the schedule often; sim time: at every /clock message.
     let mut wall_tick = tokio::time::interval(Duration::from_millis(20));
+    let rejoin_after = Duration::from_secs_f64(config.rejoin_after);
+    let mut watchdog = tokio::time::interval(Duration::from_secs(1));
+    let mut heard = tokio::time::Instant::now();
     let sim = config.use_sim_time;
-    let mut sim_now: i64 = 0;
-    // The newest stamps of wind and turbine states received (sim time).
-    let mut latest = Latest::default();
     let control_ns = (config.control_period * 1e9).round() as i64;
     // Sim time has no transport delay: a message counts as received at its own stamp (at
     // most a control period ahead of the clock), so its place in the filter window does not
@@ -165,39 +228,41 @@ pub async fn run_with_model(
             now_ns()
         }
     };
-    tokio::pin!(stop);
-    tracing::info!(
-        "wakesteer_controller up: {} turbines, deciding every {} s of {} time",
-        farm.layout.len(),
-        config.control_period,
-        if sim { "sim" } else { "wall" }
-    );
-    loop {
+    let served = loop {
         // Inputs before the clock: a decision falls due only once what came before it is in.
         let now = tokio::select! {
             biased;
             Some(r) = wind_stream.next() => {
-                latest.take(&mut session, Input::Wind(r), |t| received(t, sim_now))?;
+                heard = tokio::time::Instant::now();
+                clock.latest.take(session, Input::Wind(r), |t| received(t, clock.now))?;
                 continue;
             }
             Some(r) = states_stream.next() => {
-                latest.take(&mut session, Input::States(r), |t| received(t, sim_now))?;
+                heard = tokio::time::Instant::now();
+                clock.latest.take(session, Input::States(r), |t| received(t, clock.now))?;
                 continue;
             }
             Some(r) = async { clock_stream.as_mut()?.next().await } => match r {
                 Ok((msg, _)) => {
+                    heard = tokio::time::Instant::now();
                     let t = msg.clock.as_nanos();
-                    if t < sim_now {
+                    if t < clock.now {
                         // A restarted simulation: the inputs so far are the old timeline's.
-                        latest = Latest::default();
+                        clock.latest = Latest::default();
                     }
-                    sim_now = t;
-                    sim_now
+                    clock.now = t;
+                    t
                 }
                 Err(e) => { tracing::warn!("clock message not decoded: {e:?}"); continue; }
             },
             _ = wall_tick.tick(), if !sim => now_ns(),
-            _ = &mut stop => break,
+            _ = watchdog.tick(), if !rejoin_after.is_zero() => {
+                if heard.elapsed() > rejoin_after {
+                    break Served::Silent;
+                }
+                continue;
+            }
+            _ = stop.as_mut() => break Served::Stopped,
         };
         match session.tick(now)? {
             Tick::Idle => {}
@@ -211,10 +276,11 @@ pub async fn run_with_model(
                     // both inputs have reached this instant, so the decision has every
                     // message stamped up to it.
                     let deadline = tokio::time::Instant::now() + SIM_INPUT_WAIT;
+                    let latest = &mut clock.latest;
                     while latest.wind < now || latest.states < now {
                         tokio::select! {
-                            Some(r) = wind_stream.next() => latest.take(&mut session, Input::Wind(r), |t| received(t, sim_now))?,
-                            Some(r) = states_stream.next() => latest.take(&mut session, Input::States(r), |t| received(t, sim_now))?,
+                            Some(r) = wind_stream.next() => latest.take(session, Input::Wind(r), |t| received(t, clock.now))?,
+                            Some(r) = states_stream.next() => latest.take(session, Input::States(r), |t| received(t, clock.now))?,
                             _ = tokio::time::sleep_until(deadline) => break,
                         }
                     }
@@ -238,23 +304,10 @@ pub async fn run_with_model(
                     .map_err(Error::ros("publishing setpoints"))?;
             }
         }
-    }
+    };
     // rustdds wants readers and writers gone before their participant.
     drop((wind_stream, states_stream, clock_stream));
     drop((wind_sub, states_sub, clock_sub, setpoints_pub, decision_pub));
-    let report = session.finish()?;
-    if !report.files.is_empty() {
-        tracing::info!(
-            "recorded {}",
-            report
-                .files
-                .iter()
-                .map(|f| f.display().to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
-    }
     drop(node);
-    drop(context);
-    Ok(report)
+    Ok(served)
 }

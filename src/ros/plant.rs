@@ -76,7 +76,9 @@ pub async fn run_plant(config: PlantConfig, stop: impl Future<Output = ()>) -> R
     let mut lockstep = config.lockstep;
 
     if config.wait_for_controller > 0.0 {
-        // Hold sim time at 0 until setpoints show that a controller hears the clock.
+        // Hold sim time at 0 until setpoints show that a controller hears the clock and the
+        // turbines (it commands nothing before they report).
+        let states = plant.states()?;
         let deadline =
             tokio::time::Instant::now() + Duration::from_secs_f64(config.wait_for_controller);
         let mut tick = tokio::time::interval(Duration::from_millis(100));
@@ -89,6 +91,10 @@ pub async fn run_plant(config: PlantConfig, stop: impl Future<Output = ()>) -> R
                         lockstep = None;
                         break;
                     }
+                    states_pub
+                        .async_publish(states.clone())
+                        .await
+                        .map_err(Error::ros("publishing turbine states"))?;
                     publish_clock(0).await.map_err(Error::ros("publishing clock"))?;
                 }
                 _ = &mut stop => return Ok(plant.trace),

@@ -64,6 +64,14 @@
   files: {<<: *farm, c.yaml: "layout: row.yaml\ncontrol_period: 0.5\nsetpoint_period: 1\n"}
   args: [dry-run, --config, c.yaml, --wind, w.csv]
   refuse: ['control_period', 'setpoint_period']
+- name: a rejoin after a tenth of a second
+  files: {<<: *farm, c.yaml: "layout: row.yaml\nrejoin_after: 0.1\n"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['rejoin_after', '0.1']
+- name: a rejoin after NaN seconds
+  files: {<<: *farm, c.yaml: "layout: row.yaml\nrejoin_after: .nan\n"}
+  args: [dry-run, --config, c.yaml, --wind, w.csv]
+  refuse: ['rejoin_after']
 - name: zero control period
   files: {<<: *farm, c.yaml: "layout: row.yaml\ncontrol_period: 0\n"}
   args: [dry-run, --config, c.yaml, --wind, w.csv]
