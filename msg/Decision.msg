@@ -12,3 +12,4 @@ float64 baseline_farm_power   # W, same model, all offsets zero
 uint32 evaluations            # farm-power evaluations spent
 float64 compute_seconds
 string fallback               # empty when the optimiser's result was used; otherwise the reason it was not
+string recording              # empty while the node records; otherwise why it does not (a full disk) and what it lost

@@ -171,6 +171,7 @@ mod decoding {
             turbine_ids: vec!["A".into()],
             yaw_offset: vec![1.5],
             fallback: "x".into(),
+            recording: String::new(),
             ..Default::default()
         };
         let bytes = to_cdr(&d).unwrap();
@@ -247,6 +248,7 @@ mod fuzz {
                 turbine_ids: vec!["WT01".into()],
                 yaw_offset: vec![1.0],
                 fallback: "stale wind".into(),
+                recording: String::new(),
                 ..Default::default()
             })
             .unwrap(),

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use serde_json::Value;
 use wakesteer::control::replay::{replay, Recording, ScoreOptions};
 use wakesteer::io::msgs::{Decision, YawSetpoints};
-use wakesteer::io::record::{from_cdr, to_cdr, Recorder, Rotation};
+use wakesteer::io::record::{from_cdr, to_cdr, Recorder, Rotation, RECORDING_FORMAT_VERSION};
 
 /// Equal JSON, numbers within a relative 1e-9 (the golden files were written by a release
 /// build; the arithmetic is the same, but the margin costs nothing).
@@ -383,7 +383,6 @@ fn foreign_files_and_other_versions_are_refused_by_name() {
         )
         .unwrap()
         .finish()
-        .unwrap()
         .remove(0)
     };
     let head = dir.join("head.mcap");
@@ -402,7 +401,8 @@ fn foreign_files_and_other_versions_are_refused_by_name() {
     );
     let e = Recording::read(&future).unwrap_err().to_string();
     assert!(
-        e.contains("format version 99") && e.contains("reads version 1"),
+        e.contains("format version 99")
+            && e.contains(&format!("reads version {RECORDING_FORMAT_VERSION}")),
         "{e}"
     );
 

@@ -208,11 +208,95 @@ fn the_clock_going_back_restarts_the_schedule_and_the_core_and_says_so() {
         "steering resumes"
     );
 
-    let report = session.finish().unwrap();
+    let report = session.finish();
     assert_eq!(report.counters.clock_restarts, 1);
     assert_eq!(report.counters.fallbacks, 1);
     let replayed = common::replay_unscored(&report.files);
     assert!(replayed.reproduced(), "{replayed:?}");
     assert_eq!(replayed.decisions, 16);
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// The disk fills as the recording rotates (the next file is `/dev/full`, which refuses
+/// every write as a full disk does): control goes on, the decisions say the recording is
+/// failing and why, and 10 s of log time later a new file takes the recording up again,
+/// opening with the gap; every decision made while recording worked is in the files.
+#[test]
+fn a_full_disk_stops_the_recording_not_the_control_and_recording_resumes() {
+    use wakesteer::io::record::{Rotation, RECORDING_GAP};
+    let dir = common::temp_dir("session-full");
+    let config = config(&dir);
+    let (farm, model) = config.load_farm().unwrap();
+    std::os::unix::fs::symlink("/dev/full", dir.join("full_001.mcap")).unwrap();
+    let rotation = Rotation {
+        max_bytes: u64::MAX,
+        max_duration_ns: 30 * S as u64,
+    };
+    let recorder = Recorder::create(
+        &dir,
+        "full",
+        config.recorded_topics(),
+        config.session_metadata(&farm, "test"),
+        rotation,
+    )
+    .unwrap();
+    let mut session = Session::new(&config, &farm, model.as_ref(), Some(recorder)).unwrap();
+    let aligned = |t: i64| (t as f64, WindCondition::new(8.0, 270.0, 0.06));
+    let series: Vec<_> = (0..80).map(aligned).collect();
+    let decided = decisions(&drive(&mut session, &farm.layout.ids(), &series));
+    let report = session.finish();
+
+    for (t, d) in &decided {
+        assert_eq!(d.fallback, "", "control goes on at {t} s");
+        if (30.0..40.0).contains(t) {
+            assert!(
+                d.recording.starts_with("recording failed: ")
+                    && d.recording.contains("No space left on device"),
+                "{t} s: {:?}",
+                d.recording
+            );
+        } else {
+            assert_eq!(d.recording, "", "{t} s");
+        }
+    }
+    let names: Vec<_> = report
+        .files
+        .iter()
+        .map(|f| f.file_name().unwrap())
+        .collect();
+    assert_eq!(names, ["full_000.mcap", "full_001.mcap", "full_002.mcap"]);
+    let bytes = std::fs::read(&report.files[1]).unwrap();
+    let gap = mcap::read::LinearReader::new(&bytes)
+        .unwrap()
+        .find_map(|r| match r.unwrap() {
+            mcap::records::Record::Metadata(m) if m.name == RECORDING_GAP => Some(m.metadata),
+            _ => None,
+        })
+        .expect("the resumed file opens with the gap");
+    assert_eq!(gap["from"], (30 * S).to_string());
+    assert_eq!(gap["to"], (40 * S).to_string());
+    assert!(gap["reason"].contains("No space left on device"), "{gap:?}");
+    assert!(gap["lost"].parse::<u64>().unwrap() >= 20, "{gap:?}");
+
+    let recorded: Vec<f64> = report
+        .files
+        .iter()
+        .flat_map(|f| {
+            wakesteer::control::replay::Recording::read(f)
+                .unwrap()
+                .messages
+        })
+        .filter(|m| m.topic == config.topics.decision)
+        .map(|m| m.log_time as f64 / S as f64)
+        .collect();
+    let expected: Vec<f64> = decided
+        .iter()
+        .map(|(t, _)| *t)
+        .filter(|t| !(30.0..40.0).contains(t))
+        .collect();
+    assert_eq!(
+        recorded, expected,
+        "every decision made while recording worked"
+    );
     std::fs::remove_dir_all(dir).unwrap();
 }

@@ -863,6 +863,7 @@ impl<'m> Controller<'m> {
             evaluations: evaluations.min(u32::MAX as u64) as u32,
             compute_seconds: started.elapsed().as_secs_f64(),
             fallback,
+            recording: String::new(),
         };
         Output {
             setpoints: self.commanded_setpoints(now),

@@ -124,7 +124,7 @@ pub fn dry_run(
         }
     }
     Ok(DryRunReport {
-        session: session.finish()?,
+        session: session.finish(),
         // An empty sum is −0.0, which would print as "-0.00 %".
         mean_gain: if gains.is_empty() {
             0.0

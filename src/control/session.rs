@@ -218,18 +218,22 @@ impl<'m> Session<'m> {
     }
 
     /// A decision at `now`, recorded with its setpoints and flushed, so that a killed process
-    /// loses nothing already decided. The node and the dry run call it when [`Tick::Decide`]
-    /// says so; replay where the recording decided.
+    /// loses nothing already decided; it says when the recording is failing. The node and
+    /// the dry run call it when [`Tick::Decide`] says so; replay where the recording decided.
     pub fn decide(&mut self, now: i64) -> Result<Output> {
         self.observe(now);
         self.recorded_at(now);
-        let out = self.controller.decide(now);
+        let mut out = self.controller.decide(now);
         self.compute_seconds.push(out.decision.compute_seconds);
         if let Some(rec) = &mut self.recorder {
             let t = log_time(now);
+            // A decision that is recorded says the recording works: replay, recording none,
+            // makes the same bytes.
+            rec.resume(t);
+            out.decision.recording = rec.failure().unwrap_or_default();
             rec.write(&self.topics.decision, t, t, &out.decision)?;
             rec.write(&self.topics.yaw_setpoints, t, t, &out.setpoints)?;
-            rec.flush()?;
+            rec.flush();
         }
         Ok(out)
     }
@@ -254,17 +258,17 @@ impl<'m> Session<'m> {
     }
 
     /// Ends the session, closing the recording.
-    pub fn finish(self) -> Result<SessionReport> {
+    pub fn finish(self) -> SessionReport {
         let files = match self.recorder {
-            Some(rec) => rec.finish()?,
+            Some(rec) => rec.finish(),
             None => Vec::new(),
         };
-        Ok(SessionReport {
+        SessionReport {
             decisions: self.controller.decisions(),
             counters: self.controller.counters,
             compute_seconds: self.compute_seconds,
             files,
             rejoins: 0,
-        })
+        }
     }
 }

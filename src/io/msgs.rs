@@ -109,6 +109,9 @@ pub struct Decision {
     pub compute_seconds: f64,
     /// Empty when the optimiser's result was used; otherwise the reason it was not.
     pub fallback: String,
+    /// Empty while the node records; otherwise why it does not and what it lost (added in
+    /// recording format 2).
+    pub recording: String,
 }
 
 /// The message definitions, as shipped in `msg/`, by ROS type name.

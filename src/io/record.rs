@@ -3,10 +3,13 @@
 //! topic with its QoS, small zstd chunks flushed at every decision so that a killed process
 //! loses at most the last decision period, and the controller's configuration and seed in a
 //! metadata record so that a replay needs nothing but the file. Files rotate by size or time.
+//! A recording that cannot be written (a full disk) does not stop the session: the file ends
+//! where the disk filled, messages are counted as lost, and every 10 s of log time a new file
+//! is tried, which opens with a `recording_gap` metadata record.
 
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::BufWriter;
+use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 use byteorder::LittleEndian;
@@ -15,10 +18,15 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 use crate::io::msgs;
 
-/// Version of what wakesteer puts in its recordings (metadata keys, topics).
-pub const RECORDING_FORMAT_VERSION: u32 = 1;
+/// Version of what wakesteer puts in its recordings (metadata keys, topics, message types).
+pub const RECORDING_FORMAT_VERSION: u32 = 2;
 /// The metadata record holding the session: configuration, seed, versions.
 pub const SESSION_METADATA: &str = "wakesteer";
+/// The metadata record a file resumed after a failure opens with: `from` and `to` (log time
+/// [ns]), `reason`, and `lost` (messages not recorded).
+pub const RECORDING_GAP: &str = "recording_gap";
+/// Log time between attempts to record again after a failure [ns].
+const RETRY_NS: u64 = 10_000_000_000;
 
 /// The 4-byte CDR encapsulation header: plain CDR, little endian (XCDR1).
 const CDR_LE: [u8; 4] = [0, 1, 0, 0];
@@ -87,13 +95,78 @@ pub fn from_cdr<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T> {
 }
 
 struct Open {
-    writer: mcap::Writer<BufWriter<File>>,
+    writer: mcap::Writer<BufWriter<Guarded>>,
     path: PathBuf,
     channels: BTreeMap<String, u16>,
     first_log: Option<u64>,
     last_log: u64,
     bytes: u64,
     counts: BTreeMap<String, u64>,
+}
+
+/// A file that refuses every write after its first failure: the MCAP writer, dropped after a
+/// failure, tries to finish its file, and must not append to a chunk it half wrote.
+struct Guarded {
+    file: File,
+    failed: bool,
+}
+
+impl Guarded {
+    fn check(&self) -> std::io::Result<()> {
+        match self.failed {
+            true => Err(std::io::Error::other(
+                "an earlier write to this file failed",
+            )),
+            false => Ok(()),
+        }
+    }
+
+    fn guard<T>(&mut self, r: std::io::Result<T>) -> std::io::Result<T> {
+        self.failed |= r.is_err();
+        r
+    }
+}
+
+impl Write for Guarded {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.check()?;
+        let r = self.file.write(buf);
+        self.guard(r)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.check()?;
+        let r = self.file.flush();
+        self.guard(r)
+    }
+}
+
+impl Seek for Guarded {
+    fn seek(&mut self, pos: SeekFrom) -> std::io::Result<u64> {
+        self.check()?;
+        let r = self.file.seek(pos);
+        self.guard(r)
+    }
+}
+
+/// An MCAP error with its causes ("I/O error from writing" says nothing of a full disk).
+fn mcap_reason(e: &mcap::McapError) -> String {
+    let mut reason = format!("MCAP: {e}");
+    let mut cause = std::error::Error::source(e);
+    while let Some(c) = cause {
+        reason += &format!(": {c}");
+        cause = c.source();
+    }
+    reason
+}
+
+/// Why the recording stopped, since when [log ns], the messages lost since, and when a new
+/// file was last tried.
+struct Failure {
+    reason: String,
+    since: u64,
+    lost: u64,
+    tried: u64,
 }
 
 /// The metadata key of a session naming the session recorded before it in the same
@@ -141,6 +214,7 @@ pub struct Recorder {
     open: Option<Open>,
     sequence: u32,
     written: Vec<PathBuf>,
+    failure: Option<Failure>,
 }
 
 impl Recorder {
@@ -163,9 +237,90 @@ impl Recorder {
             open: None,
             sequence: 0,
             written: Vec::new(),
+            failure: None,
         };
         r.open_next()?;
         Ok(r)
+    }
+
+    /// Why the recording is not being written, and what it has lost since (none while it is).
+    pub fn failure(&self) -> Option<String> {
+        self.failure.as_ref().map(|f| {
+            format!(
+                "recording failed: {}; {} messages not recorded since, retrying every {} s",
+                f.reason,
+                f.lost,
+                RETRY_NS / 1_000_000_000
+            )
+        })
+    }
+
+    /// After a failure, tries a new file if the last try was 10 s of log time ago or more
+    /// (or the log time went back); it opens with a [`RECORDING_GAP`] record.
+    pub fn resume(&mut self, log_ns: u64) {
+        let Some(f) = &mut self.failure else { return };
+        if log_ns.abs_diff(f.tried) < RETRY_NS {
+            return;
+        }
+        f.tried = log_ns;
+        let gap = BTreeMap::from([
+            ("from".to_string(), f.since.to_string()),
+            ("to".to_string(), log_ns.to_string()),
+            ("reason".to_string(), f.reason.clone()),
+            ("lost".to_string(), f.lost.to_string()),
+        ]);
+        let opened = self.open_next().and_then(|()| {
+            let open = self.open.as_mut().expect("just opened");
+            let r = open.writer.write_metadata(&mcap::records::Metadata {
+                name: RECORDING_GAP.into(),
+                metadata: gap,
+            });
+            let r = r.and_then(|()| open.writer.flush());
+            r.map_err(|e| self.mcap_err(e))
+        });
+        match opened {
+            Ok(()) => {
+                let lost = self.failure.take().map_or(0, |f| f.lost);
+                let path = self.written.last().expect("a file");
+                tracing::warn!(
+                    "recording resumed in {} ({lost} messages lost)",
+                    path.display()
+                );
+            }
+            Err(e) => {
+                tracing::debug!("recording still failing: {e}");
+                self.abandon();
+            }
+        }
+    }
+
+    /// Stops writing after `e` at `log_ns`: the file ends where it failed.
+    fn fail(&mut self, log_ns: u64, e: Error) {
+        tracing::warn!(
+            "recording failed: {e}; control goes on, retrying every {} s",
+            RETRY_NS / 1_000_000_000
+        );
+        self.abandon();
+        self.failure = Some(Failure {
+            reason: e.to_string(),
+            since: log_ns,
+            lost: 0,
+            tried: log_ns,
+        });
+    }
+
+    /// Drops the open file; one that holds nothing but its header is removed.
+    fn abandon(&mut self) {
+        if let Some(open) = self.open.take() {
+            let empty = open.counts.is_empty();
+            let path = open.path.clone();
+            drop(open);
+            if empty {
+                let _ = std::fs::remove_file(&path);
+                self.written.retain(|p| *p != path);
+                self.file_index -= 1;
+            }
+        }
     }
 
     fn mcap_err(&self, e: mcap::McapError) -> Error {
@@ -175,31 +330,48 @@ impl Recorder {
             .map_or_else(|| self.dir.clone(), |o| o.path.clone());
         Error::Parse {
             path,
-            reason: format!("MCAP: {e}"),
+            reason: mcap_reason(&e),
         }
     }
 
+    /// Opens the next file; one that fails on the way is removed.
     fn open_next(&mut self) -> Result<()> {
         let path = self
             .dir
             .join(format!("{}_{:03}.mcap", self.prefix, self.file_index));
-        self.file_index += 1;
-        let file = File::create(&path).map_err(Error::io(&path))?;
+        match self.open_file(&path) {
+            Ok(open) => {
+                self.file_index += 1;
+                self.written.push(path);
+                self.open = Some(open);
+                Ok(())
+            }
+            Err(e) => {
+                let _ = std::fs::remove_file(&path);
+                Err(e)
+            }
+        }
+    }
+
+    /// A new file at `path`: header, schemas, channels and the session, flushed.
+    fn open_file(&self, path: &Path) -> Result<Open> {
+        let file = File::create(path).map_err(Error::io(path))?;
+        let file = Guarded {
+            file,
+            failed: false,
+        };
+        let err = |e: mcap::McapError| Error::Parse {
+            path: path.to_owned(),
+            reason: mcap_reason(&e),
+        };
         let mut writer = mcap::WriteOptions::new()
             .profile("ros2")
             .library(concat!("wakesteer ", env!("CARGO_PKG_VERSION")))
             .compression(Some(mcap::Compression::Zstd))
             .chunk_size(Some(256 * 1024))
             .create(BufWriter::new(file))
-            .map_err(|e| Error::Parse {
-                path: path.clone(),
-                reason: format!("MCAP: {e}"),
-            })?;
+            .map_err(err)?;
         let mut channels = BTreeMap::new();
-        let err = |e: mcap::McapError| Error::Parse {
-            path: path.clone(),
-            reason: format!("MCAP: {e}"),
-        };
         for t in &self.topics {
             let schema = writer
                 .add_schema(
@@ -227,20 +399,20 @@ impl Recorder {
             })
             .map_err(err)?;
         writer.flush().map_err(err)?;
-        self.open = Some(Open {
+        Ok(Open {
             writer,
-            path: path.clone(),
+            path: path.to_owned(),
             channels,
             first_log: None,
             last_log: 0,
             bytes: 0,
             counts: BTreeMap::new(),
-        });
-        self.written.push(path);
-        Ok(())
+        })
     }
 
     /// Records `msg` on `topic`, received (or decided) at `log_ns`, stamped `publish_ns`.
+    /// Only a topic that is not recorded is an error: a failure to write is the recorder's
+    /// to report ([`Recorder::failure`]) and to recover from.
     pub fn write<T: Serialize>(
         &mut self,
         topic: &str,
@@ -248,7 +420,26 @@ impl Recorder {
         publish_ns: u64,
         msg: &T,
     ) -> Result<()> {
+        if !self.topics.iter().any(|t| t.name == topic) {
+            return Err(Error::invalid(
+                "topic",
+                format!("{topic:?} is not a recorded topic"),
+            ));
+        }
         let data = to_cdr(msg)?;
+        self.resume(log_ns);
+        if self.failure.is_none() {
+            if let Err(e) = self.write_cdr(topic, log_ns, publish_ns, &data) {
+                self.fail(log_ns, e);
+            }
+        }
+        if let Some(f) = &mut self.failure {
+            f.lost += 1;
+        }
+        Ok(())
+    }
+
+    fn write_cdr(&mut self, topic: &str, log_ns: u64, publish_ns: u64, data: &[u8]) -> Result<()> {
         let due = self.open.as_ref().is_some_and(|o| {
             o.bytes >= self.rotation.max_bytes
                 || o.first_log
@@ -259,21 +450,14 @@ impl Recorder {
             self.open_next()?;
         }
         self.sequence = self.sequence.wrapping_add(1);
-        let sequence = self.sequence;
         let open = self.open.as_mut().expect("a file is open");
-        let Some(&channel_id) = open.channels.get(topic) else {
-            return Err(Error::invalid(
-                "topic",
-                format!("{topic:?} is not a recorded topic"),
-            ));
-        };
         let header = mcap::records::MessageHeader {
-            channel_id,
-            sequence,
+            channel_id: open.channels[topic],
+            sequence: self.sequence,
             log_time: log_ns,
             publish_time: publish_ns,
         };
-        let r = open.writer.write_to_known_channel(&header, &data);
+        let r = open.writer.write_to_known_channel(&header, data);
         r.map_err(|e| self.mcap_err(e))?;
         let open = self.open.as_mut().expect("a file is open");
         // Log time may go back (a restarted simulation): the file spans both timelines.
@@ -286,11 +470,11 @@ impl Recorder {
 
     /// Closes the current chunk and hands it to the OS: a crash after this loses nothing
     /// written before it. Called after every decision.
-    pub fn flush(&mut self) -> Result<()> {
-        let r = self.open.as_mut().map(|o| o.writer.flush());
-        match r {
-            Some(Err(e)) => Err(self.mcap_err(e)),
-            _ => Ok(()),
+    pub fn flush(&mut self) {
+        let r = self.open.as_mut().map(|o| (o.writer.flush(), o.last_log));
+        if let Some((Err(e), last_log)) = r {
+            let e = self.mcap_err(e);
+            self.fail(last_log, e);
         }
     }
 
@@ -301,7 +485,7 @@ impl Recorder {
         let bag = self.bag_metadata(&open);
         let err = |e: mcap::McapError| Error::Parse {
             path: open.path.clone(),
-            reason: format!("MCAP: {e}"),
+            reason: mcap_reason(&e),
         };
         open.writer
             .write_metadata(&mcap::records::Metadata {
@@ -339,8 +523,11 @@ impl Recorder {
     }
 
     /// Finishes the last file (summary, indexes, rosbag2 metadata); returns every file written.
-    pub fn finish(mut self) -> Result<Vec<PathBuf>> {
-        self.finish_file()?;
-        Ok(std::mem::take(&mut self.written))
+    /// A file that cannot be finished keeps what was flushed to it.
+    pub fn finish(mut self) -> Vec<PathBuf> {
+        if let Err(e) = self.finish_file() {
+            tracing::warn!("recording not finished: {e}");
+        }
+        std::mem::take(&mut self.written)
     }
 }

@@ -123,7 +123,7 @@ pub async fn run_with_model(
         context = context_from_env(config.security.as_ref(), CONTROLLER_ENCLAVE)?;
         rejoins += 1;
     }
-    let mut report = session.finish()?;
+    let mut report = session.finish();
     report.rejoins = rejoins;
     if !report.files.is_empty() {
         tracing::info!(

@@ -119,7 +119,7 @@ pub fn simulate(
     Ok(ClosedLoop {
         steered,
         greedy,
-        session: session.finish()?,
+        session: session.finish(),
         wall_seconds,
         lockstep: true,
     })

@@ -95,6 +95,7 @@ class Decision(IdlStruct, typename="wakesteer_msgs::msg::dds_::Decision_"):
     evaluations: uint32
     compute_seconds: float64
     fallback: str
+    recording: str
 
 
 @dataclass
@@ -383,3 +384,85 @@ def test_an_unsecured_peer_cannot_turn_a_secured_plants_turbines(tmp_path, wakes
     assert plant.returncode == 0, out[-3000:]
     assert "no controller after 10 s" in out, out[-3000:]
     assert re.search(r"\d+ s of sim time, energy [0-9.]+ MWh, yaw travel 0.0 deg in 0 drive starts", out), out[-3000:]
+
+
+def recorded_decisions(path):
+    """The decisions in one MCAP file, read record by record up to a torn end (a file the
+    disk filled under)."""
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+    schemas, channels, decisions, factory = {}, {}, [], DecoderFactory()
+    with open(path, "rb") as f:
+        try:
+            for r in StreamReader(f).records:
+                if isinstance(r, Schema):
+                    schemas[r.id] = r
+                elif isinstance(r, Channel):
+                    channels[r.id] = r
+                elif isinstance(r, Message) and channels[r.channel_id].topic == "/wakesteer/decision":
+                    ch = channels[r.channel_id]
+                    decisions.append(factory.decoder_for("cdr", schemas[ch.schema_id])(r.data))
+        except Exception:
+            pass  # the torn end
+    return decisions
+
+
+def test_a_full_recording_disk_is_said_on_the_decision_stream_and_recording_resumes(tmp_path, wakesteer):
+    """The node records to a 2 MiB tmpfs in a mount namespace of its own (so root), which a
+    filler file fills mid-run: the node goes on steering, its decisions say the recording
+    failed and why, and once the filler is gone the recording resumes (within its 10-s
+    retry); every decision the peer had before the disk filled is in the torn first file,
+    and those after the resume in the next."""
+    domain = 40 + (os.getpid() + 133) % 150
+    rec, kept = tmp_path / "rec", tmp_path / "kept"
+    rec.mkdir(), kept.mkdir()
+    config = controller_config(tmp_path)
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_LOCALHOST_ONLY="1", WAKESTEER_LOG="warn,rustdds=error")
+    script = (f"mount -t tmpfs -o size=2m tmpfs {rec} && {wakesteer} run --config {config}; rc=$?; "
+              f"cp -a {rec}/. {kept}/; exit $rc")
+    log = tmp_path / "node.log"
+    shell = subprocess.Popen(["unshare", "--mount", "--propagation", "private", "sh", "-c", script],
+                             env=env, stdout=open(log, "w"), stderr=subprocess.STDOUT)
+    inside = lambda *cmd: subprocess.run(["nsenter", "-t", str(shell.pid), "-m", *cmd], capture_output=True)
+    wind_w, states_w, sp_r, dec_r = controller_peer(DomainParticipant(domain))
+    received = []
+
+    def pump(seconds, until):
+        end = time.time() + seconds
+        while time.time() < end and not until():
+            now = time.time()
+            wind_w.write(WindCondition(Header(stamp(now), ""), 8.0, 270.0, 0.06))
+            states_w.write(TurbineStates(Header(stamp(now), ""), [TurbineState(i, True, 0.0, 1e5, float("nan")) for i in IDS]))
+            received.extend(dec_r.take(N=20))
+            time.sleep(0.25)
+        return until()
+
+    failing = lambda d: "recording failed" in d.recording
+    try:
+        assert pump(45, lambda: sum(not d.fallback for d in received) >= 3), log.read_text()[-3000:]
+        before = {d.sequence for d in received}
+        inside("sh", "-c", f"cat /dev/zero > {rec}/filler")  # fails once the disk is full
+        assert pump(20, lambda: any(map(failing, received))), [d.recording for d in received]
+        first = next(d for d in received if failing(d))
+        assert "No space left on device" in first.recording, first.recording
+        n = len(received)
+        pump(4, lambda: False)
+        assert len(received) > n and all(not d.fallback and any(d.yaw_offset) for d in received[n:]), \
+            "control goes on while the recording fails"
+        inside("rm", f"{rec}/filler")
+        resumed = lambda: any(not d.recording for d in received if d.sequence > first.sequence)
+        assert pump(25, resumed), [d.recording for d in received[-8:]]
+        after = {d.sequence for d in received if d.sequence > first.sequence and not d.recording}
+    finally:
+        children = subprocess.run(["pgrep", "-P", str(shell.pid)], capture_output=True, text=True).stdout.split()
+        for pid in children:
+            os.kill(int(pid), signal.SIGINT)
+        shell.wait(timeout=30)
+    assert shell.returncode == 0, log.read_text()[-3000:]
+    files = sorted(kept.glob("*.mcap"))
+    assert len(files) >= 2, files
+    recorded = [{d.sequence for d in recorded_decisions(f)} for f in files]
+    assert before <= recorded[0], f"flushed decisions lost: {sorted(before - recorded[0])}"
+    assert after <= set().union(*recorded[1:]), f"not recorded after the resume: {sorted(after - set().union(*recorded[1:]))}"
+    print(f"full disk: decisions {sorted(before)} before, first failing {first.sequence}: {first.recording!r}; "
+          f"{len(after)} after the resume; files {[f.name for f in files]}")
