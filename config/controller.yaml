@@ -17,7 +17,7 @@ topics:
 # Take time from /clock (a simulated plant) instead of the system clock.
 use_sim_time: false
 # Wall s without any message heard before the node leaves DDS and joins again with a new
-# participant: peers cut off from each other for longer than the participant lease (60 s)
+# participant: peers cut off from each other for longer than the participant lease (50 s)
 # forget each other and do not rediscover on their own (0: never).
 rejoin_after: 30.0
 

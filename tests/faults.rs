@@ -337,7 +337,7 @@ fn a_restarted_controller_links_its_recording_and_starts_from_the_actual_yaw() {
 /// The link drops for 60 s and returns: `wakesteer demo` runs in a network namespace of the
 /// test's own (so root) whose loopback goes down 12 s in. The plant goes on after each
 /// lockstep timeout (overruns); the controller, hearing nothing for `rejoin_after`, joins
-/// DDS again with a new participant (the peers' 60-s lease has expired by the time the link
+/// DDS again with a new participant (the peers' 50-s lease has expired by the time the link
 /// is back, and they would not find each other again); the loop then decides to the end,
 /// every setpoint inside the bounds, its recording replaying byte for byte.
 #[test]
