@@ -36,6 +36,10 @@ objective:
   # bias of the measured direction (deg, measured - true), taken out before the model is
   # read. A surrogate takes only direction_bias.
   tuning: {expansion_scale: 1.0, yaw_loss_exponent: 3.0, direction_bias: 0.0}
+  # Farms of hundreds of turbines: skip the wake pairs whose deficit bounds at a turbine
+  # add up (root-sum-square) to at most this fraction of the free stream, e.g. 3.0e-3
+  # (docs/wake-model.md §9). null: exact. Wake model only.
+  deficit_cutoff: null
   # Maximise the expected power over the wind direction's uncertainty, wd ~ N(filtered, σ²),
   # offsets held relative to the filtered direction (null: for the filtered direction
   # exactly, the deterministic objective).

@@ -8,7 +8,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use wakesteer::control::config::ObjectiveKind;
 use wakesteer::dataset::{Kind, Spec, WindRanges};
-use wakesteer::farm::playgen::{Style, PLAYGEN_SPACING};
+use wakesteer::farm::playgen::{Limits, Style, PLAYGEN_SPACING};
 use wakesteer::optimise::{
     AnytimeSettings, GaSettings, GeometricSettings, Optimiser, SerialRefineSettings,
 };
@@ -594,6 +594,10 @@ pub struct LayoutArgs {
     pub seed: u64,
     #[command(flatten)]
     pub spacing: SpacingArg,
+    /// Largest distance between any two turbines [D]: the paper's filter for its training
+    /// farms; a farm of several hundred turbines at 7 D spacing needs more.
+    #[arg(long, default_value_t = Limits::default().max_extent)]
+    pub max_extent: f64,
     /// Turbine type whose rotor diameter scales the spacings; the V80 when absent.
     #[arg(long)]
     pub turbine: Option<PathBuf>,
@@ -808,6 +812,10 @@ pub struct OptimiseArgs {
     /// Surrogate model directory (with `--backend surrogate`).
     #[arg(long)]
     pub model: Option<PathBuf>,
+    /// Skip the wake pairs whose deficit bounds at a turbine add up to at most this fraction
+    /// of the free stream (large farms; docs/wake-model.md §9). Exact when absent.
+    #[arg(long)]
+    pub deficit_cutoff: Option<f64>,
     #[arg(long, value_enum, default_value = "ga")]
     pub optimiser: OptimiserKind,
     /// GA population.

@@ -144,14 +144,16 @@ pub const YAW_LOSS_EXPONENT: Interval = Interval::closed(0.0, 6.0);
 pub const DIRECTION_BIAS: Interval = Interval::closed(-45.0, 45.0);
 /// A factor on one turbine's power, for a degraded (or better) turbine.
 pub const POWER_SCALE: Interval = Interval::closed(0.0, 2.0);
+/// The deficit cutoff of a large farm's wake model, a fraction of U∞ (docs/wake-model.md §9).
+pub const DEFICIT_CUTOFF: Interval = Interval::open_closed(0.0, 0.1);
 /// Peak learning rate.
 pub const LEARNING_RATE: Interval = Interval::open_closed(0.0, 1.0);
 
 /// Turbines in a farm: large enough for the largest farms built, small enough that an
 /// optimisation's B×N batches stay in memory.
 pub const MAX_TURBINES: u64 = 1_000;
-/// Turbines of a generated layout: PLayGen's largest farms have 200, and every style's
-/// draws stay within seconds up to this.
+/// Turbines of a generated layout in one of PLayGen's styles: its largest farms have 200,
+/// and every style's draws stay within seconds up to this (a grid may have MAX_TURBINES).
 pub const MAX_GENERATED_TURBINES: u64 = 300;
 /// GA population and generations.
 pub const MAX_POPULATION: u64 = 10_000;

@@ -349,6 +349,7 @@ fn optimise(args: OptimiseArgs) -> Result<()> {
         rotor_average: args.rotor_average,
         turbulence: args.turbulence,
         tuning: Default::default(),
+        deficit_cutoff: args.deficit_cutoff,
         uncertainty: None,
     };
     let base = objective.load(&turbine)?;
@@ -399,7 +400,10 @@ fn layout(args: LayoutArgs) -> Result<()> {
         Some(n) => TurbineCount::Exactly(n),
         None => TurbineCount::Uniform(args.min_turbines, args.max_turbines),
     };
-    let limits = Limits::default();
+    let limits = Limits {
+        max_extent: args.max_extent,
+        ..Limits::default()
+    };
     let spacing = args.spacing.get();
     let xy = playgen::generate(&mut rng, style, count, turbine.diameter, spacing, &limits)?;
     let mut out = Layout::from_positions(&format!("{} seed {}", style.as_str(), args.seed), &xy);

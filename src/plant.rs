@@ -353,6 +353,7 @@ impl PlantConfig {
                 yaw_loss_exponent: t.yaw_loss_exponent,
                 direction_bias: self.noise.direction_bias,
             },
+            deficit_cutoff: None,
             uncertainty: None,
         }
     }

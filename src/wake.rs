@@ -192,6 +192,9 @@ pub struct WakeModel {
     pub rotor_average: RotorAverage,
     pub turbulence: Turbulence,
     pub tuning: Tuning,
+    /// Skip pairs whose deficit bounds at a turbine add up to at most this fraction of U∞
+    /// (§9); `None`: exact, every pair that can matter is computed.
+    pub deficit_cutoff: Option<f64>,
 }
 
 /// Turbulence added by the wakes (§12).
@@ -351,6 +354,7 @@ impl WakeModel {
             rotor_average,
             turbulence: Turbulence::None,
             tuning: Tuning::default(),
+            deficit_cutoff: None,
         }
     }
 
@@ -365,6 +369,18 @@ impl WakeModel {
     pub fn with_tuning(self, tuning: Tuning) -> Result<Self> {
         tuning.validate()?;
         Ok(WakeModel { tuning, ..self })
+    }
+
+    /// The same model skipping, at each turbine, the pairs of least deficit while the
+    /// root-sum-square of their bounds stays at or below `cutoff`·U∞ (validated; §9).
+    pub fn with_deficit_cutoff(self, cutoff: Option<f64>) -> Result<Self> {
+        if let Some(c) = cutoff {
+            limits::DEFICIT_CUTOFF.check("deficit_cutoff", c)?;
+        }
+        Ok(WakeModel {
+            deficit_cutoff: cutoff,
+            ..self
+        })
     }
 
     /// The wake expansion rate for ambient turbulence `ti`, tuned.
@@ -401,10 +417,14 @@ impl WakeModel {
             None => k,
         };
         let bounds = PairBounds::new(&self.turbine, self.variant, self.rotor_average, k_reach);
+        let cutoff = self
+            .deficit_cutoff
+            .map(|c| (c, self.deficit_bound_within(k, bounds)));
         let mut starts = Vec::with_capacity(order.len() + 1);
         let mut pairs = Vec::new();
         for (b, &dst) in order.iter().enumerate() {
-            starts.push(pairs.len());
+            let first = pairs.len();
+            starts.push(first);
             for (a, &src) in order[..b].iter().enumerate() {
                 let dw = downwind[dst] - downwind[src];
                 let hcw = crosswind[dst] - crosswind[src];
@@ -430,6 +450,9 @@ impl WakeModel {
                         turbulence_decay,
                     });
                 }
+            }
+            if let Some((c, bound)) = &cutoff {
+                bound.cut(&mut pairs, first, *c, added_turbulence.is_some());
             }
         }
         starts.push(pairs.len());
@@ -556,10 +579,13 @@ impl PairBounds {
 
 /// An upper bound on the deficit one turbine's wake causes anywhere on another's rotor, as a
 /// fraction of the free stream, over every yaw and operating point: what decides which pairs
-/// a sparse model must look at (`surrogate::residual`).
+/// a sparse model must look at (`surrogate::residual`) and which a cutoff skips (§9).
 #[derive(Debug, Clone, Copy)]
 pub struct DeficitBound {
+    /// Its k is the largest expansion rate any source can have: the widest wake.
     bounds: PairBounds,
+    /// The least expansion rate: the narrowest wake, with the highest centre line.
+    k_min: f64,
     variant: Variant,
     ct_max: f64,
     diameter: f64,
@@ -569,8 +595,15 @@ impl WakeModel {
     /// The bound for ambient turbulence `ti` (which sets Niayifar's k).
     pub fn deficit_bound(&self, ti: f64) -> DeficitBound {
         let k = self.expansion_rate(ti);
+        let bounds = PairBounds::new(&self.turbine, self.variant, self.rotor_average, k);
+        self.deficit_bound_within(k, bounds)
+    }
+
+    /// The bound for expansion rates from `k_min` to `bounds.k`.
+    fn deficit_bound_within(&self, k_min: f64, bounds: PairBounds) -> DeficitBound {
         DeficitBound {
-            bounds: PairBounds::new(&self.turbine, self.variant, self.rotor_average, k),
+            bounds,
+            k_min,
             variant: self.variant,
             ct_max: self.turbine.max_ct(),
             diameter: self.turbine.diameter,
@@ -589,7 +622,7 @@ impl DeficitBound {
         }
         let b = &self.bounds;
         let d = self.diameter;
-        let narrowest = b.k * dw + self.variant.min_initial_width(d);
+        let narrowest = self.k_min * dw + self.variant.min_initial_width(d);
         let ratio = self.ct_max * d * d / (8.0 * narrowest * narrowest);
         let amplitude = match self.variant {
             Variant::Iea37 => deficit_amplitude::<true>(ratio),
@@ -597,6 +630,44 @@ impl DeficitBound {
         };
         let (gap, widest) = b.gap_and_width(dw, hcw, deflection_g0(&decays(dw, d)));
         amplitude * (-0.5 * gap * gap / (widest * widest)).exp()
+    }
+
+    /// Whether the top hat of radius 2σ that carries a source's added turbulence (§12) can
+    /// overlap the rotor at any yaw: the deficit bounds nothing there.
+    fn top_hat_reaches(&self, dw: f64, hcw: f64) -> bool {
+        let b = &self.bounds;
+        let shift = dw * deflection_g0(&decays(dw, self.diameter)) * b.tan_alpha_max;
+        hcw.abs() - shift < 2.0 * (b.k * dw + b.eps_d_max) + self.diameter / 2.0
+    }
+
+    /// Skips, among one destination's pairs `pairs[first..]`, those of least bound while the
+    /// root-sum-square of the skipped bounds stays at or below `cutoff`. Since
+    /// √(S + s) − √S ≤ √s, the total deficit at any rotor node then moves by at most
+    /// cutoff·U∞ for the same sources. With added turbulence, pairs whose top hat can
+    /// reach stay. The kept pairs keep their order, so their sum rounds as before.
+    fn cut(&self, pairs: &mut Vec<Pair>, first: usize, cutoff: f64, turbulence: bool) {
+        let mut candidates: Vec<(f64, usize)> = pairs[first..]
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| !(turbulence && self.top_hat_reaches(p.dw, p.hcw)))
+            .map(|(i, p)| (self.max_deficit(p.dw, p.hcw), i))
+            .collect();
+        candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut skip = vec![false; pairs.len() - first];
+        let mut sum_sq = 0.0;
+        for (bound, i) in candidates {
+            sum_sq += bound * bound;
+            if sum_sq > cutoff * cutoff {
+                break;
+            }
+            skip[i] = true;
+        }
+        let kept: Vec<Pair> = pairs
+            .drain(first..)
+            .zip(skip)
+            .filter_map(|(p, skip)| (!skip).then_some(p))
+            .collect();
+        pairs.extend(kept);
     }
 }
 
@@ -1423,6 +1494,71 @@ mod tests {
             190,
             "in a line along the wind every pair is kept"
         );
+    }
+
+    #[test]
+    fn a_deficit_cutoff_keeps_every_rotor_within_its_bound() {
+        // A large farm's far pairs: 60 turbines at random in 5 km square, yawed at random.
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let xy: Vec<[f64; 2]> = (0..60)
+            .map(|_| [rng.gen_range(0.0..5000.0), rng.gen_range(0.0..5000.0)])
+            .collect();
+        let yaw: Vec<f64> = (0..4 * 60).map(|_| rng.gen_range(-25.0..25.0)).collect();
+        let cutoff = 0.01;
+        for turbulence in [Turbulence::None, Turbulence::CrespoHernandez] {
+            let exact = WakeModel::new(Turbine::v80(), Variant::Niayifar, RotorAverage::Gq4x4)
+                .with_turbulence(turbulence)
+                .unwrap();
+            let cut = exact.clone().with_deficit_cutoff(Some(cutoff)).unwrap();
+            for wd in [270.0, 283.0, 311.0] {
+                let wind = WindCondition::new(8.0, wd, 0.06);
+                let (a, b) = (
+                    exact.prepare(&xy, wind).unwrap(),
+                    cut.prepare(&xy, wind).unwrap(),
+                );
+                // The top hats that carry added turbulence reach far: fewer pairs go.
+                let most = match turbulence {
+                    Turbulence::None => a.n_pairs() / 2,
+                    Turbulence::CrespoHernandez => a.n_pairs(),
+                };
+                assert!(
+                    b.n_pairs() < most,
+                    "{turbulence:?} {wd}: {} of {} pairs kept",
+                    b.n_pairs(),
+                    a.n_pairs()
+                );
+                let (a, b) = (a.evaluate(&yaw).unwrap(), b.evaluate(&yaw).unwrap());
+                let worst = a
+                    .ws_eff
+                    .iter()
+                    .zip(&b.ws_eff)
+                    .map(|(x, y)| (x - y).abs())
+                    .fold(0.0, f64::max);
+                assert!(
+                    worst <= cutoff * wind.ws,
+                    "{turbulence:?} {wd}: a rotor moved {worst} m/s"
+                );
+            }
+        }
+        // A rotor 60 D behind and 300 m beside its only source: the wake's deficit there is
+        // bounded below a cutoff of 0.05, its added turbulence is not, and the wake of that
+        // rotor on the next, 7 D behind, depends on it (cut, it moves that rotor 0.17 m/s).
+        let xy = [[0.0, 0.0], [4800.0, 300.0], [5360.0, 300.0]];
+        let exact = WakeModel::new(Turbine::v80(), Variant::Niayifar, RotorAverage::Gq4x4)
+            .with_turbulence(Turbulence::CrespoHernandez)
+            .unwrap();
+        let cut = exact.clone().with_deficit_cutoff(Some(0.05)).unwrap();
+        let wind = WindCondition::new(8.0, 270.0, 0.06);
+        let yaw = [0.0; 3];
+        let a = exact.prepare(&xy, wind).unwrap().evaluate(&yaw).unwrap();
+        let b = cut.prepare(&xy, wind).unwrap().evaluate(&yaw).unwrap();
+        assert_eq!(a.ws_eff, b.ws_eff);
+        let e = WakeModel::default_v80()
+            .with_deficit_cutoff(Some(f64::NAN))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("deficit_cutoff"), "{e}");
     }
 
     /// The yaw loss exponent reads the power curve at ws_eff·cos(γ)^(p/3) and leaves the

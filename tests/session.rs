@@ -110,7 +110,7 @@ fn drive(
         match session.tick(now).unwrap() {
             Tick::Decide => {
                 let d = session.decide(now).unwrap().decision;
-                published.push((*t, Published::Decision(d)));
+                published.push((*t, Published::Decision(Box::new(d))));
             }
             Tick::Setpoints(sp) => published.push((*t, Published::Setpoints(sp))),
             Tick::Idle => {}
@@ -120,7 +120,7 @@ fn drive(
 }
 
 enum Published {
-    Decision(msgs::Decision),
+    Decision(Box<msgs::Decision>),
     Setpoints(msgs::YawSetpoints),
 }
 
@@ -128,7 +128,7 @@ fn decisions(published: &[(f64, Published)]) -> Vec<(f64, msgs::Decision)> {
     published
         .iter()
         .filter_map(|(t, p)| match p {
-            Published::Decision(d) => Some((*t, d.clone())),
+            Published::Decision(d) => Some((*t, (**d).clone())),
             Published::Setpoints(_) => None,
         })
         .collect()

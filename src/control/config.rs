@@ -141,6 +141,11 @@ pub struct ObjectiveConfig {
     /// (left out of recordings when default, as `turbulence` is).
     #[serde(skip_serializing_if = "Calibration::is_default")]
     pub tuning: Calibration,
+    /// For large farms: skip the wake pairs whose deficit bounds at a turbine add up to at
+    /// most this fraction of U∞ (docs/wake-model.md §9); null: exact (and left out of
+    /// recordings).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub deficit_cutoff: Option<f64>,
     /// Maximise the expected power over the wind direction's uncertainty (null: for the
     /// filtered direction exactly).
     pub uncertainty: Option<Uncertainty>,
@@ -233,6 +238,7 @@ impl Default for ObjectiveConfig {
             rotor_average: RotorAverage::Gq4x4,
             turbulence: Turbulence::None,
             tuning: Calibration::default(),
+            deficit_cutoff: None,
             uncertainty: Some(Uncertainty::default()),
         }
     }
@@ -246,13 +252,20 @@ impl ObjectiveConfig {
         if let Some(model) = &mut o.model {
             *model = path.parent().unwrap_or(Path::new(".")).join(&*model);
         }
-        if let Some(u) = &o.uncertainty {
-            u.validate().map_err(|e| e.within(path.display()))?;
-        }
-        o.tuning
-            .validate()
-            .map_err(|e| e.within(format!("{}: tuning", path.display())))?;
+        o.validate().map_err(|e| e.within(path.display()))?;
         Ok(o)
+    }
+
+    /// Checks the values against their ranges (which model files exist is for [`Self::load`]).
+    pub fn validate(&self) -> Result<()> {
+        if let Some(u) = &self.uncertainty {
+            u.validate()?;
+        }
+        self.tuning.validate().map_err(|e| e.within("tuning"))?;
+        if let Some(c) = self.deficit_cutoff {
+            limits::DEFICIT_CUTOFF.check("deficit_cutoff", c)?;
+        }
+        Ok(())
     }
 
     /// The model the optimiser maximises: the wake simulator, or the surrogate in `model`
@@ -266,12 +279,20 @@ impl ObjectiveConfig {
                 crate::wake::WakeModel::new(turbine.clone(), self.variant, self.rotor_average)
                     .with_turbulence(self.turbulence)
                     .and_then(|m| m.with_tuning(self.tuning.tuning()))
+                    .and_then(|m| m.with_deficit_cutoff(self.deficit_cutoff))
                     .map_err(|e| e.within("objective"))?,
             ),
             ObjectiveKind::Surrogate if self.turbulence != Turbulence::None => {
                 return Err(Error::invalid(
                     "objective.turbulence",
                     "the surrogate's prior has no added turbulence: use kind: wake_model",
+                ))
+            }
+            ObjectiveKind::Surrogate if self.deficit_cutoff.is_some() => {
+                return Err(Error::invalid(
+                    "objective.deficit_cutoff",
+                    "a surrogate takes no cutoff (it has its own neighbourhood): use kind: \
+                     wake_model",
                 ))
             }
             ObjectiveKind::Surrogate if self.tuning.tuning() != crate::wake::Tuning::default() => {
@@ -342,11 +363,9 @@ impl NodeConfig {
         }
         self.control.validate().map_err(|e| e.within("control"))?;
         self.objective
-            .tuning
             .validate()
-            .map_err(|e| e.within("objective.tuning"))?;
-        if let Some(u) = &self.objective.uncertainty {
-            u.validate().map_err(|e| e.within("objective"))?;
+            .map_err(|e| e.within("objective"))?;
+        if self.objective.uncertainty.is_some() {
             // The objective then only predicts a decision's power, and averaging it over
             // directions would cost milliseconds a lookup does not.
             if matches!(self.control.optimiser, Steering::Table(_)) {

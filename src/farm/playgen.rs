@@ -92,7 +92,11 @@ pub enum TurbineCount {
 impl TurbineCount {
     /// Refuses counts outside 2..=[`limits::MAX_GENERATED_TURBINES`], naming the option.
     pub fn validate(&self) -> Result<()> {
-        let max = limits::MAX_GENERATED_TURBINES;
+        self.validate_up_to(limits::MAX_GENERATED_TURBINES)
+    }
+
+    /// Refuses counts outside 2..=`max`, naming the option.
+    fn validate_up_to(&self, max: u64) -> Result<()> {
         match *self {
             TurbineCount::Exactly(n) => limits::check_count("turbines", n as u64, 2, max),
             TurbineCount::Uniform(lo, hi) => {
@@ -175,7 +179,12 @@ pub fn generate(
     limits: &Limits,
 ) -> Result<Vec<[f64; 2]>> {
     check_spacing(spacing, limits)?;
-    count.validate()?;
+    limits::POSITIVE.check("max_extent", limits.max_extent)?;
+    // A grid is drawn in one pass, however large: it may have as many turbines as any farm.
+    match style {
+        Style::Grid => count.validate_up_to(limits::MAX_TURBINES)?,
+        _ => count.validate()?,
+    }
     for _ in 0..MAX_ATTEMPTS {
         let xy = generate_unfiltered(rng, style, count, diameter, spacing);
         let stats = LayoutStats::of(&xy, diameter);

@@ -61,3 +61,15 @@
   files: {d/keep: ""}
   args: [layout, --style, grid, --turbines, 9, -o, d]
   refuse: ['d', 'is a folder']
+- name: a NaN maximum extent
+  args: [layout, --style, grid, --turbines, 9, --max-extent, nan, -o, l.yaml]
+  refuse: ['max_extent', 'NaN']
+- name: a negative maximum extent
+  args: [layout, --style, grid, --turbines, 9, --max-extent, -5, -o, l.yaml]
+  refuse: ['max_extent', '-5']
+- name: a grid of 500 turbines beyond the default extent
+  args: [layout, --style, grid, --turbines, 500, --spacing-range, 6.9, 7.1, -o, l.yaml]
+  refuse: ['500 turbines', 'extent ≤ 150 D']
+- name: a grid of 500 turbines within a wider extent
+  args: [layout, --style, grid, --turbines, 500, --spacing-range, 6.9, 7.1, --max-extent, 400, -o, l.yaml]
+  answer: '500 turbines'

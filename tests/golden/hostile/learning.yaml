@@ -138,7 +138,7 @@
 - name: controller config with a NaN direction bias
   files: {c.yaml: "layout: {root}/config/layouts/hornsrev1.yaml\nobjective: {tuning: {direction_bias: .nan}}\n"}
   args: [simulate, --plant-config, '{root}/config/plant.yaml', --minutes, '1', --config, c.yaml]
-  refuse: ['objective.tuning', 'direction_bias', 'NaN']
+  refuse: ['objective: tuning', 'direction_bias', 'NaN']
 - name: train with a prior and no model to start from
   files: {o.yaml: "kind: wake_model\n"}
   args: [train, --data, '{fixture:operation}', --prior, o.yaml, -o, m]
@@ -151,3 +151,7 @@
   files: {o.yaml: "kind: surrogate\n"}
   args: [train, --init, '{fixture:residual}', --data, '{fixture:operation}', --prior, o.yaml, --steps, '1', -o, m]
   refuse: ['--prior', 'not a wake-model objective']
+- name: predict with a deficit cutoff of 5
+  files: {o.yaml: "deficit_cutoff: 5\n"}
+  args: [predict, --data, '{fixture:operation}', --objective, o.yaml]
+  refuse: ['o.yaml', 'deficit_cutoff', '(0, 0.1]']

@@ -214,3 +214,19 @@
   files: *row
   args: [optimise, --layout, row.yaml, --ws, 8, --wd, 270, --ti, 0.06, --variant, bastankhah, --turbulence, crespo-hernandez]
   refuse: ['turbulence', 'niayifar']
+- name: a deficit cutoff of zero
+  files: *row
+  args: [optimise, --layout, row.yaml, --ws, 8, --wd, 270, --ti, 0.06, --optimiser, anytime, --deficit-cutoff, 0]
+  refuse: ['deficit_cutoff', '(0, 0.1]']
+- name: a NaN deficit cutoff
+  files: *row
+  args: [optimise, --layout, row.yaml, --ws, 8, --wd, 270, --ti, 0.06, --optimiser, anytime, --deficit-cutoff, nan]
+  refuse: ['deficit_cutoff', 'NaN']
+- name: a deficit cutoff for the surrogate
+  files: *row
+  args: [optimise, --layout, row.yaml, --ws, 8, --wd, 270, --ti, 0.06, --backend, surrogate, --deficit-cutoff, 0.003]
+  refuse: ['deficit_cutoff', 'wake_model']
+- name: a deficit cutoff within its range
+  files: *row
+  args: [optimise, --layout, row.yaml, --ws, 8, --wd, 270, --ti, 0.06, --optimiser, anytime, --deficit-cutoff, 0.003]
+  answer: 'gain'
