@@ -520,8 +520,8 @@ fn run_plant(path: &Path) -> Result<()> {
     let trace = runtime()?.block_on(wakesteer::ros::run_plant(config, ctrl_c()))?;
     println!(
         "{:.0} s of sim time, energy {:.3} MWh, yaw travel {:.1} deg in {} drive starts",
-        trace.t.last().map_or(0.0, |t| t + 1.0),
-        trace.energy / 3.6e9,
+        trace.sim_seconds(),
+        trace.energy_mwh(),
         trace.yaw_travel,
         trace.drive_starts
     );

@@ -18,7 +18,7 @@ use crate::error::{read_yaml, Error, Result};
 use crate::farm::layout::Layout;
 use crate::io::msgs::{self, Header, Time};
 use crate::limits;
-use crate::objective::{angle_diff, available_power_batch, WindCondition};
+use crate::objective::{angle_diff, available_power_batch, DirectionSum, WindCondition};
 use crate::site::WindSeries;
 use crate::wake::{RotorAverage, Tuning, Turbulence, Variant, WakeModel};
 
@@ -424,40 +424,123 @@ pub struct Measurements {
     pub true_wind: msgs::WindCondition,
 }
 
-/// The plant's history, one row per publication: what a person plots.
+/// Length of the windows a closed loop's energies are compared over [s].
+pub const WINDOW_SECONDS: f64 = 600.0;
+
+/// Publications a trace keeps for its figure: once twice this many are held every other one
+/// goes, so that a run of any length (a plant node runs for up to a year) keeps a bounded
+/// number of rows.
+const FIGURE_ROWS: usize = 1000;
+
+/// The plant's history, in memory that does not grow with the run: totals, each whole
+/// [`WINDOW_SECONDS`] window's energy and wind, and a thinned series for the figure.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Trace {
-    /// Sim time [s].
-    pub t: Vec<f64>,
-    pub wind: Vec<WindCondition>,
-    /// True farm power [W].
-    pub farm_power: Vec<f64>,
-    /// Actual yaw offsets [deg], one row per publication.
-    pub yaw_offset: Vec<Vec<f64>>,
-    /// Energy over the run [J]: power sampled at each publication, held for one period.
-    pub energy: f64,
+    /// Sim seconds between publications.
+    pub publish_period: f64,
+    /// Publications so far.
+    pub rows: u64,
+    pub turbines: usize,
+    /// Σ true farm power over the publications [W]: energy is this times the period.
+    pub power_sum: f64,
     /// Yaw-drive wear: degrees turned, all drives together, and how many times a drive
     /// started moving.
     pub yaw_travel: f64,
     pub drive_starts: u64,
     /// Control instants at which the lockstep gave up waiting for a decision.
     pub overruns: u64,
-    /// Sim seconds between rows.
-    pub publish_period: f64,
+    /// The whole windows from t = 0, in order.
+    pub windows: Vec<WindowSum>,
+    /// The window being filled.
+    open: WindowSum,
+    /// Every `stride`-th publication from t = 0.
+    pub samples: Vec<Sample>,
+    stride: u64,
+}
+
+/// One window's publications, summed.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct WindowSum {
+    /// Sim time of its first publication [s].
+    pub start: f64,
+    /// Σ true farm power [W].
+    pub power_sum: f64,
+    /// The true wind direction's circular sums.
+    pub direction: DirectionSum,
+    rows: u64,
+}
+
+/// One publication, as the figure draws it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample {
+    /// Sim time [s].
+    pub t: f64,
+    /// True farm power [W].
+    pub farm_power: f64,
+    /// True wind direction [deg].
+    pub wd: f64,
+    /// Actual yaw offsets [deg].
+    pub yaw_offset: Vec<f64>,
 }
 
 impl Trace {
+    fn new(publish_period: f64, turbines: usize) -> Self {
+        Trace {
+            publish_period,
+            turbines,
+            stride: 1,
+            ..Trace::default()
+        }
+    }
+
+    /// Adds the publication at `t` [s].
+    fn push(&mut self, t: f64, wind: WindCondition, farm_power: f64, yaw_offset: Vec<f64>) {
+        let open = &mut self.open;
+        if open.rows == 0 {
+            open.start = t;
+        }
+        open.power_sum += farm_power;
+        open.direction.add(wind.wd);
+        open.rows += 1;
+        let per_window = ((WINDOW_SECONDS / self.publish_period).round() as u64).max(1);
+        if open.rows == per_window {
+            self.windows.push(std::mem::take(open));
+        }
+        self.power_sum += farm_power;
+        if self.rows.is_multiple_of(self.stride) {
+            self.samples.push(Sample {
+                t,
+                farm_power,
+                wd: wind.wd,
+                yaw_offset,
+            });
+            if self.samples.len() == 2 * FIGURE_ROWS {
+                let mut k = 0;
+                self.samples.retain(|_| {
+                    k += 1;
+                    k % 2 == 1
+                });
+                self.stride *= 2;
+            }
+        }
+        self.rows += 1;
+    }
+
     /// Sim seconds the trace covers.
     pub fn sim_seconds(&self) -> f64 {
-        self.t.len() as f64 * self.publish_period
+        self.rows as f64 * self.publish_period
+    }
+
+    /// Energy over the run [MWh]: power sampled at each publication, held for one period.
+    pub fn energy_mwh(&self) -> f64 {
+        self.power_sum * self.publish_period / 3.6e9
     }
 
     /// Yaw travel per turbine and hour of sim time [deg].
     pub fn travel_per_turbine_hour(&self) -> f64 {
-        let turbines = self.yaw_offset.first().map_or(0, |y| y.len());
         let hours = self.sim_seconds() / 3600.0;
-        if hours > 0.0 && turbines > 0 {
-            self.yaw_travel / (turbines as f64 * hours)
+        if hours > 0.0 && self.turbines > 0 {
+            self.yaw_travel / (self.turbines as f64 * hours)
         } else {
             0.0
         }
@@ -549,10 +632,7 @@ impl Plant {
             moving: vec![false; n],
             command: vec![0.0; n],
             available: vec![true; n],
-            trace: Trace {
-                publish_period: config.publish_period,
-                ..Trace::default()
-            },
+            trace: Trace::new(config.publish_period, n),
             rejected: 0,
             config: config.clone(),
         };
@@ -712,10 +792,11 @@ impl Plant {
         Ok(())
     }
 
-    /// Runs to the end with the commands as they stand (all 0 for a new plant: greedy
-    /// operation), as fast as it computes. Returns the trace.
-    pub fn run_open_loop(mut self) -> Result<Trace> {
-        while !self.finished() {
+    /// Runs with the commands as they stand (all 0 for a new plant: greedy operation), as
+    /// fast as it computes, to the end or until the trace has `rows` publications (the twin
+    /// of a run stopped early). Returns the trace.
+    pub fn run_open_loop(mut self, rows: u64) -> Result<Trace> {
+        while !self.finished() && self.trace.rows < rows {
             self.advance()?;
         }
         Ok(self.trace)
@@ -753,12 +834,8 @@ impl Plant {
         let states = self.states_of(&powers, &offsets);
         let farm: f64 = powers.iter().sum();
         let now = self.now();
-        let tr = &mut self.trace;
-        tr.t.push(now as f64 / NS);
-        tr.wind.push(self.true_wind);
-        tr.farm_power.push(farm);
-        tr.yaw_offset.push(offsets);
-        tr.energy += farm * self.config.publish_period;
+        self.trace
+            .push(now as f64 / NS, self.true_wind, farm, offsets);
 
         let header = states.header.clone();
         let n = &self.config.noise;
@@ -820,6 +897,40 @@ mod tests {
             }),
             ..defaults()
         }
+    }
+
+    #[test]
+    fn a_trace_keeps_bounded_memory_and_exact_totals() {
+        // A day at 1 Hz: 86,400 publications of 500 turbines.
+        let mut trace = Trace::new(1.0, 500);
+        let mut sum = 0.0;
+        for k in 0..86_400u64 {
+            let power = 1e6 + (k % 7) as f64;
+            sum += power;
+            let wind = WindCondition::new(8.0, 270.0 + (k % 3) as f64, 0.06);
+            trace.push(k as f64, wind, power, vec![k as f64; 500]);
+        }
+        assert_eq!(trace.rows, 86_400);
+        assert_eq!(trace.power_sum, sum);
+        assert!(
+            trace.samples.len() < 2 * FIGURE_ROWS,
+            "{}",
+            trace.samples.len()
+        );
+        assert!(trace.samples.len() >= FIGURE_ROWS / 2);
+        // Every sample is the publication of its time, evenly spaced from t = 0.
+        let step = trace.samples[1].t - trace.samples[0].t;
+        for (i, s) in trace.samples.iter().enumerate() {
+            assert_eq!(s.t, i as f64 * step);
+            assert_eq!(s.yaw_offset[499], s.t);
+        }
+        assert_eq!(trace.windows.len(), 144);
+        let w = &trace.windows[1];
+        assert_eq!(w.start, 600.0);
+        let want: f64 = (600..1200u64).map(|k| 1e6 + (k % 7) as f64).sum();
+        assert_eq!(w.power_sum, want);
+        let (_, spread) = w.direction.mean_std().unwrap();
+        assert!((spread - 0.8165).abs() < 1e-3, "{spread}");
     }
 
     fn setpoints(ids: &[&str], yaw: &[f64]) -> msgs::YawSetpoints {

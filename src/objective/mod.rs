@@ -85,21 +85,41 @@ pub fn wrap_direction(wd: f64) -> f64 {
 /// The circular mean [deg, in [0, 360)] and circular standard deviation √(−2 ln R) [deg] of
 /// directions, R their mean resultant length; `None` for none.
 pub fn circular_mean_std(directions: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
-    let (mut s, mut c, mut n) = (0.0, 0.0, 0usize);
+    let mut sum = DirectionSum::default();
     for wd in directions {
+        sum.add(wd);
+    }
+    sum.mean_std()
+}
+
+/// Directions summed as unit vectors, one at a time: [`circular_mean_std`] of a stream.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct DirectionSum {
+    s: f64,
+    c: f64,
+    n: usize,
+}
+
+impl DirectionSum {
+    pub fn add(&mut self, wd: f64) {
         let (sin, cos) = wd.to_radians().sin_cos();
-        s += sin;
-        c += cos;
-        n += 1;
+        self.s += sin;
+        self.c += cos;
+        self.n += 1;
     }
-    if n == 0 {
-        return None;
+
+    /// The circular mean and standard deviation of the directions added [deg].
+    pub fn mean_std(&self) -> Option<(f64, f64)> {
+        let DirectionSum { s, c, n } = *self;
+        if n == 0 {
+            return None;
+        }
+        let r = ((s * s + c * c).sqrt() / n as f64).min(1.0);
+        Some((
+            wrap_direction(s.atan2(c).to_degrees()),
+            (-2.0 * r.ln()).max(0.0).sqrt().to_degrees(),
+        ))
     }
-    let r = ((s * s + c * c).sqrt() / n as f64).min(1.0);
-    Some((
-        wrap_direction(s.atan2(c).to_degrees()),
-        (-2.0 * r.ln()).max(0.0).sqrt().to_degrees(),
-    ))
 }
 
 /// b − a wrapped to (−180, 180] [deg].

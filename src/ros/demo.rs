@@ -30,8 +30,9 @@ pub async fn run_demo(mut node: NodeConfig, mut plant: PlantConfig) -> Result<Cl
     let steered = steered?;
     let wall_seconds = started.elapsed().as_secs_f64();
     let (layout, model) = plant.load_farm()?;
-    let greedy =
-        tokio::task::block_in_place(|| Plant::new(&plant, &layout, model)?.run_open_loop())?;
+    let greedy = tokio::task::block_in_place(|| {
+        Plant::new(&plant, &layout, model)?.run_open_loop(steered.rows)
+    })?;
     Ok(ClosedLoop {
         steered,
         greedy,

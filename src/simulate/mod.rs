@@ -19,8 +19,7 @@ use crate::control::config::NodeConfig;
 use crate::control::session::{Session, SessionReport, Tick};
 use crate::error::{Error, Result};
 use crate::io::record::{Qos, Recorder, Topic};
-use crate::objective::circular_mean_std;
-use crate::plant::{Plant, PlantConfig, Trace};
+use crate::plant::{Plant, PlantConfig, Sample, Trace};
 use crate::plot::{Mark, Panel, RGBColor, Series, TimeSeriesFigure};
 
 /// One closed-loop run and its greedy twin.
@@ -39,9 +38,6 @@ pub struct ClosedLoop {
 
 /// A steering loses a window when it makes this much less energy than greedy in it.
 pub const LOSING_MARGIN: f64 = 0.005;
-
-/// Length of the windows energies are compared over [s].
-pub const WINDOW_SECONDS: f64 = 600.0;
 
 /// The topic of the plant's true wind in `simulate`'s recordings (simulation only).
 pub const TRUE_WIND_TOPIC: &str = "/wakesteer/sim/true_wind";
@@ -115,7 +111,7 @@ pub fn simulate(
     }
     let wall_seconds = started.elapsed().as_secs_f64();
     let steered = p.trace;
-    let greedy = Plant::new(plant, &plant_layout, plant_model)?.run_open_loop()?;
+    let greedy = Plant::new(plant, &plant_layout, plant_model)?.run_open_loop(steered.rows)?;
     Ok(ClosedLoop {
         steered,
         greedy,
@@ -201,43 +197,25 @@ fn gain(steered: f64, greedy: f64) -> f64 {
 }
 
 impl ClosedLoop {
-    /// Rows both runs covered (a Ctrl-C ends the steered one early).
-    fn rows(&self) -> usize {
-        self.steered.t.len().min(self.greedy.t.len())
-    }
-
-    fn energy_mwh(&self, trace: &Trace) -> f64 {
-        trace.farm_power[..self.rows()].iter().sum::<f64>() * trace.publish_period / 3.6e9
-    }
-
     /// The whole 10-minute windows both runs covered.
     pub fn windows(&self) -> Vec<Window> {
-        let per = ((WINDOW_SECONDS / self.steered.publish_period).round() as usize).max(1);
-        let n = self.rows() / per * per;
-        (0..n)
-            .step_by(per)
-            .map(|k| {
-                let sum = |tr: &Trace| tr.farm_power[k..k + per].iter().sum::<f64>();
-                Window {
-                    start: self.steered.t[k],
-                    direction_spread: circular_mean_std(
-                        self.steered.wind[k..k + per].iter().map(|w| w.wd),
-                    )
-                    .map_or(0.0, |(_, std)| std),
-                    gain: gain(sum(&self.steered), sum(&self.greedy)),
-                }
+        self.steered
+            .windows
+            .iter()
+            .zip(&self.greedy.windows)
+            .map(|(s, g)| Window {
+                start: s.start,
+                direction_spread: s.direction.mean_std().map_or(0.0, |(_, std)| std),
+                gain: gain(s.power_sum, g.power_sum),
             })
             .collect()
     }
 
     pub fn summary(&self) -> Summary {
-        let (steered, greedy) = (
-            self.energy_mwh(&self.steered),
-            self.energy_mwh(&self.greedy),
-        );
+        let (steered, greedy) = (self.steered.energy_mwh(), self.greedy.energy_mwh());
         let c = self.session.counters;
         let windows = self.windows();
-        let sim_seconds = self.rows() as f64 * self.steered.publish_period;
+        let sim_seconds = self.steered.sim_seconds();
         let latency = &self.session.compute_seconds;
         Summary {
             sim_seconds,
@@ -266,13 +244,11 @@ impl ClosedLoop {
 
     /// Farm power of both runs, the actual yaw offsets and the true wind direction over time.
     pub fn figure(&self, summary: &Summary) -> TimeSeriesFigure {
-        let n = self.rows();
-        let t: Vec<f64> = self.steered.t[..n].iter().map(|t| t / 60.0).collect();
-        let over_time = |values: &mut dyn Iterator<Item = f64>| -> Vec<(f64, f64)> {
-            t.iter().copied().zip(values).collect()
+        let over_time = |tr: &Trace, value: &dyn Fn(&Sample) -> f64| -> Vec<(f64, f64)> {
+            tr.samples.iter().map(|s| (s.t / 60.0, value(s))).collect()
         };
-        let power = |tr: &Trace| over_time(&mut tr.farm_power.iter().map(|p| p / 1e6));
-        let turbines = self.steered.yaw_offset.first().map_or(0, |y| y.len());
+        let power = |tr: &Trace| over_time(tr, &|s| s.farm_power / 1e6);
+        let turbines = self.steered.turbines;
         let yaw_series = (0..turbines)
             .map(|i| Series {
                 label: String::new(),
@@ -282,7 +258,7 @@ impl ClosedLoop {
                     200 - (150 * i / turbines.max(1)) as u8,
                 ),
                 mark: Mark::Line,
-                points: over_time(&mut self.steered.yaw_offset.iter().map(|y| y[i])),
+                points: over_time(&self.steered, &|s| s.yaw_offset[i]),
             })
             .collect();
         TimeSeriesFigure {
@@ -321,7 +297,7 @@ impl ClosedLoop {
                         label: String::new(),
                         colour: RGBColor(30, 120, 60),
                         mark: Mark::Line,
-                        points: over_time(&mut self.steered.wind.iter().map(|w| w.wd)),
+                        points: over_time(&self.steered, &|s| s.wd),
                     }],
                 },
             ],
@@ -341,6 +317,7 @@ pub fn losing_share(windows: &[Window]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::objective::circular_mean_std;
 
     #[test]
     fn quantiles_and_circular_spread() {
