@@ -432,6 +432,9 @@ pub const WINDOW_SECONDS: f64 = 600.0;
 /// number of rows.
 const FIGURE_ROWS: usize = 1000;
 
+/// Turbines whose yaw the figure draws, spread over the layout (more lines cannot be read).
+const FIGURE_TURBINES: usize = 100;
+
 /// The plant's history, in memory that does not grow with the run: totals, each whole
 /// [`WINDOW_SECONDS`] window's energy and wind, and a thinned series for the figure.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -456,6 +459,8 @@ pub struct Trace {
     /// Every `stride`-th publication from t = 0.
     pub samples: Vec<Sample>,
     stride: u64,
+    /// The turbines (layout indices) whose yaw the samples keep.
+    pub drawn: Vec<usize>,
 }
 
 /// One window's publications, summed.
@@ -479,22 +484,24 @@ pub struct Sample {
     pub farm_power: f64,
     /// True wind direction [deg].
     pub wd: f64,
-    /// Actual yaw offsets [deg].
+    /// Actual yaw offsets of the [`Trace::drawn`] turbines [deg].
     pub yaw_offset: Vec<f64>,
 }
 
 impl Trace {
     fn new(publish_period: f64, turbines: usize) -> Self {
+        let drawn = FIGURE_TURBINES.min(turbines);
         Trace {
             publish_period,
             turbines,
             stride: 1,
+            drawn: (0..drawn).map(|k| k * turbines / drawn).collect(),
             ..Trace::default()
         }
     }
 
     /// Adds the publication at `t` [s].
-    fn push(&mut self, t: f64, wind: WindCondition, farm_power: f64, yaw_offset: Vec<f64>) {
+    fn push(&mut self, t: f64, wind: WindCondition, farm_power: f64, yaw_offset: &[f64]) {
         let open = &mut self.open;
         if open.rows == 0 {
             open.start = t;
@@ -512,7 +519,7 @@ impl Trace {
                 t,
                 farm_power,
                 wd: wind.wd,
-                yaw_offset,
+                yaw_offset: self.drawn.iter().map(|&i| yaw_offset[i]).collect(),
             });
             if self.samples.len() == 2 * FIGURE_ROWS {
                 let mut k = 0;
@@ -835,7 +842,7 @@ impl Plant {
         let farm: f64 = powers.iter().sum();
         let now = self.now();
         self.trace
-            .push(now as f64 / NS, self.true_wind, farm, offsets);
+            .push(now as f64 / NS, self.true_wind, farm, &offsets);
 
         let header = states.header.clone();
         let n = &self.config.noise;
@@ -908,7 +915,7 @@ mod tests {
             let power = 1e6 + (k % 7) as f64;
             sum += power;
             let wind = WindCondition::new(8.0, 270.0 + (k % 3) as f64, 0.06);
-            trace.push(k as f64, wind, power, vec![k as f64; 500]);
+            trace.push(k as f64, wind, power, &[k as f64; 500]);
         }
         assert_eq!(trace.rows, 86_400);
         assert_eq!(trace.power_sum, sum);
@@ -922,7 +929,8 @@ mod tests {
         let step = trace.samples[1].t - trace.samples[0].t;
         for (i, s) in trace.samples.iter().enumerate() {
             assert_eq!(s.t, i as f64 * step);
-            assert_eq!(s.yaw_offset[499], s.t);
+            assert_eq!(s.yaw_offset.len(), FIGURE_TURBINES);
+            assert_eq!(s.yaw_offset.last(), Some(&s.t));
         }
         assert_eq!(trace.windows.len(), 144);
         let w = &trace.windows[1];

@@ -248,14 +248,14 @@ impl ClosedLoop {
             tr.samples.iter().map(|s| (s.t / 60.0, value(s))).collect()
         };
         let power = |tr: &Trace| over_time(tr, &|s| s.farm_power / 1e6);
-        let turbines = self.steered.turbines;
-        let yaw_series = (0..turbines)
+        let drawn = self.steered.drawn.len();
+        let yaw_series = (0..drawn)
             .map(|i| Series {
                 label: String::new(),
                 colour: RGBColor(
-                    40 + (150 * i / turbines.max(1)) as u8,
+                    40 + (150 * i / drawn.max(1)) as u8,
                     90,
-                    200 - (150 * i / turbines.max(1)) as u8,
+                    200 - (150 * i / drawn.max(1)) as u8,
                 ),
                 mark: Mark::Line,
                 points: over_time(&self.steered, &|s| s.yaw_offset[i]),
