@@ -368,6 +368,10 @@ impl Recorder {
             .profile("ros2")
             .library(concat!("wakesteer ", env!("CARGO_PKG_VERSION")))
             .compression(Some(mcap::Compression::Zstd))
+            // In the calling thread: mcap's default starts a zstd worker per physical core,
+            // each with buffers of megabytes (tens of them on 2 cores), for chunks of
+            // 256 KiB that a worker cannot split, and the workers take cores from the optimiser.
+            .compression_threads(0)
             .chunk_size(Some(256 * 1024))
             .create(BufWriter::new(file))
             .map_err(err)?;
