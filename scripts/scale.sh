@@ -7,7 +7,9 @@
 #   2. live: the DDS demo in real time with turbine states at 10 Hz (lockstep and free-running),
 #      and how far its decisions lag the states (scripts/backlog.py);
 #   3. soak: `simulate` for --soak-hours (0: none) at --soak-budget evaluations a decision, its
-#      resident memory sampled every 20 s.
+#      resident memory sampled every 20 s with the peak since the last sample; a decision's
+#      buffers come and go, so the floor (least sample) and the peak of the first and of the
+#      last ten minutes are compared.
 # It writes DIR/summary.json and prints progress.
 #
 #   scripts/scale.sh -o DIR [--cutoff 3.0e-3] [--minutes 60] [--live-minutes 5]
@@ -125,20 +127,28 @@ if ((soak_hours > 0)); then
         --minutes $((soak_hours * 60)) -o "$out/soak" --json "$out/soak.json" > "$out/soak.log" &
     pid=$!
     soak_started=$SECONDS
+    # Columns: wall s, resident kB, peak resident kB since the last sample (then reset).
     while kill -0 $pid 2> /dev/null; do
-        rss=$(awk '/VmRSS/ {print $2}' /proc/$pid/status 2> /dev/null || true)
-        [[ -n "$rss" ]] && printf '%d\t%d\n' $((SECONDS - soak_started)) "$rss" >> "$out/rss.tsv"
+        rss=$(awk '/VmRSS/ {r = $2} /VmHWM/ {h = $2} END {if (r) print r "\t" h}' \
+            /proc/$pid/status 2> /dev/null || true)
+        echo 5 > /proc/$pid/clear_refs 2> /dev/null || true
+        [[ -n "$rss" ]] && printf '%d\t%s\n' $((SECONDS - soak_started)) "$rss" >> "$out/rss.tsv"
         sleep 20
     done
     wait $pid
     tail -3 "$out/soak.log"
-    # Start: the first sample a minute in, once the loop runs; end: the last one.
-    rss_start=$(awk '$1 >= 60 {print $2; exit}' "$out/rss.tsv")
-    rss_end=$(tail -1 "$out/rss.tsv" | cut -f2)
-    say "soak: resident memory ${rss_start} kB a minute in, ${rss_end} kB at the end"
-    soak=$(jq --argjson start "$rss_start" --argjson end "$rss_end" \
+    # The first ten minutes once the loop runs (from a minute in), and the last ten.
+    end_s=$(tail -1 "$out/rss.tsv" | cut -f1)
+    span() { awk -v a="$1" -v b="$2" '$1 >= a && $1 <= b {
+        if (!n++ || $2 < lo) lo = $2; if ($3 > hi) hi = $3 } END {print lo, hi}' "$out/rss.tsv"; }
+    read -r start_floor start_peak < <(span 60 660)
+    read -r end_floor end_peak < <(span $((end_s - 600)) "$end_s")
+    say "soak: resident memory floor ${start_floor} -> ${end_floor} kB, peak ${start_peak} -> ${end_peak} kB"
+    soak=$(jq --argjson sf "$start_floor" --argjson ef "$end_floor" \
+        --argjson sp "$start_peak" --argjson ep "$end_peak" \
         '{sim_seconds, wall_seconds, decisions, latency_p50_s, latency_p99_s,
-          rss_start_kb: $start, rss_end_kb: $end, rss_growth_pct: (100 * ($end - $start) / $start)}' \
+          rss_floor_start_kb: $sf, rss_floor_end_kb: $ef, rss_floor_growth_pct: (100 * ($ef - $sf) / $sf),
+          rss_peak_start_kb: $sp, rss_peak_end_kb: $ep, rss_peak_growth_pct: (100 * ($ep - $sp) / $sp)}' \
         "$out/soak.json")
 fi
 

@@ -11,6 +11,7 @@ pub mod error;
 pub mod farm;
 pub mod io;
 pub mod limits;
+pub mod memory;
 pub mod objective;
 pub mod optimise;
 pub mod plant;

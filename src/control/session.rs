@@ -224,6 +224,7 @@ impl<'m> Session<'m> {
         self.observe(now);
         self.recorded_at(now);
         let mut out = self.controller.decide(now);
+        crate::memory::release_free_memory();
         self.compute_seconds.push(out.decision.compute_seconds);
         if let Some(rec) = &mut self.recorder {
             let t = log_time(now);
