@@ -419,16 +419,21 @@ fn link(target: &str, path: &Path) -> Result<()> {
     std::os::unix::fs::symlink(target, path).map_err(Error::io(path))
 }
 
-/// The domain governance: every domain; no unauthenticated participants; discovery,
+/// The domains a keystore's governance and permissions cover: 0 to 230, as SROS2's templates
+/// have it; Cyclone DDS refuses a document whose range goes past 230.
+const DOMAINS: &str = "<id_range><min>0</min><max>230</max></id_range>";
+
+/// The domain governance: domains 0-230; no unauthenticated participants; discovery,
 /// liveliness, RTPS messages and every topic's data encrypted; access control on reads and
 /// writes of every topic.
 fn governance_xml() -> String {
-    r#"<?xml version="1.0" encoding="UTF-8"?>
+    format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-Security/20170801/omg_shared_ca_governance.xsd">
   <domain_access_rules>
     <domain_rule>
       <domains>
-        <id_range><min>0</min><max>232</max></id_range>
+        {DOMAINS}
       </domains>
       <allow_unauthenticated_participants>false</allow_unauthenticated_participants>
       <enable_join_access_control>true</enable_join_access_control>
@@ -450,11 +455,11 @@ fn governance_xml() -> String {
   </domain_access_rules>
 </dds>
 "#
-    .to_owned()
+    )
 }
 
 /// The permissions of enclave `name`: one grant to the certificate's subject, valid while it
-/// is, allowing the policy's topics in every domain and denying the rest.
+/// is, allowing the policy's topics in domains 0-230 and denying the rest.
 fn permissions_xml(name: &str, policy: &Policy, cert: &X509) -> Result<String> {
     let subject = format!("CN={name}");
     let (not_before, not_after) = (validity(cert.not_before())?, validity(cert.not_after())?);
@@ -477,7 +482,7 @@ fn permissions_xml(name: &str, policy: &Policy, cert: &X509) -> Result<String> {
       </validity>
       <allow_rule>
         <domains>
-          <id_range><min>0</min><max>232</max></id_range>
+          {DOMAINS}
         </domains>
         <publish>
           <topics>
