@@ -370,3 +370,33 @@ fn access_control_refuses_topics_an_enclave_was_not_granted() {
     }
     let _ = std::fs::remove_dir_all(dir.parent().unwrap());
 }
+
+#[test]
+fn a_secured_node_refuses_a_domain_its_keystore_does_not_cover() {
+    let dir = keystore("keystore-domain");
+    let config = dir.parent().unwrap().join("controller.yaml");
+    std::fs::write(
+        &config,
+        format!(
+            "layout: {}/config/layouts/hornsrev1.yaml\nsecurity: {{keystore: {}}}\n\
+             recording: {{dir: {}}}\n",
+            env!("CARGO_MANIFEST_DIR"),
+            dir.display(),
+            dir.parent().unwrap().join("rec").display()
+        ),
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_wakesteer"))
+        .args(["run", "--config", config.to_str().unwrap()])
+        .env("ROS_DOMAIN_ID", "231")
+        .env("ROS_LOCALHOST_ONLY", "1")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("ROS_DOMAIN_ID")
+            && stderr.contains("231: a secured node's keystore covers domains 0-230"),
+        "{stderr}"
+    );
+}

@@ -419,9 +419,9 @@ fn link(target: &str, path: &Path) -> Result<()> {
     std::os::unix::fs::symlink(target, path).map_err(Error::io(path))
 }
 
-/// The domains a keystore's governance and permissions cover: 0 to 230, as SROS2's templates
-/// have it; Cyclone DDS refuses a document whose range goes past 230.
-const DOMAINS: &str = "<id_range><min>0</min><max>230</max></id_range>";
+/// A keystore's governance and permissions cover domains 0 to this, as SROS2's templates do;
+/// Cyclone DDS refuses a document whose range goes past 230.
+pub const MAX_SECURED_DOMAIN: u16 = 230;
 
 /// The domain governance: domains 0-230; no unauthenticated participants; discovery,
 /// liveliness, RTPS messages and every topic's data encrypted; access control on reads and
@@ -433,7 +433,7 @@ fn governance_xml() -> String {
   <domain_access_rules>
     <domain_rule>
       <domains>
-        {DOMAINS}
+        <id_range><min>0</min><max>{MAX_SECURED_DOMAIN}</max></id_range>
       </domains>
       <allow_unauthenticated_participants>false</allow_unauthenticated_participants>
       <enable_join_access_control>true</enable_join_access_control>
@@ -482,7 +482,7 @@ fn permissions_xml(name: &str, policy: &Policy, cert: &X509) -> Result<String> {
       </validity>
       <allow_rule>
         <domains>
-          {DOMAINS}
+          <id_range><min>0</min><max>{MAX_SECURED_DOMAIN}</max></id_range>
         </domains>
         <publish>
           <topics>

@@ -61,6 +61,15 @@ pub fn context_from_env(
 ) -> Result<Context> {
     let enclave = security::enclave(security, own_enclave, &|k| std::env::var(k).ok())?;
     let (domain, localhost) = domain_from_env()?;
+    if enclave.is_some() && domain > keystore::MAX_SECURED_DOMAIN {
+        return Err(Error::invalid(
+            "ROS_DOMAIN_ID",
+            format!(
+                "{domain}: a secured node's keystore covers domains 0-{}",
+                keystore::MAX_SECURED_DOMAIN
+            ),
+        ));
+    }
     let mut builder = DomainParticipantBuilder::new(domain);
     if localhost {
         builder = builder.with_only_networks([std::net::Ipv4Addr::LOCALHOST]);
