@@ -9,7 +9,7 @@
 #   3. soak: `simulate` for --soak-hours (0: none) at --soak-budget evaluations a decision, its
 #      resident memory sampled every 20 s with the peak since the last sample; a decision's
 #      buffers come and go, so the floor (least sample) and the peak of the first and of the
-#      last ten minutes are compared.
+#      last ten minutes of the steered run are compared.
 # It writes DIR/summary.json and prints progress.
 #
 #   scripts/scale.sh -o DIR [--cutoff 3.0e-3] [--minutes 60] [--live-minutes 5]
@@ -137,8 +137,10 @@ if ((soak_hours > 0)); then
     done
     wait $pid
     tail -3 "$out/soak.log"
-    # The first ten minutes once the loop runs (from a minute in), and the last ten.
-    end_s=$(tail -1 "$out/rss.tsv" | cut -f1)
+    # The first ten minutes once the loop runs (from a minute in), and the last ten of the
+    # steered run (its wall time, from the summary): the greedy twin's plant runs after it,
+    # beside the steered trace.
+    end_s=$(jq '.wall_seconds | floor' "$out/soak.json")
     span() { awk -v a="$1" -v b="$2" '$1 >= a && $1 <= b {
         if (!n++ || $2 < lo) lo = $2; if ($3 > hi) hi = $3 } END {print lo, hi}' "$out/rss.tsv"; }
     read -r start_floor start_peak < <(span 60 660)
