@@ -1,7 +1,7 @@
 """The keystore against an independent DDS Security implementation: Debian's Cyclone DDS C
 library (`cyclonedds-dev` 0.10.2, built with the security plugins, which PyPI's wheel lacks)
 loads `wakesteer keystore` enclaves. The peer is tests/interop/secure_peer.c, a plant built
-here with Cyclone's idlc from tests/interop's IDL. The test installs the Debian packages when
+here with Cyclone's idlc from tests/interop's IDL; unsecured, it steers with the controller. The test installs the Debian packages when
 they are missing (as tests/slurm/run.sh does Slurm's) and fails, never skips, when it cannot.
 
 Cyclone 0.10.2 and rustdds 0.15.1 do not complete the authentication handshake with each
@@ -12,7 +12,7 @@ import subprocess
 
 import pytest
 
-from test_dds_interop import ROOT, keystore
+from test_dds_interop import CYCLONE_XML, IDS, ROOT, controller_config, keystore, wakesteer_node
 
 INTEROP = os.path.join(ROOT, "tests", "interop")
 # Debian keeps the security plugins out of the loader's path.
@@ -38,23 +38,14 @@ def secure_peer(tmp_path_factory):
     return build / "secure_peer"
 
 
-def peer_config(path, enclave):
-    """Cyclone's configuration: loopback only, as shared/reference/cyclone_lo.xml, and DDS
-    Security with the SROS2 enclave's files."""
+def security_config(path, enclave):
+    """Cyclone's DDS Security settings for the SROS2 enclave's files; the peer reads them over
+    the loopback configuration shared/reference/cyclone_lo.xml."""
     def file(name):
         return f"file:{enclave}/{name}"
     path.write_text(f"""<?xml version="1.0" encoding="UTF-8"?>
 <CycloneDDS xmlns="https://cdds.io/config">
   <Domain Id="any">
-    <General>
-      <Interfaces><NetworkInterface name="lo" multicast="false"/></Interfaces>
-      <AllowMulticast>false</AllowMulticast>
-    </General>
-    <Discovery>
-      <ParticipantIndex>auto</ParticipantIndex>
-      <MaxAutoParticipantIndex>20</MaxAutoParticipantIndex>
-      <Peers><Peer address="127.0.0.1"/></Peers>
-    </Discovery>
     <Security>
       <Authentication>
         <Library path="dds_security_auth" initFunction="init_authentication" finalizeFunction="finalize_authentication"/>
@@ -78,10 +69,25 @@ def peer_config(path, enclave):
     return path
 
 
-def run_peer(peer, config, domain, seconds, steering):
-    env = dict(os.environ, CYCLONEDDS_URI=f"file://{config}", LD_LIBRARY_PATH=PLUGINS)
+def run_peer(peer, domain, seconds, steering, security=None):
+    """The C peer on loopback, secured with the settings file `security` if given."""
+    uri = f"file://{CYCLONE_XML}" + (f",file://{security}" if security else "")
+    env = dict(os.environ, CYCLONEDDS_URI=uri, LD_LIBRARY_PATH=PLUGINS)
     return subprocess.run([str(peer), str(domain), str(seconds), str(steering)], env=env,
                           capture_output=True, text=True, timeout=seconds + 30)
+
+
+def test_the_c_peer_steers_with_an_unsecured_controller(tmp_path, wakesteer, secure_peer):
+    """Without security the C plant and the controller understand each other: its types are
+    the contract's. The controller steers on its wind and states, it reads the setpoints."""
+    domain = 40 + (os.getpid() + 44) % 150
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_LOCALHOST_ONLY="1", WAKESTEER_LOG="warn,rustdds=error")
+    with wakesteer_node(wakesteer, tmp_path / "node.log", ["run", "--config", str(controller_config(tmp_path))], env):
+        peer = run_peer(secure_peer, domain, 45, 2)
+    assert peer.returncode == 0, peer.stdout + peer.stderr + (tmp_path / "node.log").read_text()[-3000:]
+    setpoints = [line.split() for line in peer.stdout.splitlines() if line.startswith("setpoints")]
+    assert all(int(n) == len(IDS) and float(most) <= 25.0 for _, n, most in setpoints), setpoints
+    assert sum(float(most) > 0.0 for _, _, most in setpoints) >= 2, setpoints
 
 
 def test_cyclone_accepts_the_keystores_plant_enclave(tmp_path, wakesteer, secure_peer):
@@ -90,8 +96,8 @@ def test_cyclone_accepts_the_keystores_plant_enclave(tmp_path, wakesteer, secure
     the plant's enclave every entity of the plant is permitted; alone on its domain the peer
     runs until its time is up (exit 1: no setpoints), refusing nothing."""
     keys = keystore(tmp_path, wakesteer, "/wakesteer/plant")
-    config = peer_config(tmp_path / "cyclone.xml", keys / "enclaves" / "wakesteer" / "plant")
-    peer = run_peer(secure_peer, config, 40 + (os.getpid() + 55) % 150, 3, 1)
+    security = security_config(tmp_path / "security.xml", keys / "enclaves" / "wakesteer" / "plant")
+    peer = run_peer(secure_peer, 40 + (os.getpid() + 55) % 150, 3, 1, security)
     assert peer.returncode == 1, peer.stdout + peer.stderr
     assert "refused" not in peer.stdout and "rror" not in peer.stderr, peer.stdout + peer.stderr
 
@@ -100,7 +106,7 @@ def test_cyclone_refuses_a_plant_the_permissions_do_not_allow(tmp_path, wakestee
     """Cyclone's own access control reads the keystore's permissions: with the controller's
     enclave, which may not publish wind, the peer cannot create its wind writer."""
     keys = keystore(tmp_path, wakesteer, "/wakesteer/controller")
-    config = peer_config(tmp_path / "cyclone.xml", keys / "enclaves" / "wakesteer" / "controller")
-    peer = run_peer(secure_peer, config, 40 + (os.getpid() + 66) % 150, 5, 1)
+    security = security_config(tmp_path / "security.xml", keys / "enclaves" / "wakesteer" / "controller")
+    peer = run_peer(secure_peer, 40 + (os.getpid() + 66) % 150, 5, 1, security)
     assert peer.returncode == 2, peer.stdout + peer.stderr
     assert "refused wind writer" in peer.stdout, peer.stdout + peer.stderr
