@@ -500,17 +500,19 @@ async fn ctrl_c() {
 fn run_node(path: &Path) -> Result<()> {
     let config = NodeConfig::load(path)?;
     let r = runtime()?.block_on(wakesteer::ros::run(config, ctrl_c()))?;
-    let c = r.counters;
+    let (c, t) = (r.counters, r.transport);
     println!(
-        "{} decisions ({} fallbacks, {} clock restarts, {} DDS rejoins), invalid messages: {} wind, {} turbine states; dropped as repeats or out of order: {} wind, {} turbine states",
+        "{} decisions ({} fallbacks, {} clock restarts, {} DDS rejoins), invalid messages: {} wind, {} turbine states; dropped as repeats or out of order: {} wind, {} turbine states; lost in DDS before read: {} wind, {} turbine states",
         r.decisions,
         c.fallbacks,
         c.clock_restarts,
-        r.rejoins,
+        t.rejoins,
         c.invalid_wind,
         c.invalid_turbines,
         c.dropped_wind,
-        c.dropped_turbines
+        c.dropped_turbines,
+        t.lost_wind,
+        t.lost_turbines
     );
     Ok(())
 }

@@ -403,6 +403,13 @@ pub fn closed_loop_summary(s: &Summary) -> String {
             s.rejoins
         );
     }
+    if s.lost_wind + s.lost_turbine_states > 0 {
+        let _ = writeln!(
+            out,
+            "DDS lost {} wind and {} turbine-state samples before the controller read them",
+            s.lost_wind, s.lost_turbine_states
+        );
+    }
     for f in &s.recordings {
         let _ = writeln!(out, "recorded {}", f.display());
     }

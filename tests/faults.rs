@@ -338,7 +338,8 @@ fn a_restarted_controller_links_its_recording_and_starts_from_the_actual_yaw() {
 /// test's own (so root) whose loopback goes down 12 s in. The plant goes on after each
 /// lockstep timeout (overruns); the controller, hearing nothing for `rejoin_after`, joins
 /// DDS again with a new participant (the peers' 50-s lease has expired by the time the link
-/// is back, and they would not find each other again); the loop then decides to the end,
+/// is back, and they would not find each other again), counting the wind the plant published
+/// meanwhile as lost; the loop then decides to the end,
 /// every setpoint inside the bounds, its recording replaying byte for byte.
 #[test]
 fn the_loop_survives_the_link_dropping_for_60_s() {
@@ -378,6 +379,10 @@ fn the_loop_survives_the_link_dropping_for_60_s() {
         "the drop cost lockstep waits: {s}"
     );
     assert!(s["rejoins"].as_u64().unwrap() >= 1, "{s}");
+    assert!(
+        s["lost_wind"].as_u64().unwrap() >= 1,
+        "the wind the plant published during the drop is counted lost: {s}"
+    );
     let sessions = sessions(&out);
     assert_eq!(sessions.len(), 1);
     let decisions = sessions[0].decisions();

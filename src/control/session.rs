@@ -88,8 +88,20 @@ pub struct SessionReport {
     pub compute_seconds: Vec<f64>,
     /// The recording's files, in order (none when not recording).
     pub files: Vec<PathBuf>,
-    /// Times the node joined DDS again after hearing nothing (none outside the node).
+    /// What the node's transport did (all zero outside the node).
+    pub transport: Transport,
+}
+
+/// What the node's transport did, which the core and its recording do not see.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Transport {
+    /// Times the node joined DDS again after hearing nothing.
     pub rejoins: u64,
+    /// Samples lost before the node read them, by the gaps in each publisher's sequence
+    /// numbers: a keep-last queue overwritten while the node optimised or under a flood, a
+    /// link that dropped them.
+    pub lost_wind: u64,
+    pub lost_turbines: u64,
 }
 
 /// One control session: the core, its schedule, and (optionally) the recording of every input
@@ -269,7 +281,7 @@ impl<'m> Session<'m> {
             counters: self.controller.counters,
             compute_seconds: self.compute_seconds,
             files,
-            rejoins: 0,
+            transport: Transport::default(),
         }
     }
 }

@@ -1,14 +1,16 @@
 //! The controller node `wakesteer_controller`: DDS in and out of a [`Session`].
 
+use std::collections::HashMap;
 use std::future::Future;
 use std::time::Duration;
 
 use futures::StreamExt;
+use ros2_client::Gid;
 
 use super::keystore::CONTROLLER_ENCLAVE;
 use super::{clock_qos, context_from_env, create_node, create_topic, now_ns, qos};
 use crate::control::config::{Farm, NodeConfig};
-use crate::control::session::{Session, SessionReport, Tick};
+use crate::control::session::{Session, SessionReport, Tick, Transport};
 use crate::error::{Error, Result};
 use crate::io::msgs;
 use crate::io::record::{next_session, Recorder, PREVIOUS_SESSION};
@@ -17,11 +19,14 @@ use crate::objective::FarmModel;
 /// How long a decision in sim time waits for inputs stamped at its instant [wall].
 const SIM_INPUT_WAIT: Duration = Duration::from_secs(1);
 
-/// The newest stamps of the inputs received [ns], for the sim-time wait before a decision.
+/// What the node has received: the newest stamps [ns] (for the sim-time wait before a
+/// decision), and the samples DDS lost before the node read them.
 #[derive(Default)]
-struct Latest {
+struct Inputs {
     wind: i64,
     states: i64,
+    wind_gaps: Gaps,
+    states_gaps: Gaps,
 }
 
 type Received<M> = ros2_client::ReadResult<(M, ros2_client::MessageInfo)>;
@@ -32,9 +37,28 @@ enum Input {
     States(Received<msgs::TurbineStates>),
 }
 
-impl Latest {
+/// The next sequence number expected from each publisher of a topic, and the samples missing
+/// between those seen. A publisher's first sample sets where it starts: what it sent before
+/// the node heard it is not counted.
+#[derive(Default)]
+struct Gaps {
+    next: HashMap<Gid, i64>,
+    lost: u64,
+}
+
+impl Gaps {
+    fn see(&mut self, info: &ros2_client::MessageInfo) {
+        let seq = info.sequence_number();
+        // DDS hands over each publisher's samples in order (a late one it drops itself).
+        let next = self.next.entry(info.publisher_gid()).or_insert(seq);
+        self.lost += seq.saturating_sub(*next).max(0) as u64;
+        *next = (*next).max(seq + 1);
+    }
+}
+
+impl Inputs {
     /// Feeds one received input to the session at the time `at` gives for its stamp and notes
-    /// the stamp; a refusal or an undecodable message is logged.
+    /// the stamp and sequence number; a refusal or an undecodable message is logged.
     fn take(
         &mut self,
         session: &mut Session<'_>,
@@ -42,11 +66,13 @@ impl Latest {
         at: impl Fn(&msgs::Time) -> i64,
     ) -> Result<()> {
         let refused = match input {
-            Input::Wind(Ok((m, _))) => {
+            Input::Wind(Ok((m, info))) => {
+                self.wind_gaps.see(&info);
                 self.wind = self.wind.max(m.header.stamp.as_nanos());
                 session.on_wind(at(&m.header.stamp), &m)?
             }
-            Input::States(Ok((m, _))) => {
+            Input::States(Ok((m, info))) => {
+                self.states_gaps.see(&info);
                 self.states = self.states.max(m.header.stamp.as_nanos());
                 session.on_turbines(at(&m.header.stamp), &m)?
             }
@@ -63,6 +89,11 @@ impl Latest {
             tracing::warn!("{e}");
         }
         Ok(())
+    }
+
+    /// Forgets the stamps (a restarted simulation's inputs start again); the losses stay.
+    fn restart(&mut self) {
+        (self.wind, self.states) = (0, 0);
     }
 }
 
@@ -124,7 +155,11 @@ pub async fn run_with_model(
         rejoins += 1;
     }
     let mut report = session.finish();
-    report.rejoins = rejoins;
+    report.transport = Transport {
+        rejoins,
+        lost_wind: clock.inputs.wind_gaps.lost,
+        lost_turbines: clock.inputs.states_gaps.lost,
+    };
     if !report.files.is_empty() {
         tracing::info!(
             "recorded {}",
@@ -145,7 +180,7 @@ pub async fn run_with_model(
 struct SimClock {
     /// The latest `/clock` [ns].
     now: i64,
-    latest: Latest,
+    inputs: Inputs,
 }
 
 /// How one participant's service ended.
@@ -234,12 +269,12 @@ async fn serve(
             biased;
             Some(r) = wind_stream.next() => {
                 heard = tokio::time::Instant::now();
-                clock.latest.take(session, Input::Wind(r), |t| received(t, clock.now))?;
+                clock.inputs.take(session, Input::Wind(r), |t| received(t, clock.now))?;
                 continue;
             }
             Some(r) = states_stream.next() => {
                 heard = tokio::time::Instant::now();
-                clock.latest.take(session, Input::States(r), |t| received(t, clock.now))?;
+                clock.inputs.take(session, Input::States(r), |t| received(t, clock.now))?;
                 continue;
             }
             Some(r) = async { clock_stream.as_mut()?.next().await } => match r {
@@ -248,7 +283,7 @@ async fn serve(
                     let t = msg.clock.as_nanos();
                     if t < clock.now {
                         // A restarted simulation: the inputs so far are the old timeline's.
-                        clock.latest = Latest::default();
+                        clock.inputs.restart();
                     }
                     clock.now = t;
                     t
@@ -276,11 +311,11 @@ async fn serve(
                     // both inputs have reached this instant, so the decision has every
                     // message stamped up to it.
                     let deadline = tokio::time::Instant::now() + SIM_INPUT_WAIT;
-                    let latest = &mut clock.latest;
-                    while latest.wind < now || latest.states < now {
+                    let inputs = &mut clock.inputs;
+                    while inputs.wind < now || inputs.states < now {
                         tokio::select! {
-                            Some(r) = wind_stream.next() => latest.take(session, Input::Wind(r), |t| received(t, clock.now))?,
-                            Some(r) = states_stream.next() => latest.take(session, Input::States(r), |t| received(t, clock.now))?,
+                            Some(r) = wind_stream.next() => inputs.take(session, Input::Wind(r), |t| received(t, clock.now))?,
+                            Some(r) = states_stream.next() => inputs.take(session, Input::States(r), |t| received(t, clock.now))?,
                             _ = tokio::time::sleep_until(deadline) => break,
                         }
                     }
@@ -310,4 +345,30 @@ async fn serve(
     drop((wind_sub, states_sub, clock_sub, setpoints_pub, decision_pub));
     drop(node);
     Ok(served)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn info(publisher: u8, seq: i64) -> ros2_client::MessageInfo {
+        ros2_client::MessageInfo::new(None, None, seq, Gid::from([publisher; 16]), None)
+    }
+
+    #[test]
+    fn gaps_count_what_each_publisher_sent_unseen() {
+        let mut gaps = Gaps::default();
+        // Publisher 1 is first heard at 40: what it sent before is not counted; 42 to 44
+        // never came.
+        for seq in [40, 41, 45, 46] {
+            gaps.see(&info(1, seq));
+        }
+        assert_eq!(gaps.lost, 3);
+        // A second publisher (a restarted plant) keeps its own numbers.
+        for seq in [1, 2, 10] {
+            gaps.see(&info(2, seq));
+        }
+        gaps.see(&info(1, 47));
+        assert_eq!(gaps.lost, 3 + 7);
+    }
 }

@@ -170,8 +170,11 @@ pub struct Summary {
     pub fallbacks: u64,
     pub invalid_wind: u64,
     pub invalid_turbine_states: u64,
-    /// Times the controller node joined DDS again after hearing nothing (0 outside DDS).
+    /// Times the controller node joined DDS again after hearing nothing, and the samples
+    /// DDS lost before it read them (0 outside DDS).
     pub rejoins: u64,
+    pub lost_wind: u64,
+    pub lost_turbine_states: u64,
     /// Wall time of a decision, median and 99th percentile [s].
     pub latency_p50_s: f64,
     pub latency_p99_s: f64,
@@ -235,7 +238,9 @@ impl ClosedLoop {
             fallbacks: c.fallbacks,
             invalid_wind: c.invalid_wind,
             invalid_turbine_states: c.invalid_turbines,
-            rejoins: self.session.rejoins,
+            rejoins: self.session.transport.rejoins,
+            lost_wind: self.session.transport.lost_wind,
+            lost_turbine_states: self.session.transport.lost_turbines,
             latency_p50_s: quantile(latency, 0.5),
             latency_p99_s: quantile(latency, 0.99),
             recordings: self.session.files.clone(),

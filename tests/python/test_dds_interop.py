@@ -305,7 +305,8 @@ def test_a_flooding_peer_is_dropped_and_counted_while_decisions_keep_time(tmp_pa
     """A peer floods wind at 1 kHz for 20 s, sending one sample in ten twice and one in ten
     stamped a second old from 200°: the node drops and counts those (the filtered direction
     stays 270°), and goes on deciding every control period, each decision reaching the peer
-    within the period."""
+    within the period. Every wind sample written once the node heard the peer is recorded or
+    counted as lost in DDS (its keep-last queue overwritten while the node optimised)."""
     domain = 40 + (os.getpid() + 111) % 150
     config = controller_config(tmp_path)
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_LOCALHOST_ONLY="1", WAKESTEER_LOG="warn,rustdds=error")
@@ -314,10 +315,11 @@ def test_a_flooding_peer_is_dropped_and_counted_while_decisions_keep_time(tmp_pa
         wind_w, states_w, sp_r, dec_r = controller_peer(DomainParticipant(domain))
         states = lambda t: TurbineStates(Header(stamp(t), ""), [TurbineState(i, True, 0.0, 1e5, float("nan")) for i in IDS])
         # Discovery first, at an ordinary rate, until the node steers.
-        end = time.time() + 45
+        end, discovery = time.time() + 45, []
         while time.time() < end and not any(not d.fallback for d in dec_r.take(N=20)):
             now = time.time()
-            wind_w.write(WindCondition(Header(stamp(now), ""), 8.0, 270.0, 0.06))
+            discovery.append(stamp(now))
+            wind_w.write(WindCondition(Header(discovery[-1], ""), 8.0, 270.0, 0.06))
             states_w.write(states(now))
             time.sleep(0.25)
         start, sent, repeats, next_states, arrived = time.time(), 0, 0, 0.0, []
@@ -347,15 +349,32 @@ def test_a_flooding_peer_is_dropped_and_counted_while_decisions_keep_time(tmp_pa
         assert t - decided < 2.0, f"decision {d.sequence} reached the peer {t - decided:.2f} s after it was due"
         assert not d.fallback, d.fallback
         assert abs(d.wind.direction - 270.0) < 0.5, f"an old sample entered the filter: {d.wind.direction}"
-    m = re.search(r"dropped as repeats or out of order: (\d+) wind, (\d+) turbine states", summary)
+    m = re.search(r"dropped as repeats or out of order: (\d+) wind, (\d+) turbine states; "
+                  r"lost in DDS before read: (\d+) wind, \d+ turbine states", summary)
     assert m, summary[-2000:]
-    dropped = int(m.group(1))
+    dropped, lost = int(m.group(1)), int(m.group(3))
+    recorded = recorded_stamps(tmp_path / "rec", "/wind_farm/wind_condition")
+    heard_from = min(recorded)
+    written = sum(1 for s in discovery if (s.sec, s.nanosec) >= heard_from) + sent + repeats
     lags = [t - (d.header.stamp.sec + d.header.stamp.nanosec * 1e-9) for t, d in during]
     print(f"flood: {sent} wind samples at {rate:.0f} Hz, {repeats} repeats and old ones, {dropped} dropped; "
+          f"{written} written once heard, {len(recorded)} recorded, {lost} lost in DDS; "
           f"{len(during)} decisions, latest reaching the peer {max(lags):.3f} s after it was due")
-    # DDS may itself drop samples of a flooded keep-last queue; none of the originals count.
-    assert repeats / 2 <= dropped <= repeats, f"dropped {dropped} of {repeats} repeats and old samples"
+    # The last few may still be in flight when the node stops.
+    assert 0 <= written - len(recorded) - lost <= 20, f"{written} written, {len(recorded)} recorded, {lost} lost"
+    # DDS drops some of a flooded keep-last queue; of the repeats and old ones it delivers, all count.
+    assert repeats * (1 - lost / written) / 2 <= dropped <= repeats, f"dropped {dropped} of {repeats} repeats and old samples"
     assert m.group(2) == "0"
+
+
+def recorded_stamps(rec, topic):
+    """The header stamps (sec, nanosec) of the messages on `topic` in the recording `rec`."""
+    stamps = []
+    for path in sorted(rec.glob("*.mcap")):
+        with open(path, "rb") as f:
+            for _, _, _, msg in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(topics=[topic]):
+                stamps.append((msg.header.stamp.sec, msg.header.stamp.nanosec))
+    return stamps
 
 
 def test_an_unsecured_peer_cannot_turn_a_secured_plants_turbines(tmp_path, wakesteer):
