@@ -6,10 +6,11 @@
 #   1. decisions: `simulate` for --minutes with the cutoff and without (decision latency, energy);
 #   2. live: the DDS demo in real time with turbine states at 10 Hz (lockstep and free-running),
 #      and how far its decisions lag the states (scripts/backlog.py);
-#   3. soak: `simulate` for --soak-hours (0: none) at --soak-budget evaluations a decision, its
-#      resident memory sampled every 20 s with the peak since the last sample; a decision's
-#      buffers come and go, so the floor (least sample) and the peak of the first and of the
-#      last ten minutes of the steered run are compared.
+#   3. soak: `simulate` for --soak-hours (0: none) at --soak-budget evaluations a decision.
+#      The session reads its resident memory right after each decision (the summary's hourly
+#      `memory`, and `resident_growth`: the last hour's most over the first hour's); from
+#      outside it is sampled every 20 s with the peak since the last sample, and the floor
+#      (least sample) and peak of the first and last ten minutes of the steered run compared.
 # It writes DIR/summary.json and prints progress.
 #
 #   scripts/scale.sh -o DIR [--cutoff 3.0e-3] [--minutes 60] [--live-minutes 5]
@@ -17,7 +18,7 @@
 set -euo pipefail
 
 usage() {
-    sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'
+    sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'
     exit 2
 }
 
@@ -146,9 +147,12 @@ if ((soak_hours > 0)); then
     read -r start_floor start_peak < <(span 60 660)
     read -r end_floor end_peak < <(span $((end_s - 600)) "$end_s")
     say "soak: resident memory floor ${start_floor} -> ${end_floor} kB, peak ${start_peak} -> ${end_peak} kB"
+    say "soak: after decisions, the last hour over the first: $(jq '100 * .resident_growth' "$out/soak.json") %"
     soak=$(jq --argjson sf "$start_floor" --argjson ef "$end_floor" \
         --argjson sp "$start_peak" --argjson ep "$end_peak" \
         '{sim_seconds, wall_seconds, decisions, latency_p50_s, latency_p99_s,
+          after_decisions_first_hour: .memory[0], after_decisions_last_hour: .memory[-1],
+          after_decisions_growth_pct: (100 * .resident_growth),
           rss_floor_start_kb: $sf, rss_floor_end_kb: $ef, rss_floor_growth_pct: (100 * ($ef - $sf) / $sf),
           rss_peak_start_kb: $sp, rss_peak_end_kb: $ep, rss_peak_growth_pct: (100 * ($ep - $sp) / $sp)}' \
         "$out/soak.json")

@@ -396,6 +396,17 @@ pub fn closed_loop_summary(s: &Summary) -> String {
         s.invalid_wind,
         s.invalid_turbine_states
     );
+    if let (Some(growth), [first, .., last]) = (s.resident_growth, s.memory.as_slice()) {
+        let _ = writeln!(
+            out,
+            "resident memory after decisions: {:.1}-{:.1} MB in the first hour, {:.1}-{:.1} MB in the last: {:+.1} %",
+            first.resident_mb.min,
+            first.resident_mb.max,
+            last.resident_mb.min,
+            last.resident_mb.max,
+            100.0 * growth
+        );
+    }
     if s.rejoins > 0 {
         let _ = writeln!(
             out,

@@ -11,6 +11,7 @@ use crate::control::{Controller, Counters, Output, Rejected, Steering};
 use crate::error::{Error, Result};
 use crate::io::msgs;
 use crate::io::record::Recorder;
+use crate::memory::{self, HourlyMemory};
 use crate::objective::FarmModel;
 
 /// When setpoints and decisions fall due [ns].
@@ -90,6 +91,8 @@ pub struct SessionReport {
     pub files: Vec<PathBuf>,
     /// What the node's transport did (all zero outside the node).
     pub transport: Transport,
+    /// The process's memory right after each decision, by hour.
+    pub memory: HourlyMemory,
 }
 
 /// What the node's transport did, which the core and its recording do not see.
@@ -112,6 +115,7 @@ pub struct Session<'m> {
     recorder: Option<Recorder>,
     topics: Topics,
     compute_seconds: Vec<f64>,
+    memory: HourlyMemory,
     /// The latest instant of a decision or setpoints [ns], which replay sees as the node did.
     clock: Option<i64>,
 }
@@ -153,6 +157,7 @@ impl<'m> Session<'m> {
             recorder,
             topics: config.topics.clone(),
             compute_seconds: Vec::new(),
+            memory: HourlyMemory::default(),
             clock: None,
         })
     }
@@ -236,7 +241,10 @@ impl<'m> Session<'m> {
         self.observe(now);
         self.recorded_at(now);
         let mut out = self.controller.decide(now);
-        crate::memory::release_free_memory();
+        memory::release_free_memory();
+        if let Some(usage) = memory::usage() {
+            self.memory.add(now, usage);
+        }
         self.compute_seconds.push(out.decision.compute_seconds);
         if let Some(rec) = &mut self.recorder {
             let t = log_time(now);
@@ -282,6 +290,7 @@ impl<'m> Session<'m> {
             compute_seconds: self.compute_seconds,
             files,
             transport: Transport::default(),
+            memory: self.memory,
         }
     }
 }

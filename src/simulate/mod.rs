@@ -19,6 +19,7 @@ use crate::control::config::NodeConfig;
 use crate::control::session::{Session, SessionReport, Tick};
 use crate::error::{Error, Result};
 use crate::io::record::{Qos, Recorder, Topic};
+use crate::memory::MemoryHour;
 use crate::plant::{Plant, PlantConfig, Sample, Trace};
 use crate::plot::{Mark, Panel, RGBColor, Series, TimeSeriesFigure};
 
@@ -178,6 +179,10 @@ pub struct Summary {
     /// Wall time of a decision, median and 99th percentile [s].
     pub latency_p50_s: f64,
     pub latency_p99_s: f64,
+    /// Resident memory right after each decision, by hour of sim time, and the last hour's
+    /// most over the first hour's, − 1 (none under two hours).
+    pub memory: Vec<MemoryHour>,
+    pub resident_growth: Option<f64>,
     pub recordings: Vec<std::path::PathBuf>,
 }
 
@@ -243,6 +248,8 @@ impl ClosedLoop {
             lost_turbine_states: self.session.transport.lost_turbines,
             latency_p50_s: quantile(latency, 0.5),
             latency_p99_s: quantile(latency, 0.99),
+            memory: self.session.memory.hours.clone(),
+            resident_growth: self.session.memory.growth(),
             recordings: self.session.files.clone(),
         }
     }
