@@ -64,7 +64,8 @@ fn steering_beats_greedy_in_aligned_wind_and_the_recording_replays() {
 #[test]
 fn the_demo_is_the_same_whatever_the_machine_or_security_and_equals_the_offline_loop() {
     let base = std::env::temp_dir().join(format!("wakesteer-lockstep-{}", std::process::id()));
-    let domain = 201 + std::process::id() % 30;
+    // Above the other test's domains, and the secured one within its keystore's 0-230.
+    let domain = 202 + std::process::id() % 28;
     let (a, b) = (
         demo(&base.join("a"), domain, &[]),
         demo(&base.join("b"), domain + 1, &["--secure"]),
