@@ -93,9 +93,8 @@ pub struct MemoryHour {
 
 /// Memory after each decision, an entry per hour of session time (24 a day: a node that runs
 /// for a year keeps under 9,000).
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct HourlyMemory {
-    #[serde(skip)]
     first_ns: Option<i64>,
     pub hours: Vec<MemoryHour>,
 }
