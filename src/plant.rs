@@ -452,8 +452,9 @@ pub struct Trace {
     pub drive_starts: u64,
     /// Control instants at which the lockstep gave up waiting for a decision.
     pub overruns: u64,
-    /// The whole windows from t = 0, in order.
+    /// The whole windows from t = 0, in order, of this many publications each.
     pub windows: Vec<WindowSum>,
+    per_window: u64,
     /// The window being filled.
     open: WindowSum,
     /// Every `stride`-th publication from t = 0.
@@ -495,6 +496,7 @@ impl Trace {
             publish_period,
             turbines,
             stride: 1,
+            per_window: ((WINDOW_SECONDS / publish_period).round() as u64).max(1),
             drawn: (0..drawn).map(|k| k * turbines / drawn).collect(),
             ..Trace::default()
         }
@@ -509,8 +511,7 @@ impl Trace {
         open.power_sum += farm_power;
         open.direction.add(wind.wd);
         open.rows += 1;
-        let per_window = ((WINDOW_SECONDS / self.publish_period).round() as u64).max(1);
-        if open.rows == per_window {
+        if open.rows == self.per_window {
             self.windows.push(std::mem::take(open));
         }
         self.power_sum += farm_power;
